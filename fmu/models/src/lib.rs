@@ -1,0 +1,17 @@
+//! The physics of the vibration-driven micro-robot (paper in `shared/paper`, read as in its NOTES.md)
+//! and its controllers, as plain Rust data plus equations. No FFI here: the FMU crates under
+//! `fmu/` wrap these types through `fmi-export`.
+//!
+//! Sign convention (kept everywhere): eq (2) exactly as printed. theta_i is the eccentric's
+//! angle from the downward vertical, omega_i = d theta_i / dt, and motor D sits at phi_d = +90 deg,
+//! motor E at phi_e = -90 deg. Pure translation needs omega_e = -omega_d.
+
+pub mod motor;
+pub mod one_dof;
+pub mod platform;
+pub mod position_controller;
+pub mod speed_controller;
+pub mod trajectory;
+
+/// Standard gravity used throughout, m/s^2 (NOTES.md section 1).
+pub const GRAVITY: f64 = 9.81;

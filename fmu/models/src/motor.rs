@@ -1,0 +1,315 @@
+//! The vibration motor: a DC permanent-magnet motor turning an eccentric point mass.
+//! Dynamics eq (6), forces on the platform eq (2).
+
+use serde::{Deserialize, Serialize};
+
+/// Parameters of one motor. Defaults are NOTES.md section 1 (the paper gives no motor data).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MotorParams {
+    /// k_T, N m/A.
+    pub torque_constant: f64,
+    /// R, ohm.
+    pub resistance: f64,
+    /// J, kg m^2: rotor plus eccentric.
+    pub inertia: f64,
+    /// c, N m: Coulomb friction torque.
+    pub coulomb_friction: f64,
+    /// b, N m s/rad: viscous friction.
+    pub viscous_friction: f64,
+    /// m, kg: the eccentric point mass.
+    pub eccentric_mass: f64,
+    /// r, m: eccentricity of the mass.
+    pub eccentricity: f64,
+    /// phi, rad: angle of the motor's position vector in eq (2) (+pi/2 for D, -pi/2 for E).
+    pub mount_angle: f64,
+    /// g, m/s^2.
+    pub gravity: f64,
+    /// Fixed internal solver step, s.
+    pub solver_step: f64,
+}
+
+impl Default for MotorParams {
+    fn default() -> Self {
+        Self {
+            torque_constant: 8.0e-4,
+            resistance: 12.0,
+            inertia: 1.2e-9,
+            coulomb_friction: 1.0e-5,
+            viscous_friction: 2.0e-9,
+            eccentric_mass: 0.21e-3,
+            eccentricity: 1.77e-3,
+            mount_angle: std::f64::consts::FRAC_PI_2,
+            gravity: crate::GRAVITY,
+            solver_step: 1.0e-5,
+        }
+    }
+}
+
+impl MotorParams {
+    /// Rejects parameters the equations cannot use; the message names the parameter and why.
+    pub fn validate(&self) -> Result<(), String> {
+        let all = [
+            ("k_T", self.torque_constant),
+            ("R", self.resistance),
+            ("J", self.inertia),
+            ("c", self.coulomb_friction),
+            ("b", self.viscous_friction),
+            ("m", self.eccentric_mass),
+            ("r", self.eccentricity),
+            ("phi", self.mount_angle),
+            ("g", self.gravity),
+            ("solver_step", self.solver_step),
+        ];
+        for (name, value) in all {
+            if !value.is_finite() {
+                return Err(format!("parameter {name} = {value} is not a finite number"));
+            }
+        }
+        let positive = [
+            ("k_T", self.torque_constant),
+            ("R", self.resistance),
+            ("J", self.inertia),
+            ("solver_step", self.solver_step),
+        ];
+        for (name, value) in positive {
+            if value <= 0.0 {
+                return Err(format!("parameter {name} = {value} must be > 0"));
+            }
+        }
+        let non_negative = [
+            ("c", self.coulomb_friction),
+            ("b", self.viscous_friction),
+            ("m", self.eccentric_mass),
+            ("r", self.eccentricity),
+            ("g", self.gravity),
+        ];
+        for (name, value) in non_negative {
+            if value < 0.0 {
+                return Err(format!("parameter {name} = {value} must be >= 0"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Back-EMF plus viscous damping, k_T^2/R + b (N m s/rad): the linear part of eq (6).
+    pub fn damping(&self) -> f64 {
+        self.torque_constant * self.torque_constant / self.resistance + self.viscous_friction
+    }
+
+    /// Mean steady speed at voltage `v` with the eccentric's gravity torque averaged out:
+    /// eq (6) at theta'' = 0, (k_T V/R - c)/(k_T^2/R + b). Zero below the Coulomb threshold.
+    pub fn no_load_speed(&self, v: f64) -> f64 {
+        let drive = self.torque_constant * v / self.resistance;
+        if drive.abs() <= self.coulomb_friction {
+            0.0
+        } else {
+            (drive - self.coulomb_friction * drive.signum()) / self.damping()
+        }
+    }
+
+    /// Mechanical time constant J/(k_T^2/R + b), s.
+    pub fn time_constant(&self) -> f64 {
+        self.inertia / self.damping()
+    }
+}
+
+/// The rotor's state. `omega == 0.0` exactly means the rotor is held by Coulomb friction.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MotorState {
+    /// theta, rad, from the downward vertical.
+    pub theta: f64,
+    /// omega = theta', rad/s.
+    pub omega: f64,
+}
+
+/// What the motor applies to the platform, in the body frame (eq 2).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MotorForces {
+    /// f_x, N.
+    pub f_x: f64,
+    /// f_z, N (negative = pressing the platform down).
+    pub f_z: f64,
+    /// n_y, N m.
+    pub n_y: f64,
+}
+
+/// One motor: parameters plus rotor state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Motor {
+    pub params: MotorParams,
+    pub state: MotorState,
+}
+
+impl Motor {
+    pub fn new(params: MotorParams, state: MotorState) -> Self {
+        Self { params, state }
+    }
+
+    /// Torque from the voltage and the eccentric's weight, everything in eq (6) but friction.
+    fn drive_torque(&self, theta: f64, voltage: f64) -> f64 {
+        let p = &self.params;
+        p.torque_constant / p.resistance * voltage
+            - p.eccentric_mass * p.gravity * p.eccentricity * theta.sin()
+    }
+
+    /// Eq (6) while turning in direction `dir` (+1 or -1): theta''.
+    fn acceleration(&self, theta: f64, omega: f64, voltage: f64, dir: f64) -> f64 {
+        let p = &self.params;
+        (self.drive_torque(theta, voltage) - p.damping() * omega - p.coulomb_friction * dir)
+            / p.inertia
+    }
+
+    /// Advances the rotor by `h` seconds at constant voltage, in equal sub-steps no longer
+    /// than `solver_step`. Between stick events the motion is smooth, so each sub-step is RK4
+    /// with the Coulomb term's sign frozen; a speed that would cross zero sticks the rotor.
+    pub fn advance(&mut self, voltage: f64, h: f64) {
+        let steps = (h / self.params.solver_step).ceil().max(1.0);
+        let dt = h / steps;
+        for _ in 0..steps as u64 {
+            self.sub_step(voltage, dt);
+        }
+    }
+
+    fn sub_step(&mut self, voltage: f64, dt: f64) {
+        let MotorState { theta, omega } = self.state;
+        let dir = if omega != 0.0 {
+            omega.signum()
+        } else {
+            // Stuck: it breaks away only if the drive beats static Coulomb friction (eq 6).
+            let drive = self.drive_torque(theta, voltage);
+            if drive.abs() <= self.params.coulomb_friction {
+                return;
+            }
+            drive.signum()
+        };
+        let f = |th: f64, om: f64| (om, self.acceleration(th, om, voltage, dir));
+        let (k1t, k1w) = f(theta, omega);
+        let (k2t, k2w) = f(theta + 0.5 * dt * k1t, omega + 0.5 * dt * k1w);
+        let (k3t, k3w) = f(theta + 0.5 * dt * k2t, omega + 0.5 * dt * k2w);
+        let (k4t, k4w) = f(theta + dt * k3t, omega + dt * k3w);
+        let new_theta = theta + dt / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
+        let new_omega = omega + dt / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
+        self.state.theta = new_theta;
+        // A speed reversal inside the step means friction stopped the rotor: stick.
+        self.state.omega = if new_omega * dir <= 0.0 { 0.0 } else { new_omega };
+    }
+
+    /// Forces and moment on the platform in the body frame, eq (2).
+    pub fn forces(&self) -> MotorForces {
+        let p = &self.params;
+        let MotorState { theta, omega } = self.state;
+        let centripetal = p.eccentric_mass * p.eccentricity * omega * omega;
+        let (sin_phi, sin_theta) = (p.mount_angle.sin(), theta.sin());
+        MotorForces {
+            f_x: -centripetal * sin_phi * sin_theta,
+            f_z: -p.eccentric_mass * p.gravity - centripetal * theta.cos(),
+            n_y: -p.eccentric_mass * p.gravity * p.eccentricity * sin_phi * sin_theta,
+        }
+    }
+
+    /// Armature current (V - k_T omega)/R, A: the electrical side of eq (6).
+    pub fn current(&self, voltage: f64) -> f64 {
+        (voltage - self.params.torque_constant * self.state.omega) / self.params.resistance
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spin(params: MotorParams, voltage: f64, seconds: f64, dt: f64) -> Vec<(f64, MotorState)> {
+        let mut motor = Motor::new(params, MotorState::default());
+        let n = (seconds / dt).round() as usize;
+        let mut out = Vec::with_capacity(n + 1);
+        out.push((0.0, motor.state));
+        for i in 1..=n {
+            motor.advance(voltage, dt);
+            out.push((i as f64 * dt, motor.state));
+        }
+        out
+    }
+
+    #[test]
+    fn analytic_figures_match_notes() {
+        let p = MotorParams::default();
+        assert!((p.no_load_speed(1.2) - 1265.0).abs() < 1.0, "{}", p.no_load_speed(1.2));
+        assert!((p.time_constant() - 21.7e-3).abs() < 0.1e-3, "{}", p.time_constant());
+    }
+
+    #[test]
+    fn no_load_speed_at_1_2_volt_within_half_percent() {
+        let p = MotorParams::default();
+        let expected = (p.torque_constant * 1.2 / p.resistance - p.coulomb_friction) / p.damping();
+        // Spin up for 10 time constants, then average over whole revolutions' worth of time.
+        let trace = spin(p.clone(), 1.2, 0.4, 1e-5);
+        let tail: Vec<f64> = trace.iter().filter(|(t, _)| *t >= 0.25).map(|(_, s)| s.omega).collect();
+        let mean = tail.iter().sum::<f64>() / tail.len() as f64;
+        let err = (mean - expected).abs() / expected;
+        assert!(err < 0.005, "mean speed {mean} vs analytic {expected}: {:.3} %", err * 100.0);
+    }
+
+    #[test]
+    fn mechanical_time_constant_within_two_percent() {
+        // Without the eccentric the spin-up is exactly first order.
+        let p = MotorParams { eccentric_mass: 0.0, ..MotorParams::default() };
+        let target = p.no_load_speed(1.2) * (1.0 - (-1.0f64).exp());
+        let trace = spin(p.clone(), 1.2, 0.1, 1e-5);
+        let i = trace.iter().position(|(_, s)| s.omega >= target).expect("reaches 63.2 %");
+        let (t0, s0) = trace[i - 1];
+        let (t1, s1) = trace[i];
+        let tau = t0 + (target - s0.omega) / (s1.omega - s0.omega) * (t1 - t0);
+        let err = (tau - p.time_constant()).abs() / p.time_constant();
+        assert!(err < 0.02, "tau {tau} vs {}", p.time_constant());
+    }
+
+    #[test]
+    fn rotor_stays_exactly_still_below_coulomb_threshold() {
+        let p = MotorParams::default();
+        let threshold = p.coulomb_friction * p.resistance / p.torque_constant; // 0.15 V
+        let trace = spin(p, 0.9 * threshold, 0.05, 1e-5);
+        assert!(trace.iter().all(|(_, s)| s.omega == 0.0 && s.theta == 0.0));
+    }
+
+    #[test]
+    fn rotor_sticks_without_chatter_after_voltage_is_removed() {
+        let mut motor = Motor::new(MotorParams::default(), MotorState::default());
+        motor.advance(1.2, 0.1);
+        assert!(motor.state.omega > 1000.0);
+        let mut speeds = Vec::new();
+        for _ in 0..20_000 {
+            motor.advance(0.0, 1e-5);
+            speeds.push(motor.state.omega);
+        }
+        // Once stopped it stays stopped: no sign flips, no restart.
+        let first_zero = speeds.iter().position(|w| *w == 0.0).expect("rotor stops");
+        assert!(speeds[first_zero..].iter().all(|w| *w == 0.0));
+        assert!(speeds[..first_zero].iter().all(|w| *w > 0.0));
+    }
+
+    #[test]
+    fn eq2_forces_for_mount_angles() {
+        let mut motor = Motor::new(MotorParams::default(), MotorState { theta: 0.3, omega: 1000.0 });
+        let d = motor.forces();
+        motor.params.mount_angle = -std::f64::consts::FRAC_PI_2;
+        let e = motor.forces();
+        let p = MotorParams::default();
+        let a = p.eccentric_mass * p.eccentricity * 1e6;
+        assert!((d.f_x + a * 0.3f64.sin()).abs() < 1e-15);
+        assert!((e.f_x - a * 0.3f64.sin()).abs() < 1e-15);
+        assert!((d.f_z + p.eccentric_mass * p.gravity + a * 0.3f64.cos()).abs() < 1e-15);
+        assert_eq!(d.n_y, -e.n_y);
+    }
+
+    #[test]
+    fn validate_names_the_bad_parameter() {
+        let bad = MotorParams { inertia: 0.0, ..MotorParams::default() };
+        assert!(bad.validate().unwrap_err().contains("J"));
+        let bad = MotorParams { resistance: -1.0, ..MotorParams::default() };
+        assert!(bad.validate().unwrap_err().contains("R"));
+        let bad = MotorParams { eccentric_mass: -1e-3, ..MotorParams::default() };
+        assert!(bad.validate().unwrap_err().contains("m"));
+        let bad = MotorParams { coulomb_friction: f64::NAN, ..MotorParams::default() };
+        assert!(bad.validate().unwrap_err().contains("not a finite"));
+        assert!(MotorParams::default().validate().is_ok());
+    }
+}
