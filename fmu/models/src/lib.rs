@@ -6,6 +6,8 @@
 //! angle from the downward vertical, omega_i = d theta_i / dt, and motor D sits at phi_d = +90 deg,
 //! motor E at phi_e = -90 deg. Pure translation needs omega_e = -omega_d.
 
+pub mod characterise;
+pub mod closed_loop;
 pub mod motor;
 pub mod one_dof;
 pub mod platform;
