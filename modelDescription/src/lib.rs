@@ -1,1 +1,348 @@
+//! The parts of the FMI 2.0 `modelDescription.xml` schema that co-simulation FMUs use, as serde
+//! types. The FMUs write their description with these types, and the co-simulation master reads
+//! other FMUs' descriptions with the same types, so both sides agree on one schema.
+//!
+//! Element order follows `fmi2ModelDescription.xsd` (the schema is a sequence, so order matters).
 
+use serde::{Deserialize, Serialize};
+
+/// `<fmiModelDescription>`.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[serde(rename = "fmiModelDescription")]
+pub struct ModelDescription {
+    #[serde(rename = "@fmiVersion")]
+    pub fmi_version: String,
+    #[serde(rename = "@modelName")]
+    pub model_name: String,
+    #[serde(rename = "@guid")]
+    pub guid: String,
+    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    #[serde(rename = "@author", default, skip_serializing_if = "Option::is_none")]
+    pub author: Option<String>,
+    #[serde(rename = "@version", default, skip_serializing_if = "Option::is_none")]
+    pub version: Option<String>,
+    #[serde(rename = "@license", default, skip_serializing_if = "Option::is_none")]
+    pub license: Option<String>,
+    #[serde(rename = "@generationTool", default, skip_serializing_if = "Option::is_none")]
+    pub generation_tool: Option<String>,
+    #[serde(rename = "@variableNamingConvention", default, skip_serializing_if = "Option::is_none")]
+    pub variable_naming_convention: Option<String>,
+    #[serde(rename = "@numberOfEventIndicators", default, skip_serializing_if = "Option::is_none")]
+    pub number_of_event_indicators: Option<u32>,
+    #[serde(rename = "CoSimulation", default, skip_serializing_if = "Option::is_none")]
+    pub co_simulation: Option<CoSimulation>,
+    #[serde(rename = "UnitDefinitions", default, skip_serializing_if = "Option::is_none")]
+    pub unit_definitions: Option<UnitDefinitions>,
+    #[serde(rename = "LogCategories", default, skip_serializing_if = "Option::is_none")]
+    pub log_categories: Option<LogCategories>,
+    #[serde(rename = "DefaultExperiment", default, skip_serializing_if = "Option::is_none")]
+    pub default_experiment: Option<DefaultExperiment>,
+    #[serde(rename = "ModelVariables")]
+    pub model_variables: ModelVariables,
+    #[serde(rename = "ModelStructure")]
+    pub model_structure: ModelStructure,
+}
+
+/// `<CoSimulation>`: the capability flags. Absent flags mean `false` in the standard.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct CoSimulation {
+    #[serde(rename = "@modelIdentifier")]
+    pub model_identifier: String,
+    #[serde(rename = "@needsExecutionTool", default, skip_serializing_if = "Option::is_none")]
+    pub needs_execution_tool: Option<bool>,
+    #[serde(rename = "@canHandleVariableCommunicationStepSize", default, skip_serializing_if = "Option::is_none")]
+    pub can_handle_variable_communication_step_size: Option<bool>,
+    #[serde(rename = "@canInterpolateInputs", default, skip_serializing_if = "Option::is_none")]
+    pub can_interpolate_inputs: Option<bool>,
+    #[serde(rename = "@maxOutputDerivativeOrder", default, skip_serializing_if = "Option::is_none")]
+    pub max_output_derivative_order: Option<u32>,
+    #[serde(rename = "@canRunAsynchronuously", default, skip_serializing_if = "Option::is_none")]
+    pub can_run_asynchronuously: Option<bool>,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default, skip_serializing_if = "Option::is_none")]
+    pub can_be_instantiated_only_once_per_process: Option<bool>,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions", default, skip_serializing_if = "Option::is_none")]
+    pub can_not_use_memory_management_functions: Option<bool>,
+    #[serde(rename = "@canGetAndSetFMUstate", default, skip_serializing_if = "Option::is_none")]
+    pub can_get_and_set_fmu_state: Option<bool>,
+    #[serde(rename = "@canSerializeFMUstate", default, skip_serializing_if = "Option::is_none")]
+    pub can_serialize_fmu_state: Option<bool>,
+    #[serde(rename = "@providesDirectionalDerivative", default, skip_serializing_if = "Option::is_none")]
+    pub provides_directional_derivative: Option<bool>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct UnitDefinitions {
+    #[serde(rename = "Unit", default)]
+    pub units: Vec<Unit>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Unit {
+    #[serde(rename = "@name")]
+    pub name: String,
+    #[serde(rename = "BaseUnit", default, skip_serializing_if = "Option::is_none")]
+    pub base_unit: Option<BaseUnit>,
+}
+
+/// Exponents of the SI base units (absent = 0), plus factor and offset.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BaseUnit {
+    #[serde(rename = "@kg", default, skip_serializing_if = "is_zero")]
+    pub kg: i32,
+    #[serde(rename = "@m", default, skip_serializing_if = "is_zero")]
+    pub m: i32,
+    #[serde(rename = "@s", default, skip_serializing_if = "is_zero")]
+    pub s: i32,
+    #[serde(rename = "@A", default, skip_serializing_if = "is_zero")]
+    pub a: i32,
+    #[serde(rename = "@K", default, skip_serializing_if = "is_zero")]
+    pub k: i32,
+    #[serde(rename = "@mol", default, skip_serializing_if = "is_zero")]
+    pub mol: i32,
+    #[serde(rename = "@cd", default, skip_serializing_if = "is_zero")]
+    pub cd: i32,
+    #[serde(rename = "@rad", default, skip_serializing_if = "is_zero")]
+    pub rad: i32,
+}
+
+fn is_zero(v: &i32) -> bool {
+    *v == 0
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct LogCategories {
+    #[serde(rename = "Category", default)]
+    pub categories: Vec<Category>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Category {
+    #[serde(rename = "@name")]
+    pub name: String,
+    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct DefaultExperiment {
+    #[serde(rename = "@startTime", default, skip_serializing_if = "Option::is_none")]
+    pub start_time: Option<f64>,
+    #[serde(rename = "@stopTime", default, skip_serializing_if = "Option::is_none")]
+    pub stop_time: Option<f64>,
+    #[serde(rename = "@tolerance", default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+    #[serde(rename = "@stepSize", default, skip_serializing_if = "Option::is_none")]
+    pub step_size: Option<f64>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ModelVariables {
+    #[serde(rename = "ScalarVariable", default)]
+    pub variables: Vec<ScalarVariable>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ScalarVariable {
+    #[serde(rename = "@name")]
+    pub name: String,
+    #[serde(rename = "@valueReference")]
+    pub value_reference: u32,
+    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    #[serde(rename = "@causality", default, skip_serializing_if = "Option::is_none")]
+    pub causality: Option<String>,
+    #[serde(rename = "@variability", default, skip_serializing_if = "Option::is_none")]
+    pub variability: Option<String>,
+    #[serde(rename = "@initial", default, skip_serializing_if = "Option::is_none")]
+    pub initial: Option<String>,
+    #[serde(rename = "$value")]
+    pub kind: VariableKind,
+}
+
+impl ScalarVariable {
+    /// The causality, with the standard's default `local` where the attribute is absent.
+    pub fn causality(&self) -> &str {
+        self.causality.as_deref().unwrap_or("local")
+    }
+    /// The variability, with the standard's default `continuous` where the attribute is absent.
+    pub fn variability(&self) -> &str {
+        self.variability.as_deref().unwrap_or("continuous")
+    }
+    /// The start value as text, whatever the type.
+    pub fn start(&self) -> Option<&str> {
+        match &self.kind {
+            VariableKind::Real(t) => t.start.as_deref(),
+            VariableKind::Integer(t) => t.start.as_deref(),
+            VariableKind::Boolean(t) => t.start.as_deref(),
+            VariableKind::String(t) => t.start.as_deref(),
+            VariableKind::Enumeration(t) => t.start.as_deref(),
+        }
+    }
+    /// The type's element name: `Real`, `Integer`, `Boolean`, `String` or `Enumeration`.
+    pub fn type_name(&self) -> &'static str {
+        match &self.kind {
+            VariableKind::Real(_) => "Real",
+            VariableKind::Integer(_) => "Integer",
+            VariableKind::Boolean(_) => "Boolean",
+            VariableKind::String(_) => "String",
+            VariableKind::Enumeration(_) => "Enumeration",
+        }
+    }
+}
+
+/// The type element inside `<ScalarVariable>`. Start values are kept as the text of the XML
+/// attribute: the writer formats them exactly (shortest round-trip form), readers parse them.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub enum VariableKind {
+    Real(RealType),
+    Integer(TypedStart),
+    Boolean(TypedStart),
+    String(TypedStart),
+    Enumeration(TypedStart),
+}
+
+impl Default for VariableKind {
+    fn default() -> Self {
+        VariableKind::Real(RealType::default())
+    }
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct RealType {
+    #[serde(rename = "@unit", default, skip_serializing_if = "Option::is_none")]
+    pub unit: Option<String>,
+    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<String>,
+    #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<String>,
+    #[serde(rename = "@max", default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<String>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct TypedStart {
+    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<String>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ModelStructure {
+    #[serde(rename = "Outputs", default, skip_serializing_if = "Option::is_none")]
+    pub outputs: Option<Unknowns>,
+    #[serde(rename = "InitialUnknowns", default, skip_serializing_if = "Option::is_none")]
+    pub initial_unknowns: Option<Unknowns>,
+}
+
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Unknowns {
+    #[serde(rename = "Unknown", default)]
+    pub unknowns: Vec<Unknown>,
+}
+
+/// `<Unknown>`: `index` is 1-based into ModelVariables. `dependencies` is a space-separated list
+/// of 1-based indices; `Some("")` means "depends on nothing", `None` means "depends on all".
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Unknown {
+    #[serde(rename = "@index")]
+    pub index: u32,
+    #[serde(rename = "@dependencies", default, skip_serializing_if = "Option::is_none")]
+    pub dependencies: Option<String>,
+}
+
+impl Unknown {
+    /// The dependencies as 1-based indices; `None` where the attribute is absent (all).
+    pub fn dependency_indices(&self) -> Option<Result<Vec<u32>, String>> {
+        self.dependencies.as_ref().map(|text| {
+            text.split_whitespace()
+                .map(|t| t.parse::<u32>().map_err(|e| format!("dependency index {t:?}: {e}")))
+                .collect()
+        })
+    }
+}
+
+impl ModelDescription {
+    /// Parses a `modelDescription.xml` document.
+    pub fn from_xml(xml: &str) -> Result<Self, String> {
+        quick_xml::de::from_str(xml).map_err(|e| format!("modelDescription.xml: {e}"))
+    }
+
+    /// Writes the document with an XML declaration, indented.
+    pub fn to_xml(&self) -> Result<String, String> {
+        let mut body = String::new();
+        let mut ser = quick_xml::se::Serializer::new(&mut body);
+        ser.indent(' ', 2);
+        self.serialize(ser).map_err(|e| format!("writing modelDescription.xml: {e}"))?;
+        Ok(format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"))
+    }
+
+    /// The variable with this name.
+    pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
+        self.model_variables.variables.iter().find(|v| v.name == name)
+    }
+
+    /// The co-simulation model identifier (the shared library's name).
+    pub fn model_identifier(&self) -> Option<&str> {
+        self.co_simulation.as_ref().map(|c| c.model_identifier.as_str())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sample() -> ModelDescription {
+        ModelDescription {
+            fmi_version: "2.0".into(),
+            model_name: "Sample".into(),
+            guid: "{0}".into(),
+            co_simulation: Some(CoSimulation { model_identifier: "Sample".into(), ..Default::default() }),
+            unit_definitions: Some(UnitDefinitions {
+                units: vec![Unit { name: "m/s".into(), base_unit: Some(BaseUnit { m: 1, s: -1, ..Default::default() }) }],
+            }),
+            model_variables: ModelVariables {
+                variables: vec![
+                    ScalarVariable {
+                        name: "v".into(),
+                        value_reference: 0,
+                        causality: Some("input".into()),
+                        kind: VariableKind::Real(RealType { unit: Some("m/s".into()), start: Some("0.5".into()), ..Default::default() }),
+                        ..Default::default()
+                    },
+                    ScalarVariable {
+                        name: "on".into(),
+                        value_reference: 1,
+                        causality: Some("output".into()),
+                        variability: Some("discrete".into()),
+                        kind: VariableKind::Boolean(TypedStart::default()),
+                        ..Default::default()
+                    },
+                ],
+            },
+            model_structure: ModelStructure {
+                outputs: Some(Unknowns { unknowns: vec![Unknown { index: 2, dependencies: Some(String::new()) }] }),
+                initial_unknowns: None,
+            },
+            ..Default::default()
+        }
+    }
+
+    #[test]
+    fn round_trips_through_xml() {
+        let md = sample();
+        let xml = md.to_xml().unwrap();
+        assert!(xml.contains("<Real unit=\"m/s\" start=\"0.5\"/>"), "{xml}");
+        assert!(xml.contains("<BaseUnit m=\"1\" s=\"-1\"/>"), "{xml}");
+        assert!(xml.contains("dependencies=\"\""), "{xml}");
+        let back = ModelDescription::from_xml(&xml).unwrap();
+        assert_eq!(back, md);
+        assert_eq!(back.variable("on").unwrap().type_name(), "Boolean");
+        assert_eq!(back.model_structure.outputs.unwrap().unknowns[0].dependency_indices(), Some(Ok(vec![])));
+    }
+
+    #[test]
+    fn garbled_xml_is_an_error_not_a_panic() {
+        assert!(ModelDescription::from_xml("<fmiModelDescription").is_err());
+        assert!(ModelDescription::from_xml("").is_err());
+    }
+}

@@ -1,1 +1,13 @@
+//! The one crate that holds our FFI: it turns a safe [`FmuModel`] into a complete FMI 2.0
+//! co-simulation shared library (`export_fmu!`), and writes its `modelDescription.xml` and
+//! documentation from the same variable declarations (`fmu_variables!`).
 
+mod description;
+pub mod ffi;
+mod model;
+pub mod units;
+mod variables;
+
+pub use description::{check_declarations, documentation_html, guid, model_description};
+pub use model::{DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo, LOG_CATEGORIES};
+pub use variables::{index_of, Causality, VarType, VarValue, VariableDecl, Variables};

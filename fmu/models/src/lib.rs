@@ -8,6 +8,7 @@
 
 pub mod characterise;
 pub mod closed_loop;
+pub mod fmus;
 pub mod motor;
 pub mod one_dof;
 pub mod platform;

@@ -1,0 +1,219 @@
+//! `modelDescription.xml`, the GUID and `documentation/index.html`, all derived from a model's
+//! variable declarations.
+
+use crate::{units, Causality, FmuModel, VarType, VariableDecl, Variables, LOG_CATEGORIES};
+use fmi_model_description as md;
+
+/// Version of the generating crate, so a changed build gives a changed GUID.
+const GENERATOR: &str = concat!("microrobot fmi-export ", env!("CARGO_PKG_VERSION"));
+
+/// The GUID: an FNV-1a hash over everything the XML declares. The shared library computes the
+/// same value from the same declarations, so a description from another build is rejected.
+pub fn guid<M: FmuModel>() -> String {
+    let mut hash: u128 = 0x6c62272e07bb014262b821756295c58d;
+    let mut feed = |bytes: &[u8]| {
+        for b in bytes {
+            hash ^= *b as u128;
+            hash = hash.wrapping_mul(0x0000000001000000000000000000013B);
+        }
+        hash ^= 0xff;
+    };
+    feed(GENERATOR.as_bytes());
+    feed(M::info().model_identifier.as_bytes());
+    let starts = M::Vars::default().start_texts();
+    for (d, start) in M::Vars::declarations().iter().zip(&starts) {
+        feed(d.name.as_bytes());
+        feed(&d.value_reference.to_le_bytes());
+        feed(format!("{:?}{:?}", d.causality, d.var_type).as_bytes());
+        feed(d.unit.as_bytes());
+        feed(start.as_bytes());
+        for dep in d.depends_on {
+            feed(dep.as_bytes());
+        }
+    }
+    let h = format!("{hash:032x}");
+    format!("{{{}-{}-{}-{}-{}}}", &h[0..8], &h[8..12], &h[12..16], &h[16..20], &h[20..32])
+}
+
+fn causality_attrs(d: &VariableDecl) -> (&'static str, &'static str) {
+    let continuous = if d.var_type == VarType::Real { "continuous" } else { "discrete" };
+    match d.causality {
+        Causality::Parameter => ("parameter", "fixed"),
+        Causality::TunableParameter => ("parameter", "tunable"),
+        Causality::Input => ("input", continuous),
+        Causality::Output => ("output", continuous),
+        Causality::Local => ("local", continuous),
+    }
+}
+
+fn scalar_variable(d: &VariableDecl, start: &str) -> md::ScalarVariable {
+    let (causality, variability) = causality_attrs(d);
+    let start = d.has_exact_start().then(|| start.to_string());
+    let kind = match d.var_type {
+        VarType::Real => md::VariableKind::Real(md::RealType {
+            unit: Some(d.unit.to_string()),
+            start,
+            ..Default::default()
+        }),
+        VarType::Integer => md::VariableKind::Integer(md::TypedStart { start }),
+        VarType::Boolean => md::VariableKind::Boolean(md::TypedStart { start }),
+        VarType::String => md::VariableKind::String(md::TypedStart { start }),
+    };
+    md::ScalarVariable {
+        name: d.name.to_string(),
+        value_reference: d.value_reference,
+        description: Some(d.description.to_string()),
+        causality: Some(causality.to_string()),
+        variability: Some(variability.to_string()),
+        initial: None,
+        kind,
+    }
+}
+
+/// Checks the declarations for what the macro cannot: units known, dependencies on inputs.
+pub fn check_declarations<M: FmuModel>() -> Result<(), String> {
+    let decls = M::Vars::declarations();
+    for d in decls {
+        if d.description.trim().is_empty() {
+            return Err(format!("{}: no description", d.name));
+        }
+        if d.var_type == VarType::Real && units::base_unit(d.unit).is_none() {
+            return Err(format!("{}: unit {:?} is not in units.rs", d.name, d.unit));
+        }
+        if d.var_type != VarType::Real && !d.unit.is_empty() {
+            return Err(format!("{}: only Reals have units", d.name));
+        }
+        if !d.depends_on.is_empty() && d.causality != Causality::Output {
+            return Err(format!("{}: only outputs declare dependencies", d.name));
+        }
+        for dep in d.depends_on {
+            match decls.iter().find(|x| x.name == *dep) {
+                Some(x) if x.causality == Causality::Input => {}
+                _ => return Err(format!("{}: depends on {dep}, which is not an input", d.name)),
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The model description of `M`.
+pub fn model_description<M: FmuModel>() -> md::ModelDescription {
+    let info = M::info();
+    let decls = M::Vars::declarations();
+    let starts = M::Vars::default().start_texts();
+    let index = |name: &str| decls.iter().position(|d| d.name == name).expect("declared") as u32 + 1;
+
+    let mut units: Vec<&str> = decls.iter().filter(|d| d.var_type == VarType::Real).map(|d| d.unit).collect();
+    units.sort_unstable();
+    units.dedup();
+
+    let outputs: Vec<md::Unknown> = decls
+        .iter()
+        .filter(|d| d.causality == Causality::Output)
+        .map(|d| md::Unknown {
+            index: index(d.name),
+            dependencies: Some(d.depends_on.iter().map(|n| index(n).to_string()).collect::<Vec<_>>().join(" ")),
+        })
+        .collect();
+    // In Initialization Mode an output may also depend on every parameter, so the initial
+    // unknowns list their feedthrough inputs plus all parameters (exact, conservative).
+    let parameters: Vec<&VariableDecl> = decls
+        .iter()
+        .filter(|d| matches!(d.causality, Causality::Parameter | Causality::TunableParameter))
+        .collect();
+    let initial_unknowns: Vec<md::Unknown> = decls
+        .iter()
+        .filter(|d| d.causality == Causality::Output)
+        .map(|d| {
+            let mut deps: Vec<u32> = d.depends_on.iter().map(|n| index(n)).collect();
+            deps.extend(parameters.iter().map(|p| index(p.name)));
+            deps.sort_unstable();
+            md::Unknown {
+                index: index(d.name),
+                dependencies: Some(deps.iter().map(u32::to_string).collect::<Vec<_>>().join(" ")),
+            }
+        })
+        .collect();
+
+    md::ModelDescription {
+        fmi_version: "2.0".into(),
+        model_name: info.model_identifier.into(),
+        guid: guid::<M>(),
+        description: Some(info.description.into()),
+        author: Some("microrobot developers".into()),
+        version: Some(env!("CARGO_PKG_VERSION").into()),
+        license: Some("MIT OR Apache-2.0".into()),
+        generation_tool: Some(GENERATOR.into()),
+        variable_naming_convention: Some("flat".into()),
+        number_of_event_indicators: Some(0),
+        co_simulation: Some(md::CoSimulation {
+            model_identifier: info.model_identifier.into(),
+            needs_execution_tool: Some(false),
+            can_handle_variable_communication_step_size: Some(true),
+            can_interpolate_inputs: Some(false),
+            max_output_derivative_order: Some(0),
+            can_run_asynchronuously: Some(false),
+            can_be_instantiated_only_once_per_process: Some(false),
+            can_not_use_memory_management_functions: Some(true),
+            can_get_and_set_fmu_state: Some(true),
+            can_serialize_fmu_state: Some(true),
+            provides_directional_derivative: Some(false),
+        }),
+        unit_definitions: Some(md::UnitDefinitions {
+            units: units
+                .iter()
+                .map(|u| md::Unit { name: u.to_string(), base_unit: units::base_unit(u) })
+                .collect(),
+        }),
+        log_categories: Some(md::LogCategories {
+            categories: LOG_CATEGORIES
+                .iter()
+                .map(|(n, d)| md::Category { name: n.to_string(), description: Some(d.to_string()) })
+                .collect(),
+        }),
+        default_experiment: Some(md::DefaultExperiment {
+            start_time: Some(info.default_experiment.start_time),
+            stop_time: Some(info.default_experiment.stop_time),
+            tolerance: None,
+            step_size: Some(info.default_experiment.step_size),
+        }),
+        model_variables: md::ModelVariables {
+            variables: decls.iter().zip(&starts).map(|(d, s)| scalar_variable(d, s)).collect(),
+        },
+        model_structure: md::ModelStructure {
+            outputs: (!outputs.is_empty()).then_some(md::Unknowns { unknowns: outputs }),
+            initial_unknowns: (!initial_unknowns.is_empty()).then_some(md::Unknowns { unknowns: initial_unknowns }),
+        },
+    }
+}
+
+fn escape(text: &str) -> String {
+    text.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;")
+}
+
+/// `documentation/index.html`: the model's own text plus a table of every declared variable.
+pub fn documentation_html<M: FmuModel>() -> String {
+    let info = M::info();
+    let starts = M::Vars::default().start_texts();
+    let mut rows = String::new();
+    for (d, start) in M::Vars::declarations().iter().zip(&starts) {
+        let (causality, variability) = causality_attrs(d);
+        let start = if d.has_exact_start() { escape(start) } else { String::new() };
+        let deps = if d.causality == Causality::Output { d.depends_on.join(", ") } else { String::new() };
+        rows.push_str(&format!(
+            "<tr><td><code>{}</code></td><td>{}</td><td>{causality}</td><td>{variability}</td><td>{:?}</td><td>{}</td><td>{start}</td><td>{deps}</td><td>{}</td></tr>\n",
+            d.name, d.value_reference, d.var_type, escape(d.unit), escape(d.description)
+        ));
+    }
+    format!(
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{id}</title>\n\
+         <style>body{{font-family:sans-serif;max-width:60em;margin:auto}}td,th{{border:1px solid #ccc;padding:2px 6px}}table{{border-collapse:collapse}}</style></head>\n\
+         <body><h1>{id}</h1><p>{desc}</p>\n{body}\n<h2>Variables</h2>\n\
+         <table><tr><th>name</th><th>vr</th><th>causality</th><th>variability</th><th>type</th><th>unit</th><th>start</th><th>depends on</th><th>description</th></tr>\n{rows}</table>\n\
+         <p>GUID <code>{guid}</code>, generated by {GENERATOR}.</p></body></html>\n",
+        id = info.model_identifier,
+        desc = escape(info.description),
+        body = info.documentation_html,
+        guid = guid::<M>(),
+    )
+}

@@ -1,0 +1,1024 @@
+//! The FMI 2.0 co-simulation C API over a safe `FmuModel`. All of the project's `unsafe` lives
+//! here. Every export checks its pointers before use, runs under `catch_unwind` (a panic becomes
+//! fmi2Fatal plus a log line), and enforces the FMI 2.0 CS state machine.
+//!
+//! Error policy: a call that is rejected (illegal call sequence, null or invalid argument,
+//! unknown value reference, variable not settable now, unsupported function) returns fmi2Error
+//! and changes nothing. A failure of the model itself (parameters refused when leaving
+//! Initialization Mode, a NaN input at doStep, a non-finite output) returns fmi2Error and moves
+//! the instance to the Error state, from which fmi2Reset, fmi2SetFMUstate or fmi2FreeInstance
+//! lead on, as the standard says.
+
+use crate::{description, Causality, FmuModel, InstanceContext, Messages, VarType, Variables};
+use fmi_sys::fmi2 as f;
+use serde::{Deserialize, Serialize};
+use std::cell::RefCell;
+use std::collections::HashSet;
+use std::ffi::{c_char, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::path::PathBuf;
+
+pub use f::{
+    fmi2Boolean, fmi2Byte, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate, fmi2Integer, fmi2Real, fmi2Status,
+    fmi2StatusKind, fmi2String, fmi2Type, fmi2ValueReference,
+};
+
+const OK: fmi2Status = f::fmi2Status_fmi2OK;
+const WARNING: fmi2Status = f::fmi2Status_fmi2Warning;
+const DISCARD: fmi2Status = f::fmi2Status_fmi2Discard;
+const ERROR: fmi2Status = f::fmi2Status_fmi2Error;
+const FATAL: fmi2Status = f::fmi2Status_fmi2Fatal;
+
+/// Marks memory that is one of our live instances (cleared on free).
+const COOKIE: u64 = 0x6d69_6372_6f62_6f74; // "microbot"
+const STATE_MAGIC: &[u8; 8] = b"MRFMUst\x01";
+
+/// The FMI 2.0 co-simulation states this implementation can be in. doStep is synchronous, so
+/// stepInProgress and stepCanceled never occur.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Machine {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepFailed,
+    Terminated,
+    Error,
+    Fatal,
+}
+use Machine::*;
+
+/// Log categories, in `LOG_CATEGORIES` order.
+#[derive(Clone, Copy)]
+enum Cat {
+    Events = 0,
+    Warning = 1,
+    Error = 2,
+    Fatal = 3,
+    All = 4,
+}
+
+/// Everything that makes up an instance's FMU state besides the host's callbacks.
+#[derive(Clone, Serialize, Deserialize)]
+struct Snapshot<M> {
+    model: M,
+    machine: Machine,
+    time: f64,
+    stop_time: Option<f64>,
+    outputs_stale: bool,
+}
+
+#[repr(C)]
+pub struct Instance<M: FmuModel> {
+    cookie: u64,
+    type_tag: usize,
+    name: CString,
+    logger: f::fmi2CallbackLogger,
+    environment: f::fmi2ComponentEnvironment,
+    /// Enabled flags per category; errors and fatal messages are always passed on.
+    log_enabled: [bool; 5],
+    context: InstanceContext,
+    live: Snapshot<M>,
+    /// Strings handed out by the last fmi2GetString, valid until the next call.
+    strings: Vec<CString>,
+    /// FMU states this instance allocated and has not freed.
+    states: HashSet<usize>,
+}
+
+thread_local! {
+    static LAST_PANIC: RefCell<Option<String>> = const { RefCell::new(None) };
+}
+
+/// Installs (once per shared library) a panic hook that records the message instead of printing
+/// it: an FMU never writes to stdout or stderr. This library has its own copy of std, so the
+/// host's panic hook is untouched.
+fn install_panic_hook() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        std::panic::set_hook(Box::new(|info| {
+            let text = info.to_string();
+            let _ = LAST_PANIC.try_with(|p| *p.borrow_mut() = Some(text));
+        }))
+    });
+}
+
+fn type_tag<M: FmuModel>() -> usize {
+    type_tag::<M> as fn() -> usize as usize
+}
+
+impl<M: FmuModel> Instance<M> {
+    fn log(&self, status: fmi2Status, category: Cat, message: &str) {
+        let always = matches!(category, Cat::Error | Cat::Fatal);
+        if !(always || self.log_enabled[category as usize] || self.log_enabled[Cat::All as usize]) {
+            return;
+        }
+        let Some(logger) = self.logger else { return };
+        let category = crate::LOG_CATEGORIES[category as usize].0;
+        let category = CString::new(category).unwrap_or_default();
+        let message = CString::new(message.replace('\0', " ")).unwrap_or_default();
+        // The message goes in as the argument of "%s": importers need not expand varargs of ours.
+        unsafe {
+            logger(self.environment, self.name.as_ptr(), status, category.as_ptr(), c"%s".as_ptr(), message.as_ptr())
+        };
+    }
+
+    fn error(&self, message: &str) -> fmi2Status {
+        self.log(ERROR, Cat::Error, message);
+        ERROR
+    }
+
+    /// The model failed: log, enter the Error state.
+    fn fail(&mut self, message: &str) -> fmi2Status {
+        self.live.machine = Error;
+        self.error(message)
+    }
+
+    fn trace(&self, call: &str) {
+        if self.log_enabled[Cat::All as usize] {
+            self.log(OK, Cat::All, &format!("{call} in state {:?}", self.live.machine));
+        }
+    }
+
+    fn require(&self, call: &str, allowed: &[Machine]) -> Result<(), fmi2Status> {
+        self.trace(call);
+        if allowed.contains(&self.live.machine) {
+            Ok(())
+        } else {
+            Err(self.error(&format!("{call}: illegal call sequence: not allowed in state {:?}", self.live.machine)))
+        }
+    }
+
+    fn pass_on(&self, messages: Messages) -> fmi2Status {
+        for e in &messages.events {
+            self.log(OK, Cat::Events, e);
+        }
+        for w in &messages.warnings {
+            self.log(WARNING, Cat::Warning, w);
+        }
+        if messages.warnings.is_empty() {
+            OK
+        } else {
+            WARNING
+        }
+    }
+
+    /// Brings outputs up to date with the inputs and parameters before they are read.
+    fn refresh_outputs(&mut self, call: &str) -> Result<(), fmi2Status> {
+        if !self.live.outputs_stale {
+            return Ok(());
+        }
+        match self.live.machine {
+            InitializationMode => {
+                let mut messages = Messages::default();
+                if let Err(e) = self.live.model.initialize(&mut messages) {
+                    return Err(self.error(&format!("{call}: outputs cannot be computed: {e}")));
+                }
+                self.live.model.calculate_outputs();
+            }
+            StepComplete => self.live.model.calculate_outputs(),
+            _ => return Ok(()),
+        }
+        self.live.outputs_stale = false;
+        Ok(())
+    }
+
+    fn check_outputs_finite(&mut self, call: &str) -> Result<(), fmi2Status> {
+        match self.live.model.vars().first_non_finite(Causality::Output) {
+            None => Ok(()),
+            Some(name) => Err(self.fail(&format!(
+                "{call}: output {name} is not finite at t = {}; the model cannot continue",
+                self.live.time
+            ))),
+        }
+    }
+}
+
+/// The instance behind `c`, if `c` is one of ours for this model.
+unsafe fn instance<'a, M: FmuModel>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
+    let p = c as *mut Instance<M>;
+    if p.is_null() || (p as usize) % std::mem::align_of::<Instance<M>>() != 0 {
+        return None;
+    }
+    let inst = unsafe { &mut *p };
+    (inst.cookie == COOKIE && inst.type_tag == type_tag::<M>()).then_some(inst)
+}
+
+fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
+    LAST_PANIC.with(|p| p.borrow_mut().take()).unwrap_or_else(|| {
+        payload
+            .downcast_ref::<&str>()
+            .map(|s| s.to_string())
+            .or_else(|| payload.downcast_ref::<String>().cloned())
+            .unwrap_or_else(|| "unknown panic".into())
+    })
+}
+
+/// Runs `body` on the instance behind `c` under catch_unwind.
+fn with_instance<M: FmuModel>(
+    c: fmi2Component,
+    call: &str,
+    body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
+) -> fmi2Status {
+    let Some(inst) = (unsafe { instance::<M>(c) }) else { return ERROR };
+    let raw: *mut Instance<M> = inst;
+    match catch_unwind(AssertUnwindSafe(|| body(unsafe { &mut *raw }))) {
+        Ok(status) => status,
+        Err(payload) => {
+            let inst = unsafe { &mut *raw };
+            inst.live.machine = Fatal;
+            let message = panic_message(payload);
+            inst.log(FATAL, Cat::Fatal, &format!("{call}: internal error, instance unusable: {message}"));
+            FATAL
+        }
+    }
+}
+
+unsafe fn c_str<'a>(p: *const c_char) -> Option<&'a str> {
+    if p.is_null() {
+        None
+    } else {
+        unsafe { CStr::from_ptr(p) }.to_str().ok()
+    }
+}
+
+/// A slice from a C array; `n == 0` needs no pointer, otherwise a null pointer is refused.
+unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        Some(&[])
+    } else if p.is_null() {
+        None
+    } else {
+        Some(unsafe { std::slice::from_raw_parts(p, n) })
+    }
+}
+
+unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    if n == 0 {
+        Some(&mut [])
+    } else if p.is_null() {
+        None
+    } else {
+        Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
+    }
+}
+
+/// `fmuResourceLocation` as a folder: a `file:` URI (any form the `url` crate reads, with
+/// percent-encoding) or, leniently, a plain absolute path.
+pub fn resource_dir(location: &str) -> Result<PathBuf, String> {
+    match url::Url::parse(location) {
+        Ok(u) if u.scheme() == "file" => {
+            u.to_file_path().map_err(|_| format!("fmuResourceLocation {location:?} is not a local file URI"))
+        }
+        Ok(u) => Err(format!("fmuResourceLocation {location:?} has scheme {:?}, expected file", u.scheme())),
+        Err(_) if location.starts_with('/') => Ok(PathBuf::from(location)),
+        Err(e) => Err(format!("fmuResourceLocation {location:?} is not a URI: {e}")),
+    }
+}
+
+pub fn get_types_platform() -> fmi2String {
+    c"default".as_ptr()
+}
+
+pub fn get_version() -> fmi2String {
+    c"2.0".as_ptr()
+}
+
+/// fmi2Instantiate: NULL, with a log line where a logger was given, on any bad argument.
+pub unsafe fn instantiate<M: FmuModel>(
+    instance_name: fmi2String,
+    fmu_type: fmi2Type,
+    guid: fmi2String,
+    resource_location: fmi2String,
+    functions: *const fmi2CallbackFunctions,
+    _visible: fmi2Boolean,
+    logging_on: fmi2Boolean,
+) -> fmi2Component {
+    install_panic_hook();
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        if functions.is_null() {
+            return std::ptr::null_mut();
+        }
+        let functions = unsafe { &*functions };
+        let Some(logger) = functions.logger else { return std::ptr::null_mut() };
+        let name = unsafe { c_str(instance_name) }.unwrap_or("");
+        let say = |message: &str| {
+            let name = CString::new(name).unwrap_or_default();
+            let message = CString::new(message).unwrap_or_default();
+            unsafe {
+                logger(
+                    functions.componentEnvironment,
+                    name.as_ptr(),
+                    ERROR,
+                    c"logStatusError".as_ptr(),
+                    c"%s".as_ptr(),
+                    message.as_ptr(),
+                )
+            };
+            std::ptr::null_mut()
+        };
+        let id = M::info().model_identifier;
+        if name.is_empty() {
+            return say(&format!("fmi2Instantiate: {id}: the instance name is missing or empty"));
+        }
+        if fmu_type != f::fmi2Type_fmi2CoSimulation {
+            return say(&format!("fmi2Instantiate: {id} is a co-simulation FMU; model exchange is not supported"));
+        }
+        let expected = description::guid::<M>();
+        match unsafe { c_str(guid) } {
+            Some(g) if g == expected => {}
+            g => {
+                return say(&format!(
+                    "fmi2Instantiate: GUID {g:?} does not match this {id} binary's {expected}: \
+                     the modelDescription.xml belongs to another build"
+                ))
+            }
+        }
+        let mut warnings = Vec::new();
+        let resource_dir = match unsafe { c_str(resource_location) } {
+            None if resource_location.is_null() => None,
+            None => {
+                warnings.push("fmuResourceLocation is not valid UTF-8; resources are unavailable".to_string());
+                None
+            }
+            Some(loc) => match resource_dir(loc) {
+                Ok(p) => Some(p),
+                Err(e) => {
+                    warnings.push(format!("{e}; resources are unavailable"));
+                    None
+                }
+            },
+        };
+        let context = InstanceContext { instance_name: name.to_string(), resource_dir };
+        let model = M::new(&context);
+        let on = logging_on != 0;
+        let inst = Box::new(Instance::<M> {
+            cookie: COOKIE,
+            type_tag: type_tag::<M>(),
+            name: CString::new(name).unwrap_or_default(),
+            logger: functions.logger,
+            environment: functions.componentEnvironment,
+            log_enabled: [on, true, true, true, on],
+            context,
+            live: Snapshot { model, machine: Instantiated, time: 0.0, stop_time: None, outputs_stale: true },
+            strings: Vec::new(),
+            states: HashSet::new(),
+        });
+        for w in &warnings {
+            inst.log(WARNING, Cat::Warning, w);
+        }
+        Box::into_raw(inst) as fmi2Component
+    }));
+    result.unwrap_or(std::ptr::null_mut())
+}
+
+pub unsafe fn free_instance<M: FmuModel>(c: fmi2Component) {
+    let _ = catch_unwind(AssertUnwindSafe(|| {
+        let Some(inst) = (unsafe { instance::<M>(c) }) else { return };
+        inst.trace("fmi2FreeInstance");
+        inst.cookie = 0;
+        for state in inst.states.drain() {
+            drop(unsafe { Box::from_raw(state as *mut Snapshot<M>) });
+        }
+        drop(unsafe { Box::from_raw(inst as *mut Instance<M>) });
+    }));
+}
+
+pub unsafe fn set_debug_logging<M: FmuModel>(
+    c: fmi2Component,
+    logging_on: fmi2Boolean,
+    n: usize,
+    categories: *const fmi2String,
+) -> fmi2Status {
+    with_instance::<M>(c, "fmi2SetDebugLogging", |inst| {
+        let all_but_fatal = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error];
+        if let Err(s) = inst.require("fmi2SetDebugLogging", &all_but_fatal) {
+            return s;
+        }
+        let Some(names) = (unsafe { slice(categories, n) }) else {
+            return inst.error("fmi2SetDebugLogging: categories is NULL but nCategories > 0");
+        };
+        let known: Vec<&str> = crate::LOG_CATEGORIES.iter().map(|c| c.0).collect();
+        let mut chosen = Vec::with_capacity(n);
+        for &p in names {
+            match unsafe { c_str(p) }.and_then(|s| known.iter().position(|k| *k == s)) {
+                Some(i) => chosen.push(i),
+                None => {
+                    let shown = unsafe { c_str(p) }.unwrap_or("<NULL or not UTF-8>");
+                    return inst.error(&format!(
+                        "fmi2SetDebugLogging: unknown log category {shown:?}; known: {}",
+                        known.join(", ")
+                    ));
+                }
+            }
+        }
+        let on = logging_on != 0;
+        if chosen.is_empty() {
+            inst.log_enabled = [on; 5];
+        } else {
+            for i in chosen {
+                inst.log_enabled[i] = on;
+            }
+        }
+        OK
+    })
+}
+
+pub unsafe fn setup_experiment<M: FmuModel>(
+    c: fmi2Component,
+    _tolerance_defined: fmi2Boolean,
+    _tolerance: fmi2Real,
+    start_time: fmi2Real,
+    stop_time_defined: fmi2Boolean,
+    stop_time: fmi2Real,
+) -> fmi2Status {
+    with_instance::<M>(c, "fmi2SetupExperiment", |inst| {
+        if let Err(s) = inst.require("fmi2SetupExperiment", &[Instantiated]) {
+            return s;
+        }
+        if !start_time.is_finite() {
+            return inst.error(&format!("fmi2SetupExperiment: startTime {start_time} is not finite"));
+        }
+        let stop = (stop_time_defined != 0).then_some(stop_time);
+        if let Some(stop) = stop {
+            if stop.is_nan() || stop < start_time {
+                return inst.error(&format!("fmi2SetupExperiment: stopTime {stop} is before startTime {start_time}"));
+            }
+        }
+        inst.live.time = start_time;
+        inst.live.stop_time = stop;
+        OK
+    })
+}
+
+pub unsafe fn enter_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Status {
+    with_instance::<M>(c, "fmi2EnterInitializationMode", |inst| {
+        if let Err(s) = inst.require("fmi2EnterInitializationMode", &[Instantiated]) {
+            return s;
+        }
+        inst.live.machine = InitializationMode;
+        inst.live.outputs_stale = true;
+        OK
+    })
+}
+
+pub unsafe fn exit_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Status {
+    with_instance::<M>(c, "fmi2ExitInitializationMode", |inst| {
+        if let Err(s) = inst.require("fmi2ExitInitializationMode", &[InitializationMode]) {
+            return s;
+        }
+        let mut messages = Messages::default();
+        if let Err(e) = inst.live.model.initialize(&mut messages) {
+            inst.pass_on(messages);
+            return inst.fail(&format!("fmi2ExitInitializationMode: {e}"));
+        }
+        inst.live.model.calculate_outputs();
+        inst.live.outputs_stale = false;
+        if let Err(s) = inst.check_outputs_finite("fmi2ExitInitializationMode") {
+            return s;
+        }
+        inst.live.machine = StepComplete;
+        inst.pass_on(messages)
+    })
+}
+
+pub unsafe fn terminate<M: FmuModel>(c: fmi2Component) -> fmi2Status {
+    with_instance::<M>(c, "fmi2Terminate", |inst| {
+        if let Err(s) = inst.require("fmi2Terminate", &[StepComplete, StepFailed]) {
+            return s;
+        }
+        inst.live.machine = Terminated;
+        OK
+    })
+}
+
+pub unsafe fn reset<M: FmuModel>(c: fmi2Component) -> fmi2Status {
+    with_instance::<M>(c, "fmi2Reset", |inst| {
+        let allowed = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error];
+        if let Err(s) = inst.require("fmi2Reset", &allowed) {
+            return s;
+        }
+        inst.live = Snapshot {
+            model: M::new(&inst.context),
+            machine: Instantiated,
+            time: 0.0,
+            stop_time: None,
+            outputs_stale: true,
+        };
+        OK
+    })
+}
+
+const READABLE: [Machine; 5] = [InitializationMode, StepComplete, StepFailed, Terminated, Error];
+
+/// The declaration behind `vr`, if it exists and has type `ty`.
+fn declared<M: FmuModel>(vr: u32, ty: VarType) -> Result<&'static crate::VariableDecl, String> {
+    match M::Vars::declaration(vr) {
+        Some(d) if d.var_type == ty => Ok(d),
+        Some(d) => Err(format!("value reference {vr} ({}) is a {:?}, not a {ty:?}", d.name, d.var_type)),
+        None => Err(format!("unknown value reference {vr}")),
+    }
+}
+
+/// Reads `n` values of type `ty` through `read` after refreshing outputs.
+unsafe fn get_values<M: FmuModel, T>(
+    c: fmi2Component,
+    call: &'static str,
+    ty: VarType,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    values: *mut T,
+    read: impl Fn(&mut Instance<M>, u32, &mut T),
+) -> fmi2Status {
+    with_instance::<M>(c, call, |inst| {
+        if let Err(s) = inst.require(call, &READABLE) {
+            return s;
+        }
+        let (Some(vrs), Some(out)) = (unsafe { slice(vr, n) }, unsafe { slice_mut(values, n) }) else {
+            return inst.error(&format!("{call}: vr or value is NULL with nvr = {n}"));
+        };
+        for &r in vrs {
+            if let Err(e) = declared::<M>(r, ty) {
+                return inst.error(&format!("{call}: {e}"));
+            }
+        }
+        if let Err(s) = inst.refresh_outputs(call) {
+            return s;
+        }
+        for (&r, slot) in vrs.iter().zip(out.iter_mut()) {
+            read(inst, r, slot);
+        }
+        OK
+    })
+}
+
+/// Whether the variable may be set in the instance's current state (FMI 2.0 table 4.2.4).
+fn settable(d: &crate::VariableDecl, machine: Machine) -> Result<(), String> {
+    match (machine, d.causality) {
+        (Instantiated | InitializationMode, Causality::Parameter | Causality::TunableParameter | Causality::Input) => Ok(()),
+        (StepComplete, Causality::TunableParameter | Causality::Input) => Ok(()),
+        (StepComplete, Causality::Parameter) => {
+            Err(format!("{} is a fixed parameter: set it before fmi2ExitInitializationMode", d.name))
+        }
+        (_, Causality::Output | Causality::Local) => Err(format!("{} is an {:?} and cannot be set", d.name, d.causality)),
+        (m, _) => Err(format!("{} cannot be set in state {m:?}", d.name)),
+    }
+}
+
+/// Checks every value first, then writes them all: a refused call changes nothing.
+unsafe fn set_values<M: FmuModel, T: Copy>(
+    c: fmi2Component,
+    call: &'static str,
+    ty: VarType,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    values: *const T,
+    check: impl Fn(T) -> Result<(), String>,
+    write: impl Fn(&mut M::Vars, u32, T) -> bool,
+) -> fmi2Status {
+    with_instance::<M>(c, call, |inst| {
+        if let Err(s) = inst.require(call, &[Instantiated, InitializationMode, StepComplete]) {
+            return s;
+        }
+        let (Some(vrs), Some(vals)) = (unsafe { slice(vr, n) }, unsafe { slice(values, n) }) else {
+            return inst.error(&format!("{call}: vr or value is NULL with nvr = {n}"));
+        };
+        for (&r, &v) in vrs.iter().zip(vals) {
+            let checked = declared::<M>(r, ty)
+                .and_then(|d| settable(d, inst.live.machine))
+                .and_then(|_| check(v));
+            if let Err(e) = checked {
+                return inst.error(&format!("{call}: {e}"));
+            }
+        }
+        let vars = inst.live.model.vars_mut();
+        for (&r, &v) in vrs.iter().zip(vals) {
+            write(vars, r, v);
+        }
+        inst.live.outputs_stale = true;
+        OK
+    })
+}
+
+pub unsafe fn get_real<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status {
+    unsafe {
+        get_values::<M, fmi2Real>(c, "fmi2GetReal", VarType::Real, vr, n, v, |i, r, slot| {
+            *slot = i.live.model.vars().get_real(r).unwrap_or(f64::NAN)
+        })
+    }
+}
+
+pub unsafe fn get_integer<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status {
+    unsafe {
+        get_values::<M, fmi2Integer>(c, "fmi2GetInteger", VarType::Integer, vr, n, v, |i, r, slot| {
+            *slot = i.live.model.vars().get_integer(r).unwrap_or(0)
+        })
+    }
+}
+
+pub unsafe fn get_boolean<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status {
+    unsafe {
+        get_values::<M, fmi2Boolean>(c, "fmi2GetBoolean", VarType::Boolean, vr, n, v, |i, r, slot| {
+            *slot = i.live.model.vars().get_boolean(r).unwrap_or(false) as fmi2Boolean
+        })
+    }
+}
+
+pub unsafe fn get_string<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status {
+    const CALL: &str = "fmi2GetString";
+    with_instance::<M>(c, CALL, |inst| {
+        if let Err(s) = inst.require(CALL, &READABLE) {
+            return s;
+        }
+        let (Some(vrs), Some(out)) = (unsafe { slice(vr, n) }, unsafe { slice_mut(v, n) }) else {
+            return inst.error(&format!("{CALL}: vr or value is NULL with nvr = {n}"));
+        };
+        for &r in vrs {
+            if let Err(e) = declared::<M>(r, VarType::String) {
+                return inst.error(&format!("{CALL}: {e}"));
+            }
+        }
+        // Pointers stay valid until the next fmi2GetString on this instance.
+        let vars = inst.live.model.vars();
+        inst.strings = vrs
+            .iter()
+            .map(|&r| CString::new(vars.get_string(r).unwrap_or("").replace('\0', " ")).unwrap_or_default())
+            .collect();
+        for (slot, s) in out.iter_mut().zip(&inst.strings) {
+            *slot = s.as_ptr();
+        }
+        OK
+    })
+}
+
+pub unsafe fn set_real<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status {
+    // NaN is accepted here and refused at the next doStep, where its effect would begin.
+    unsafe {
+        set_values::<M, fmi2Real>(c, "fmi2SetReal", VarType::Real, vr, n, v, |_| Ok(()), |vars, r, x| vars.set_real(r, x))
+    }
+}
+
+pub unsafe fn set_integer<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status {
+    unsafe {
+        set_values::<M, fmi2Integer>(c, "fmi2SetInteger", VarType::Integer, vr, n, v, |_| Ok(()), |vars, r, x| {
+            vars.set_integer(r, x)
+        })
+    }
+}
+
+pub unsafe fn set_boolean<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status {
+    unsafe {
+        set_values::<M, fmi2Boolean>(c, "fmi2SetBoolean", VarType::Boolean, vr, n, v, |_| Ok(()), |vars, r, x| {
+            vars.set_boolean(r, x != 0)
+        })
+    }
+}
+
+pub unsafe fn set_string<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status {
+    unsafe {
+        set_values::<M, fmi2String>(
+            c,
+            "fmi2SetString",
+            VarType::String,
+            vr,
+            n,
+            v,
+            |p| c_str(p).map(|_| ()).ok_or_else(|| "a value is NULL or not UTF-8".to_string()),
+            |vars, r, p| vars.set_string(r, c_str(p).unwrap_or("")),
+        )
+    }
+}
+
+const STATEFUL: [Machine; 6] = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error];
+
+/// A state pointer this instance allocated and still owns.
+fn owned_state<'a, M: FmuModel>(inst: &Instance<M>, state: fmi2FMUstate, call: &str) -> Result<&'a mut Snapshot<M>, fmi2Status> {
+    if state.is_null() {
+        return Err(inst.error(&format!("{call}: FMUstate is NULL")));
+    }
+    if !inst.states.contains(&(state as usize)) {
+        return Err(inst.error(&format!("{call}: FMUstate {state:p} was not made by this instance or was freed")));
+    }
+    Ok(unsafe { &mut *(state as *mut Snapshot<M>) })
+}
+
+/// Stores `snapshot` into `*slot`, reusing the state already there if it is one of ours.
+fn store_state<M: FmuModel>(inst: &mut Instance<M>, slot: *mut fmi2FMUstate, snapshot: Snapshot<M>, call: &str) -> fmi2Status {
+    if slot.is_null() {
+        return inst.error(&format!("{call}: FMUstate pointer is NULL"));
+    }
+    let existing = unsafe { *slot };
+    if existing.is_null() {
+        let p = Box::into_raw(Box::new(snapshot)) as fmi2FMUstate;
+        inst.states.insert(p as usize);
+        unsafe { *slot = p };
+    } else {
+        match owned_state(inst, existing, call) {
+            Ok(s) => *s = snapshot,
+            Err(status) => return status,
+        }
+    }
+    OK
+}
+
+pub unsafe fn get_fmu_state<M: FmuModel>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    with_instance::<M>(c, "fmi2GetFMUstate", |inst| {
+        if let Err(s) = inst.require("fmi2GetFMUstate", &STATEFUL) {
+            return s;
+        }
+        let snapshot = inst.live.clone();
+        store_state(inst, state, snapshot, "fmi2GetFMUstate")
+    })
+}
+
+pub unsafe fn set_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
+    with_instance::<M>(c, "fmi2SetFMUstate", |inst| {
+        if let Err(s) = inst.require("fmi2SetFMUstate", &STATEFUL) {
+            return s;
+        }
+        match owned_state(inst, state, "fmi2SetFMUstate") {
+            Ok(s) => {
+                inst.live = s.clone();
+                OK
+            }
+            Err(status) => status,
+        }
+    })
+}
+
+pub unsafe fn free_fmu_state<M: FmuModel>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
+    with_instance::<M>(c, "fmi2FreeFMUstate", |inst| {
+        if let Err(s) = inst.require("fmi2FreeFMUstate", &STATEFUL) {
+            return s;
+        }
+        if state.is_null() {
+            return inst.error("fmi2FreeFMUstate: FMUstate pointer is NULL");
+        }
+        let p = unsafe { *state };
+        if p.is_null() {
+            return OK;
+        }
+        if let Err(s) = owned_state(inst, p, "fmi2FreeFMUstate") {
+            return s;
+        }
+        inst.states.remove(&(p as usize));
+        drop(unsafe { Box::from_raw(p as *mut Snapshot<M>) });
+        unsafe { *state = std::ptr::null_mut() };
+        OK
+    })
+}
+
+/// The versioned encoding: magic, GUID, then the snapshot in postcard.
+fn encode<M: FmuModel>(snapshot: &Snapshot<M>) -> Result<Vec<u8>, String> {
+    let guid = description::guid::<M>();
+    let mut bytes = STATE_MAGIC.to_vec();
+    bytes.extend_from_slice(&(guid.len() as u32).to_le_bytes());
+    bytes.extend_from_slice(guid.as_bytes());
+    postcard::to_extend(snapshot, bytes).map_err(|e| format!("encoding the FMU state: {e}"))
+}
+
+fn decode<M: FmuModel>(bytes: &[u8]) -> Result<Snapshot<M>, String> {
+    let guid = description::guid::<M>();
+    let rest = bytes
+        .strip_prefix(STATE_MAGIC.as_slice())
+        .ok_or("the bytes are not a serialized FMU state of this project's format version")?;
+    let (len, rest) = rest.split_at_checked(4).ok_or("truncated FMU state")?;
+    let len = u32::from_le_bytes(len.try_into().unwrap_or_default()) as usize;
+    let (their_guid, payload) = rest.split_at_checked(len).ok_or("truncated FMU state")?;
+    if their_guid != guid.as_bytes() {
+        return Err(format!(
+            "the FMU state belongs to another FMU or version (GUID {:?}, this is {guid})",
+            String::from_utf8_lossy(their_guid)
+        ));
+    }
+    let (snapshot, tail) = postcard::take_from_bytes::<Snapshot<M>>(payload).map_err(|e| format!("corrupt FMU state: {e}"))?;
+    if !tail.is_empty() {
+        return Err(format!("corrupt FMU state: {} trailing bytes", tail.len()));
+    }
+    Ok(snapshot)
+}
+
+pub unsafe fn serialized_fmu_state_size<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+    with_instance::<M>(c, "fmi2SerializedFMUstateSize", |inst| {
+        if let Err(s) = inst.require("fmi2SerializedFMUstateSize", &STATEFUL) {
+            return s;
+        }
+        if size.is_null() {
+            return inst.error("fmi2SerializedFMUstateSize: size is NULL");
+        }
+        let snapshot = match owned_state(inst, state, "fmi2SerializedFMUstateSize") {
+            Ok(s) => s,
+            Err(status) => return status,
+        };
+        match encode(snapshot) {
+            Ok(bytes) => {
+                unsafe { *size = bytes.len() };
+                OK
+            }
+            Err(e) => inst.error(&e),
+        }
+    })
+}
+
+pub unsafe fn serialize_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate, out: *mut fmi2Byte, size: usize) -> fmi2Status {
+    with_instance::<M>(c, "fmi2SerializeFMUstate", |inst| {
+        if let Err(s) = inst.require("fmi2SerializeFMUstate", &STATEFUL) {
+            return s;
+        }
+        let snapshot = match owned_state(inst, state, "fmi2SerializeFMUstate") {
+            Ok(s) => s,
+            Err(status) => return status,
+        };
+        let bytes = match encode(snapshot) {
+            Ok(b) => b,
+            Err(e) => return inst.error(&e),
+        };
+        if bytes.len() > size {
+            return inst.error(&format!(
+                "fmi2SerializeFMUstate: buffer of {size} bytes is too small, {} needed",
+                bytes.len()
+            ));
+        }
+        let Some(buffer) = (unsafe { slice_mut(out as *mut u8, bytes.len()) }) else {
+            return inst.error("fmi2SerializeFMUstate: serializedState is NULL");
+        };
+        buffer.copy_from_slice(&bytes);
+        OK
+    })
+}
+
+pub unsafe fn deserialize_fmu_state<M: FmuModel>(
+    c: fmi2Component,
+    bytes: *const fmi2Byte,
+    size: usize,
+    state: *mut fmi2FMUstate,
+) -> fmi2Status {
+    with_instance::<M>(c, "fmi2DeSerializeFMUstate", |inst| {
+        if let Err(s) = inst.require("fmi2DeSerializeFMUstate", &STATEFUL) {
+            return s;
+        }
+        let Some(input) = (unsafe { slice(bytes as *const u8, size) }) else {
+            return inst.error("fmi2DeSerializeFMUstate: serializedState is NULL");
+        };
+        match decode::<M>(input) {
+            Ok(snapshot) => store_state(inst, state, snapshot, "fmi2DeSerializeFMUstate"),
+            Err(e) => inst.error(&format!("fmi2DeSerializeFMUstate: {e}")),
+        }
+    })
+}
+
+/// For the functions this FMU does not provide: the standard's answer is fmi2Error, said why.
+pub unsafe fn unsupported<M: FmuModel>(c: fmi2Component, call: &'static str, why: &'static str) -> fmi2Status {
+    with_instance::<M>(c, call, |inst| {
+        inst.trace(call);
+        inst.error(&format!("{call} is not supported: {why}"))
+    })
+}
+
+pub unsafe fn do_step<M: FmuModel>(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
+    with_instance::<M>(c, "fmi2DoStep", |inst| {
+        if let Err(s) = inst.require("fmi2DoStep", &[StepComplete]) {
+            return s;
+        }
+        let time = inst.live.time;
+        if !(h > 0.0 && h.is_finite()) {
+            return inst.error(&format!("fmi2DoStep: communicationStepSize {h} must be a finite number > 0"));
+        }
+        let tolerance = (1e-9 * time.abs().max(1.0)).min(1e-3 * h);
+        if !((t - time).abs() <= tolerance) {
+            return inst.error(&format!(
+                "fmi2DoStep: currentCommunicationPoint {t} does not match the FMU's time {time}"
+            ));
+        }
+        if let Some(stop) = inst.live.stop_time {
+            if t + h > stop + tolerance {
+                return inst.error(&format!("fmi2DoStep: step to {} goes past stopTime {stop}", t + h));
+            }
+        }
+        if let Some(name) = inst.live.model.vars().first_non_finite(Causality::Input) {
+            return inst.fail(&format!("fmi2DoStep: input {name} is NaN or infinite at t = {t}"));
+        }
+        let mut messages = Messages::default();
+        let result = inst.live.model.do_step(t, h, &mut messages);
+        let status = inst.pass_on(messages);
+        if let Err(e) = result {
+            return inst.fail(&format!("fmi2DoStep at t = {t}: {e}"));
+        }
+        inst.live.time = t + h;
+        inst.live.outputs_stale = false;
+        if let Err(s) = inst.check_outputs_finite("fmi2DoStep") {
+            return s;
+        }
+        status
+    })
+}
+
+pub unsafe fn cancel_step<M: FmuModel>(c: fmi2Component) -> fmi2Status {
+    unsafe { unsupported::<M>(c, "fmi2CancelStep", "doStep is synchronous (canRunAsynchronuously=false)") }
+}
+
+const STATUS_STATES: [Machine; 3] = [StepComplete, StepFailed, Terminated];
+
+unsafe fn status_query<M: FmuModel, T>(
+    c: fmi2Component,
+    call: &'static str,
+    value: *mut T,
+    answer: impl FnOnce(&Instance<M>) -> Option<T>,
+) -> fmi2Status {
+    with_instance::<M>(c, call, |inst| {
+        if let Err(s) = inst.require(call, &STATUS_STATES) {
+            return s;
+        }
+        if value.is_null() {
+            return inst.error(&format!("{call}: value is NULL"));
+        }
+        match answer(inst) {
+            Some(v) => {
+                unsafe { *value = v };
+                OK
+            }
+            // The standard's answer when a status kind is not available.
+            None => DISCARD,
+        }
+    })
+}
+
+pub unsafe fn get_status<M: FmuModel>(c: fmi2Component, _kind: fmi2StatusKind, value: *mut fmi2Status) -> fmi2Status {
+    unsafe { status_query::<M, fmi2Status>(c, "fmi2GetStatus", value, |_| None) }
+}
+
+pub unsafe fn get_real_status<M: FmuModel>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Real) -> fmi2Status {
+    unsafe {
+        status_query::<M, fmi2Real>(c, "fmi2GetRealStatus", value, |inst| {
+            (kind == f::fmi2StatusKind_fmi2LastSuccessfulTime).then_some(inst.live.time)
+        })
+    }
+}
+
+pub unsafe fn get_integer_status<M: FmuModel>(c: fmi2Component, _kind: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
+    unsafe { status_query::<M, fmi2Integer>(c, "fmi2GetIntegerStatus", value, |_| None) }
+}
+
+pub unsafe fn get_boolean_status<M: FmuModel>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
+    unsafe {
+        status_query::<M, fmi2Boolean>(c, "fmi2GetBooleanStatus", value, |_| {
+            // The slave never asks to end the simulation early.
+            (kind == f::fmi2StatusKind_fmi2Terminated).then_some(0)
+        })
+    }
+}
+
+pub unsafe fn get_string_status<M: FmuModel>(c: fmi2Component, _kind: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
+    unsafe { status_query::<M, fmi2String>(c, "fmi2GetStringStatus", value, |_| None) }
+}
+
+/// Exports the complete FMI 2.0 co-simulation C API for one model type. Use once, in the
+/// model's cdylib crate: `fmi_export::export_fmu!(path::to::Model);`
+#[macro_export]
+macro_rules! export_fmu {
+    ($model:ty) => {
+        mod __fmi2_exports {
+            #![allow(non_snake_case, clippy::missing_safety_doc)]
+            use super::*;
+            use $crate::ffi::{self, *};
+            use std::ffi::c_void;
+            type M = $model;
+
+            #[no_mangle] pub extern "C" fn fmi2GetTypesPlatform() -> fmi2String { ffi::get_types_platform() }
+            #[no_mangle] pub extern "C" fn fmi2GetVersion() -> fmi2String { ffi::get_version() }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status { unsafe { ffi::set_debug_logging::<M>(c, on, n, cats) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2Instantiate(name: fmi2String, ty: fmi2Type, guid: fmi2String, res: fmi2String, functions: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging: fmi2Boolean) -> fmi2Component { unsafe { ffi::instantiate::<M>(name, ty, guid, res, functions, visible, logging) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) { unsafe { ffi::free_instance::<M>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, tol_def: fmi2Boolean, tol: fmi2Real, start: fmi2Real, stop_def: fmi2Boolean, stop: fmi2Real) -> fmi2Status { unsafe { ffi::setup_experiment::<M>(c, tol_def, tol, start, stop_def, stop) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status { unsafe { ffi::enter_initialization_mode::<M>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status { unsafe { ffi::exit_initialization_mode::<M>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status { unsafe { ffi::terminate::<M>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status { unsafe { ffi::reset::<M>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status { unsafe { ffi::get_real::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status { unsafe { ffi::get_integer::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status { unsafe { ffi::get_boolean::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status { unsafe { ffi::get_string::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status { unsafe { ffi::set_real::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status { unsafe { ffi::set_integer::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status { unsafe { ffi::set_boolean::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status { unsafe { ffi::set_string::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { ffi::get_fmu_state::<M>(c, s) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status { unsafe { ffi::set_fmu_state::<M>(c, s) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { ffi::free_fmu_state::<M>(c, s) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status { unsafe { ffi::serialized_fmu_state_size::<M>(c, s, size) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2Status { unsafe { ffi::serialize_fmu_state::<M>(c, s, bytes, size) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, bytes: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { ffi::deserialize_fmu_state::<M>(c, bytes, size, s) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize, _z: *const fmi2ValueReference, _nz: usize, _dv: *const fmi2Real, _dz: *mut fmi2Real) -> fmi2Status { unsafe { ffi::unsupported::<M>(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative=false") } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _order: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status { unsafe { ffi::unsupported::<M>(c, "fmi2SetRealInputDerivatives", "canInterpolateInputs=false") } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _order: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status { unsafe { ffi::unsupported::<M>(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder=0") } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, no_prior: fmi2Boolean) -> fmi2Status { unsafe { ffi::do_step::<M>(c, t, h, no_prior) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status { unsafe { ffi::cancel_step::<M>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Status) -> fmi2Status { unsafe { ffi::get_status::<M>(c, k, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Real) -> fmi2Status { unsafe { ffi::get_real_status::<M>(c, k, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Integer) -> fmi2Status { unsafe { ffi::get_integer_status::<M>(c, k, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status { unsafe { ffi::get_boolean_status::<M>(c, k, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2String) -> fmi2Status { unsafe { ffi::get_string_status::<M>(c, k, v) } }
+
+            #[allow(dead_code)]
+            fn _unused(_: *mut c_void) {}
+        }
+    };
+}

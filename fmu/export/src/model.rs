@@ -1,0 +1,82 @@
+//! The safe trait a model implements. Everything unsafe stays in `ffi`.
+
+use crate::Variables;
+use serde::{de::DeserializeOwned, Serialize};
+use std::path::PathBuf;
+
+/// Log categories every FMU declares (FMI 2.0 section 2.2.4 names).
+pub const LOG_CATEGORIES: &[(&str, &str)] = &[
+    ("logEvents", "Model events such as a leg lifting off or a rotor sticking"),
+    ("logStatusWarning", "Messages that come with status fmi2Warning"),
+    ("logStatusError", "Messages that come with status fmi2Error"),
+    ("logStatusFatal", "Messages that come with status fmi2Fatal"),
+    ("logAll", "Every message, including each call into the FMU"),
+];
+
+/// Static facts about a model, for modelDescription.xml and the documentation.
+pub struct ModelInfo {
+    /// Also the shared library's name: `binaries/linux64/<id>.so`.
+    pub model_identifier: &'static str,
+    pub description: &'static str,
+    pub default_experiment: DefaultExperiment,
+    /// Body of `documentation/index.html`: equations with the paper's numbers, assumptions.
+    pub documentation_html: &'static str,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct DefaultExperiment {
+    pub start_time: f64,
+    pub stop_time: f64,
+    pub step_size: f64,
+}
+
+/// Where the host put the FMU's unpacked `resources/` folder, if it said.
+#[derive(Clone, Debug, Default)]
+pub struct InstanceContext {
+    pub instance_name: String,
+    pub resource_dir: Option<PathBuf>,
+}
+
+/// Messages a model sends to the host during a call (routed to the FMI logger by `ffi`).
+#[derive(Default)]
+pub struct Messages {
+    pub(crate) events: Vec<String>,
+    pub(crate) warnings: Vec<String>,
+}
+
+impl Messages {
+    /// An event, logged under `logEvents` when the host enabled it.
+    pub fn event(&mut self, message: impl Into<String>) {
+        self.events.push(message.into());
+    }
+    /// A warning (status fmi2Warning), logged under `logStatusWarning`.
+    pub fn warning(&mut self, message: impl Into<String>) {
+        self.warnings.push(message.into());
+    }
+}
+
+/// A co-simulation model: plain data (its declared variables plus internal state) and its
+/// equations. The FFI layer owns the FMI state machine; these methods are only called in
+/// legal states, with values already checked for type and settability.
+pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
+    type Vars: Variables;
+
+    fn info() -> ModelInfo;
+
+    /// A fresh instance holding the start values.
+    fn new(context: &InstanceContext) -> Self;
+
+    fn vars(&self) -> &Self::Vars;
+    fn vars_mut(&mut self) -> &mut Self::Vars;
+
+    /// Checks the parameters and builds the internal state from them; called when leaving
+    /// Initialization Mode (and for outputs requested during it). `Err` names what is wrong.
+    fn initialize(&mut self, messages: &mut Messages) -> Result<(), String>;
+
+    /// Recomputes the outputs from the inputs and the internal state, without advancing time:
+    /// the direct feedthrough of the outputs' declared dependencies.
+    fn calculate_outputs(&mut self);
+
+    /// Advances from `time` to `time + h` with the inputs held, then updates the outputs.
+    fn do_step(&mut self, time: f64, h: f64, messages: &mut Messages) -> Result<(), String>;
+}
