@@ -1,1 +1,699 @@
-//! (in progress)
+//! Platform position controller: eq (11) read as a P (optionally PI) law on the two motors'
+//! speed references plus a feed-forward speed from the plant's open-loop velocity map
+//! (NOTES.md section 4).
+//!
+//! Errors: e_x = x_des - (x cos(theta) + y sin(theta)) (desired body-x position minus the
+//! displacement projected on the body x axis), e_theta = theta_des - theta.
+//!
+//! Eq (11) with the paper's spins w_d > 0, w_e < 0 is w_d' = k_x e_x - k_theta_d e_theta,
+//! w_e' = -k_x e_x - k_theta_e e_theta. Here it acts on the speeds directly, in magnitude form:
+//!
+//! |w_d| = w_ff(v_des) + offset/2 + k_x e_x + k_ix int(e_x) - k_theta_d(sign e_theta) e_theta
+//! |w_e| = w_ff(v_des) - offset/2 + k_x e_x + k_ix int(e_x) + k_theta_e(sign e_theta) e_theta
+//!
+//! each clamped to [omega_min, omega_max], then w_ref_d = s_d |w_d|, w_ref_e = s_e |w_e|.
+//! The theta gains are chosen by the sign of e_theta (e_theta >= 0 uses the `_pos` gains) and
+//! may be negative: which sign turns the robot the right way is a property of the plant.
+//!
+//! Anti-windup of the optional integral: conditional integration. Over a step the inputs are
+//! held, so the integral gains exactly e_x h, unless e_x > 0 while either unclamped magnitude
+//! is above omega_max, or e_x < 0 while either is below omega_min (the integral moves both
+//! magnitudes together; once one motor is limited, more integral would only unbalance the
+//! pair and disturb the angle). With k_ix = 0 (the paper's P law, default) it stays 0.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+/// The header a feed-forward CSV must have.
+pub const FEEDFORWARD_HEADER: &str = "omega_rad_per_s,velocity_m_per_s";
+
+/// The map shipped in `data/feedforward.csv` (a placeholder until the characterisation
+/// regenerates it).
+pub const BUNDLED_FEEDFORWARD_CSV: &str = include_str!("../data/feedforward.csv");
+
+/// The plant's open-loop map from spin-speed magnitude to creep speed, inverted by linear
+/// interpolation to give the feed-forward speed w_ff(v).
+///
+/// The velocity column may be signed (the direction depends on the spin signs), but all rows
+/// must share one sign (zeros allowed) and |v| must not decrease with omega. Only |v| is used.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FeedforwardTable {
+    /// Spin-speed magnitudes, rad/s, strictly increasing, >= 0.
+    omega: Vec<f64>,
+    /// |v| at each omega, m/s, non-decreasing.
+    speed: Vec<f64>,
+}
+
+impl FeedforwardTable {
+    /// Parses `omega_rad_per_s,velocity_m_per_s` CSV. `#` starts a comment (whole line or the
+    /// rest of a line); blank lines are skipped; the first other line must be the header.
+    /// Errors name the 1-based line and what is wrong.
+    pub fn parse(text: &str) -> Result<Self, String> {
+        let mut header_seen = false;
+        let mut omega: Vec<f64> = Vec::new();
+        let mut speed: Vec<f64> = Vec::new();
+        let mut lines_of_rows: Vec<usize> = Vec::new();
+        let mut sign = 0.0; // sign of the first nonzero velocity
+        let mut last_line = 0;
+        for (index, raw) in text.lines().enumerate() {
+            let line_no = index + 1;
+            last_line = line_no;
+            let content = raw.split('#').next().unwrap_or("").trim();
+            if content.is_empty() {
+                continue;
+            }
+            let fields: Vec<&str> = content.split(',').map(str::trim).collect();
+            if !header_seen {
+                let expected: Vec<&str> = FEEDFORWARD_HEADER.split(',').collect();
+                if fields != expected {
+                    return Err(format!(
+                        "line {line_no}: expected the header '{FEEDFORWARD_HEADER}', found '{content}'"
+                    ));
+                }
+                header_seen = true;
+                continue;
+            }
+            if fields.len() > 2 {
+                return Err(format!(
+                    "line {line_no}: expected 2 comma-separated values (omega_rad_per_s, velocity_m_per_s), found {}",
+                    fields.len()
+                ));
+            }
+            let names = ["omega_rad_per_s", "velocity_m_per_s"];
+            let mut values = [0.0; 2];
+            for (k, name) in names.iter().enumerate() {
+                let field = fields.get(k).copied().unwrap_or("");
+                if field.is_empty() {
+                    return Err(format!("line {line_no}: missing value for {name}"));
+                }
+                let value: f64 = field
+                    .parse()
+                    .map_err(|_| format!("line {line_no}: {name} value '{field}' is not a number"))?;
+                if !value.is_finite() {
+                    return Err(format!("line {line_no}: {name} value '{field}' is not finite"));
+                }
+                values[k] = value;
+            }
+            let [w, v] = values;
+            if w < 0.0 {
+                return Err(format!(
+                    "line {line_no}: omega_rad_per_s = {w} must be >= 0 (a speed magnitude)"
+                ));
+            }
+            if let (Some(&prev), Some(&prev_line)) = (omega.last(), lines_of_rows.last()) {
+                if w <= prev {
+                    return Err(format!(
+                        "line {line_no}: unsorted: omega_rad_per_s = {w} is not greater than {prev} on line {prev_line} \
+                         (rows must be sorted by strictly increasing omega)"
+                    ));
+                }
+            }
+            if v != 0.0 {
+                if sign == 0.0 {
+                    sign = v.signum();
+                } else if v.signum() != sign {
+                    return Err(format!(
+                        "line {line_no}: velocity_m_per_s = {v} has the opposite sign to the earlier rows \
+                         (the map must be monotone in one direction)"
+                    ));
+                }
+            }
+            if let (Some(&prev), Some(&prev_line)) = (speed.last(), lines_of_rows.last()) {
+                if v.abs() < prev {
+                    return Err(format!(
+                        "line {line_no}: non-monotone: |velocity_m_per_s| falls from {prev} (line {prev_line}) to {} \
+                         (the map must be monotone to be inverted)",
+                        v.abs()
+                    ));
+                }
+            }
+            omega.push(w);
+            speed.push(v.abs());
+            lines_of_rows.push(line_no);
+        }
+        let end = last_line + 1;
+        if !header_seen {
+            return Err(format!("line {end} (end of input): missing header '{FEEDFORWARD_HEADER}'"));
+        }
+        if omega.len() < 2 {
+            return Err(format!(
+                "line {end} (end of input): the table has {} data row(s), at least 2 are needed",
+                omega.len()
+            ));
+        }
+        if speed.first() == speed.last() {
+            return Err(format!(
+                "line {end} (end of input): the velocity is the same on every row, the map cannot be inverted"
+            ));
+        }
+        Ok(Self { omega, speed })
+    }
+
+    /// Reads and parses a CSV file; errors include the path.
+    pub fn from_file(path: impl AsRef<Path>) -> Result<Self, String> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| format!("cannot read feed-forward table {}: {e}", path.display()))?;
+        Self::parse(&text).map_err(|e| format!("feed-forward table {}: {e}", path.display()))
+    }
+
+    /// The map compiled in from `data/feedforward.csv`.
+    pub fn bundled() -> Result<Self, String> {
+        Self::parse(BUNDLED_FEEDFORWARD_CSV).map_err(|e| format!("bundled data/feedforward.csv: {e}"))
+    }
+
+    /// Spin-speed magnitudes, rad/s.
+    pub fn omegas(&self) -> &[f64] {
+        &self.omega
+    }
+
+    /// |velocity| per row, m/s.
+    pub fn speeds(&self) -> &[f64] {
+        &self.speed
+    }
+
+    /// Feed-forward speed w_ff(v), rad/s: the spin magnitude that gives creep speed |v|, by
+    /// linear interpolation of the inverted map. Clamped at the ends: |v| at or below the
+    /// table's lowest velocity (normally 0) gives the highest omega that still has that
+    /// velocity, i.e. the edge of the dead zone (~770 rad/s), so any positive error term moves
+    /// the robot at once; |v| at or above the highest velocity gives the lowest omega reaching
+    /// it. Inside a flat stretch the inverse jumps from its lowest to its highest omega.
+    pub fn omega_for_velocity(&self, v: f64) -> f64 {
+        let s = v.abs();
+        let n = self.speed.len();
+        let (s_min, s_max) = (self.speed[0], self.speed[n - 1]);
+        if s <= s_min {
+            let last = self.speed.iter().rposition(|x| *x == s_min).unwrap_or(0);
+            return self.omega[last];
+        }
+        if s >= s_max {
+            let first = self.speed.iter().position(|x| *x == s_max).unwrap_or(n - 1);
+            return self.omega[first];
+        }
+        // First row with speed >= s; the row before has speed < s (so no division by zero).
+        let j = self.speed.partition_point(|x| *x < s);
+        let (w0, w1, s0, s1) = (self.omega[j - 1], self.omega[j], self.speed[j - 1], self.speed[j]);
+        w0 + (s - s0) / (s1 - s0) * (w1 - w0)
+    }
+
+    /// The forward map |v|(omega), m/s, by linear interpolation, clamped at the ends.
+    pub fn velocity_for_omega(&self, omega: f64) -> f64 {
+        let n = self.omega.len();
+        if omega <= self.omega[0] {
+            return self.speed[0];
+        }
+        if omega >= self.omega[n - 1] {
+            return self.speed[n - 1];
+        }
+        let j = self.omega.partition_point(|x| *x < omega);
+        let (w0, w1, s0, s1) = (self.omega[j - 1], self.omega[j], self.speed[j - 1], self.speed[j]);
+        s0 + (omega - w0) / (w1 - w0) * (s1 - s0)
+    }
+}
+
+/// Gains, limits and spin signs. Gains are placeholders to be tuned in closed loop.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PositionControllerParams {
+    /// k_x, rad/s per m, equal for both motors: 1e7 means 10 um of error adds 100 rad/s.
+    pub k_x: f64,
+    /// k_ix, rad/s per (m s): integral of e_x; 0 = the paper's P law.
+    pub k_ix: f64,
+    /// k_theta_d for e_theta >= 0, rad/s per rad (eq 11's k_theta_d, may be negative).
+    pub k_theta_d_pos: f64,
+    /// k_theta_d for e_theta < 0, rad/s per rad.
+    pub k_theta_d_neg: f64,
+    /// k_theta_e for e_theta >= 0, rad/s per rad.
+    pub k_theta_e_pos: f64,
+    /// k_theta_e for e_theta < 0, rad/s per rad.
+    pub k_theta_e_neg: f64,
+    /// Speed offset |w_d| - |w_e| before feedback, rad/s: keeps the beat regime.
+    pub offset: f64,
+    /// Lower limit of each speed magnitude, rad/s.
+    pub omega_min: f64,
+    /// Upper limit of each speed magnitude, rad/s.
+    pub omega_max: f64,
+    /// s_d: spin sign of motor D, +1 or -1.
+    pub spin_sign_d: f64,
+    /// s_e: spin sign of motor E, +1 or -1.
+    pub spin_sign_e: f64,
+}
+
+impl Default for PositionControllerParams {
+    fn default() -> Self {
+        Self {
+            k_x: 1.0e7,
+            k_ix: 0.0,
+            k_theta_d_pos: 2.0e5,
+            k_theta_d_neg: 2.0e5,
+            k_theta_e_pos: 2.0e5,
+            k_theta_e_neg: 2.0e5,
+            offset: 150.0,
+            omega_min: 0.0,
+            omega_max: 1300.0,
+            // NOTES.md section 2: under eq (2)'s signs the paper's (w_d, w_e) = (+1200, -1050)
+            // moves in -x, so +x (the default task) needs w_d < 0 < w_e.
+            spin_sign_d: -1.0,
+            spin_sign_e: 1.0,
+        }
+    }
+}
+
+impl PositionControllerParams {
+    /// Rejects parameters the law cannot use; the message names the parameter and why.
+    pub fn validate(&self) -> Result<(), String> {
+        let all = [
+            ("k_x", self.k_x),
+            ("k_ix", self.k_ix),
+            ("k_theta_d_pos", self.k_theta_d_pos),
+            ("k_theta_d_neg", self.k_theta_d_neg),
+            ("k_theta_e_pos", self.k_theta_e_pos),
+            ("k_theta_e_neg", self.k_theta_e_neg),
+            ("offset", self.offset),
+            ("omega_min", self.omega_min),
+            ("omega_max", self.omega_max),
+            ("s_d", self.spin_sign_d),
+            ("s_e", self.spin_sign_e),
+        ];
+        for (name, value) in all {
+            if !value.is_finite() {
+                return Err(format!("parameter {name} = {value} is not a finite number"));
+            }
+        }
+        // A positive e_x must speed the robot up; the direction is set by s_d, s_e.
+        for (name, value) in [("k_x", self.k_x), ("k_ix", self.k_ix), ("omega_min", self.omega_min)] {
+            if value < 0.0 {
+                return Err(format!("parameter {name} = {value} must be >= 0"));
+            }
+        }
+        if self.omega_max <= self.omega_min {
+            return Err(format!(
+                "parameter omega_max = {} must be > omega_min = {}",
+                self.omega_max, self.omega_min
+            ));
+        }
+        for (name, value) in [("s_d", self.spin_sign_d), ("s_e", self.spin_sign_e)] {
+            if value != 1.0 && value != -1.0 {
+                return Err(format!("parameter {name} = {value} must be +1 or -1"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Inputs, sampled at a communication point and held over the step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PositionControllerInputs {
+    /// x, m: platform position, inertial.
+    pub x: f64,
+    /// y, m.
+    pub y: f64,
+    /// theta, rad: platform heading, inertial.
+    pub theta: f64,
+    /// x_des, m: desired body-x position.
+    pub x_des: f64,
+    /// v_des, m/s: desired velocity (feed-forward; only |v_des| is used).
+    pub v_des: f64,
+    /// theta_des, rad.
+    pub theta_des: f64,
+}
+
+/// Outputs; all have direct feedthrough from the inputs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PositionControllerOutputs {
+    /// w_ref_d = s_d |w_d|, rad/s.
+    pub omega_ref_d: f64,
+    /// w_ref_e = s_e |w_e|, rad/s.
+    pub omega_ref_e: f64,
+    /// e_x, m.
+    pub e_x: f64,
+    /// e_theta, rad.
+    pub e_theta: f64,
+    /// w_ff(v_des), rad/s (diagnostic).
+    pub omega_ff: f64,
+}
+
+/// The controller's internal state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PositionControllerState {
+    /// int(e_x) dt, m s.
+    pub integral_e_x: f64,
+}
+
+/// Eq (11) as P/PI on the speed references, with feed-forward and speed limits.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PositionController {
+    pub params: PositionControllerParams,
+    pub table: FeedforwardTable,
+    pub state: PositionControllerState,
+}
+
+/// Unclamped magnitudes and errors, shared by `output` and `advance`.
+struct Law {
+    e_x: f64,
+    e_theta: f64,
+    omega_ff: f64,
+    mag_d: f64,
+    mag_e: f64,
+}
+
+impl PositionController {
+    /// Validates `params`; the integral starts at 0.
+    pub fn new(params: PositionControllerParams, table: FeedforwardTable) -> Result<Self, String> {
+        params.validate()?;
+        Ok(Self { params, table, state: PositionControllerState::default() })
+    }
+
+    fn law(&self, i: &PositionControllerInputs) -> Law {
+        let p = &self.params;
+        let e_x = i.x_des - (i.x * i.theta.cos() + i.y * i.theta.sin());
+        let e_theta = i.theta_des - i.theta;
+        let (k_d, k_e) = if e_theta >= 0.0 {
+            (p.k_theta_d_pos, p.k_theta_e_pos)
+        } else {
+            (p.k_theta_d_neg, p.k_theta_e_neg)
+        };
+        let omega_ff = self.table.omega_for_velocity(i.v_des);
+        let common = omega_ff + p.k_x * e_x + p.k_ix * self.state.integral_e_x;
+        Law {
+            e_x,
+            e_theta,
+            omega_ff,
+            mag_d: common + 0.5 * p.offset - k_d * e_theta,
+            mag_e: common - 0.5 * p.offset + k_e * e_theta,
+        }
+    }
+
+    /// Speed references from the held inputs and the current integral. No state change.
+    pub fn output(&self, inputs: &PositionControllerInputs) -> PositionControllerOutputs {
+        let p = &self.params;
+        let l = self.law(inputs);
+        PositionControllerOutputs {
+            omega_ref_d: p.spin_sign_d * l.mag_d.clamp(p.omega_min, p.omega_max),
+            omega_ref_e: p.spin_sign_e * l.mag_e.clamp(p.omega_min, p.omega_max),
+            e_x: l.e_x,
+            e_theta: l.e_theta,
+            omega_ff: l.omega_ff,
+        }
+    }
+
+    /// Integrates e_x over [t, t+h] with the inputs held (exactly e_x h), unless a speed limit
+    /// is active in the direction the integral would push (conditional integration). Does
+    /// nothing when k_ix = 0.
+    pub fn advance(&mut self, inputs: &PositionControllerInputs, h: f64) {
+        let p = &self.params;
+        if p.k_ix == 0.0 {
+            return;
+        }
+        let l = self.law(inputs);
+        let above = l.mag_d > p.omega_max || l.mag_e > p.omega_max;
+        let below = l.mag_d < p.omega_min || l.mag_e < p.omega_min;
+        let winding_up = (l.e_x > 0.0 && above) || (l.e_x < 0.0 && below);
+        if !winding_up {
+            self.state.integral_e_x += l.e_x * h;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SIMPLE: &str =
+        "# test map\nomega_rad_per_s,velocity_m_per_s\n0,0\n700,0\n800,1e-4\n1000,5e-4\n1200,1.3e-3\n";
+
+    fn table() -> FeedforwardTable {
+        FeedforwardTable::parse(SIMPLE).unwrap()
+    }
+
+    fn controller(params: PositionControllerParams) -> PositionController {
+        PositionController::new(params, table()).unwrap()
+    }
+
+    /// Paper-like signs (s_d = +1, s_e = -1), no offset, symmetric theta gains.
+    fn plain() -> PositionControllerParams {
+        PositionControllerParams { offset: 0.0, spin_sign_d: 1.0, spin_sign_e: -1.0, ..Default::default() }
+    }
+
+    fn at(x_des: f64, v_des: f64, theta: f64) -> PositionControllerInputs {
+        PositionControllerInputs { x: 0.0, y: 0.0, theta, x_des, v_des, theta_des: 0.0 }
+    }
+
+    #[test]
+    fn feedforward_interpolation_and_clamping() {
+        let t = table();
+        assert_eq!(t.omega_for_velocity(1e-4), 800.0);
+        assert!((t.omega_for_velocity(3e-4) - 900.0).abs() < 1e-9);
+        assert!((t.omega_for_velocity(0.5e-4) - 750.0).abs() < 1e-9);
+        // Only |v| counts.
+        assert_eq!(t.omega_for_velocity(-3e-4), t.omega_for_velocity(3e-4));
+        // v = 0 gives the edge of the dead zone, not 0.
+        assert_eq!(t.omega_for_velocity(0.0), 700.0);
+        // Above the table: clamped to the top row.
+        assert_eq!(t.omega_for_velocity(1.0), 1200.0);
+        assert!((t.velocity_for_omega(900.0) - 3e-4).abs() < 1e-18);
+        assert_eq!(t.velocity_for_omega(5000.0), 1.3e-3);
+        // Round trip over the moving part.
+        for w in [720.0, 810.0, 999.0, 1150.0] {
+            assert!((t.omega_for_velocity(t.velocity_for_omega(w)) - w).abs() < 1e-9);
+        }
+    }
+
+    #[test]
+    fn signed_velocity_column_is_accepted() {
+        let t = FeedforwardTable::parse("omega_rad_per_s,velocity_m_per_s\n700,0\n800,-1e-4\n1000,-5e-4\n")
+            .unwrap();
+        assert!((t.omega_for_velocity(3e-4) - 900.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn bundled_placeholder_parses_and_is_plausible() {
+        let t = FeedforwardTable::bundled().unwrap();
+        assert!(t.velocity_for_omega(760.0) == 0.0);
+        let v1100 = t.velocity_for_omega(1100.0);
+        let v1250 = t.velocity_for_omega(1250.0);
+        assert!((0.4e-3..0.8e-3).contains(&v1100) && (1.0e-3..1.6e-3).contains(&v1250));
+        let w = t.omega_for_velocity(1.5e-4);
+        assert!((900.0..1050.0).contains(&w), "{w}");
+        assert_eq!(t.omega_for_velocity(0.0), 770.0);
+        let from_file =
+            FeedforwardTable::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/data/feedforward.csv"))
+                .unwrap();
+        assert_eq!(from_file, t);
+    }
+
+    #[test]
+    fn parse_errors_name_line_and_problem() {
+        let h = "omega_rad_per_s,velocity_m_per_s\n";
+        let cases: [(String, &str); 10] = [
+            (format!("{h}0,0\n800,abc\n"), "line 3: velocity_m_per_s value 'abc' is not a number"),
+            (format!("{h}0,0\n800\n"), "line 3: missing value for velocity_m_per_s"),
+            (format!("{h}0,0\n,1e-4\n"), "line 3: missing value for omega_rad_per_s"),
+            (format!("{h}0,0\n800,1,2\n"), "line 3: expected 2"),
+            (format!("{h}# c\n0,0\n900,1e-4\n800,2e-4\n"), "line 5: unsorted"),
+            (format!("{h}0,0\n900,2e-4\n\n1000,1e-4\n"), "line 5: non-monotone"),
+            (format!("{h}0,1e-4\n900,-2e-4\n"), "line 3: velocity_m_per_s = -0.0002 has the opposite sign"),
+            (format!("{h}0,0\n"), "at least 2"),
+            (format!("{h}0,0\n800,0\n"), "cannot be inverted"),
+            ("omega,v\n0,0\n".to_string(), "line 1: expected the header"),
+        ];
+        for (text, expected) in cases {
+            let err = FeedforwardTable::parse(&text).unwrap_err();
+            assert!(err.contains(expected), "{text:?}: got '{err}', wanted '{expected}'");
+        }
+        let err = FeedforwardTable::parse("").unwrap_err();
+        assert!(err.contains("missing header"), "{err}");
+        let err = FeedforwardTable::parse("# only comments\n\n").unwrap_err();
+        assert!(err.contains("line 3 (end of input): missing header"), "{err}");
+        let err = FeedforwardTable::parse(h).unwrap_err();
+        assert!(err.contains("0 data row(s)"), "{err}");
+        // NaN and negative speeds.
+        assert!(FeedforwardTable::parse(&format!("{h}0,0\nNaN,1\n"))
+            .unwrap_err()
+            .contains("line 3: omega_rad_per_s value 'NaN' is not finite"));
+        assert!(FeedforwardTable::parse(&format!("{h}-5,0\n1,1\n"))
+            .unwrap_err()
+            .contains("line 2: omega_rad_per_s = -5 must be >= 0"));
+        // Inline comments and spaces are fine.
+        assert!(FeedforwardTable::parse(" omega_rad_per_s , velocity_m_per_s # hdr\n 0 , 0 \n10,1 # row\n")
+            .is_ok());
+    }
+
+    #[test]
+    fn from_file_errors_include_the_path() {
+        let err = FeedforwardTable::from_file("/nonexistent/ff.csv").unwrap_err();
+        assert!(err.contains("/nonexistent/ff.csv"), "{err}");
+        let dir = std::env::temp_dir().join(format!("ff-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("bad.csv");
+        std::fs::write(&path, "omega_rad_per_s,velocity_m_per_s\n0,0\nx,1\n").unwrap();
+        let err = FeedforwardTable::from_file(&path).unwrap_err();
+        assert!(err.contains(&path.display().to_string()) && err.contains("line 3"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn feedforward_and_offset_at_zero_error() {
+        let c = controller(PositionControllerParams { offset: 150.0, ..plain() });
+        let o = c.output(&at(0.0, 1e-4, 0.0));
+        assert_eq!(o.omega_ff, 800.0);
+        assert_eq!(o.omega_ref_d, 875.0);
+        assert_eq!(o.omega_ref_e, -725.0);
+        assert_eq!((o.e_x, o.e_theta), (0.0, 0.0));
+    }
+
+    #[test]
+    fn positive_e_x_raises_both_magnitudes() {
+        let c = controller(plain());
+        let base = c.output(&at(0.0, 3e-4, 0.0));
+        let o = c.output(&at(10e-6, 3e-4, 0.0));
+        assert_eq!(o.e_x, 10e-6);
+        // k_x = 1e7: 10 um -> +100 rad/s on both.
+        assert!((o.omega_ref_d.abs() - base.omega_ref_d.abs() - 100.0).abs() < 1e-9);
+        assert!((o.omega_ref_e.abs() - base.omega_ref_e.abs() - 100.0).abs() < 1e-9);
+        assert!(o.omega_ref_d > 0.0 && o.omega_ref_e < 0.0);
+    }
+
+    #[test]
+    fn e_x_uses_the_body_x_projection() {
+        let c = controller(plain());
+        let theta = 0.3;
+        let i =
+            PositionControllerInputs { x: 2e-6, y: 5e-6, theta, x_des: 10e-6, v_des: 0.0, theta_des: 0.0 };
+        let o = c.output(&i);
+        assert!((o.e_x - (10e-6 - (2e-6 * theta.cos() + 5e-6 * theta.sin()))).abs() < 1e-20);
+        assert_eq!(o.e_theta, -0.3);
+    }
+
+    #[test]
+    fn positive_e_theta_lowers_d_and_raises_e() {
+        let c = controller(plain());
+        let base = c.output(&at(0.0, 3e-4, 0.0));
+        // theta = -1e-3 with theta_des = 0: e_theta = +1e-3, gains 2e5 -> 200 rad/s.
+        let o = c.output(&at(0.0, 3e-4, -1e-3));
+        assert!((o.e_theta - 1e-3).abs() < 1e-18);
+        assert!((o.omega_ref_d.abs() - (base.omega_ref_d.abs() - 200.0)).abs() < 1e-9);
+        assert!((o.omega_ref_e.abs() - (base.omega_ref_e.abs() + 200.0)).abs() < 1e-9);
+    }
+
+    #[test]
+    fn spin_signs_flip_the_references() {
+        let i = at(5e-6, 3e-4, 1e-4);
+        let a = controller(plain()).output(&i);
+        let b = controller(PositionControllerParams { spin_sign_d: -1.0, spin_sign_e: 1.0, ..plain() })
+            .output(&i);
+        assert_eq!(a.omega_ref_d, -b.omega_ref_d);
+        assert_eq!(a.omega_ref_e, -b.omega_ref_e);
+        // The default: D negative, E positive.
+        let d = controller(PositionControllerParams::default()).output(&i);
+        assert!(d.omega_ref_d < 0.0 && d.omega_ref_e > 0.0);
+    }
+
+    #[test]
+    fn theta_gains_selected_by_sign_of_e_theta() {
+        let p = PositionControllerParams {
+            k_theta_d_pos: 1e5,
+            k_theta_d_neg: 2e5,
+            k_theta_e_pos: 3e5,
+            k_theta_e_neg: -4e5,
+            ..plain()
+        };
+        let c = controller(p);
+        let ff = 900.0;
+        // e_theta = +1e-4: d uses 1e5, e uses 3e5.
+        let o = c.output(&at(0.0, 3e-4, -1e-4));
+        assert!((o.omega_ref_d - (ff - 10.0)).abs() < 1e-9, "{o:?}");
+        assert!((o.omega_ref_e + (ff + 30.0)).abs() < 1e-9, "{o:?}");
+        // e_theta = -1e-4: d uses 2e5, e uses -4e5 (negative gains allowed).
+        let o = c.output(&at(0.0, 3e-4, 1e-4));
+        assert!((o.omega_ref_d - (ff + 20.0)).abs() < 1e-9, "{o:?}");
+        assert!((o.omega_ref_e + (ff + 40.0)).abs() < 1e-9, "{o:?}");
+    }
+
+    #[test]
+    fn limits_clamp_the_magnitudes() {
+        let c = controller(PositionControllerParams { omega_min: 0.0, omega_max: 1300.0, ..plain() });
+        let o = c.output(&at(100e-6, 1.0, 0.0)); // 1200 + 1000
+        assert_eq!((o.omega_ref_d, o.omega_ref_e), (1300.0, -1300.0));
+        let o = c.output(&at(-200e-6, 0.0, 0.0)); // 700 - 2000
+        assert_eq!((o.omega_ref_d, o.omega_ref_e), (0.0, 0.0));
+        // A nonzero floor holds the magnitude, the sign still comes from s.
+        let c = controller(PositionControllerParams { omega_min: 500.0, ..plain() });
+        let o = c.output(&at(-200e-6, 0.0, 0.0));
+        assert_eq!((o.omega_ref_d, o.omega_ref_e), (500.0, -500.0));
+    }
+
+    #[test]
+    fn p_law_keeps_no_state_and_output_is_pure() {
+        let mut c = controller(plain());
+        let i = at(3e-6, 1e-4, 0.0);
+        let a = c.output(&i);
+        assert_eq!(a, c.output(&i));
+        c.advance(&i, 0.1);
+        assert_eq!(c.state.integral_e_x, 0.0);
+        assert_eq!(a, c.output(&i));
+    }
+
+    #[test]
+    fn pi_integral_with_anti_windup() {
+        let mut c = controller(PositionControllerParams { k_ix: 1e8, ..plain() });
+        // Unsaturated: integral gains e_x h exactly, and feeds both magnitudes.
+        let i = at(2e-6, 3e-4, 0.0);
+        let before = c.output(&i);
+        c.advance(&i, 0.01);
+        assert!((c.state.integral_e_x - 2e-8).abs() < 1e-22);
+        let after = c.output(&i);
+        assert!((after.omega_ref_d - before.omega_ref_d - 2.0).abs() < 1e-9);
+        assert!((after.omega_ref_e - before.omega_ref_e + 2.0).abs() < 1e-9);
+        // At the upper limit with positive error: frozen, however long.
+        let high = at(60e-6, 1.0, 0.0); // 1200 + 600 > 1300
+        let frozen = c.state.integral_e_x;
+        for _ in 0..1000 {
+            c.advance(&high, 0.01);
+        }
+        assert_eq!(c.state.integral_e_x, frozen);
+        // But an error that unwinds is integrated even while limited.
+        // e_x = -1 um, e_theta = +1e-3: |w_e| = 1200 - 10 + 2 + 200 > 1300, |w_d| = 992.
+        let high_neg = PositionControllerInputs { x: 61e-6, ..at(60e-6, 1.0, -1e-3) };
+        let o = c.output(&high_neg);
+        assert!(o.e_x < 0.0 && o.omega_ref_e == -1300.0);
+        c.advance(&high_neg, 0.01);
+        assert!(c.state.integral_e_x < frozen);
+        // At the lower limit with negative error: frozen.
+        let low = at(-100e-6, 0.0, 0.0); // 700 - 1000 < 0
+        let frozen = c.state.integral_e_x;
+        c.advance(&low, 1.0);
+        assert_eq!(c.state.integral_e_x, frozen);
+        // One motor limited is enough to freeze (the offset puts E at the floor first).
+        let mut c = controller(PositionControllerParams { k_ix: 1e8, offset: 1000.0, ..plain() });
+        // |w_d| = 900 + 500 - 10 above omega_max but e_x < 0 unwinds; |w_e| = 390 is free.
+        let i = at(-1e-6, 3e-4, 0.0);
+        c.advance(&i, 0.01);
+        assert!(c.state.integral_e_x < 0.0);
+        // |w_e| = 900 - 500 - 500 - 1 < 0 = omega_min with e_x < 0; |w_d| = 899 is free.
+        let i = at(-50e-6, 3e-4, 0.0);
+        let frozen = c.state.integral_e_x;
+        c.advance(&i, 0.01);
+        assert_eq!(c.state.integral_e_x, frozen);
+    }
+
+    #[test]
+    fn validate_names_the_bad_parameter() {
+        let d = PositionControllerParams::default;
+        assert!(d().validate().is_ok());
+        assert!(PositionControllerParams { spin_sign_d: 0.5, ..d() }.validate().unwrap_err().contains("s_d"));
+        assert!(PositionControllerParams { spin_sign_e: 0.0, ..d() }.validate().unwrap_err().contains("s_e"));
+        assert!(PositionControllerParams { omega_max: -1.0, ..d() }
+            .validate()
+            .unwrap_err()
+            .contains("omega_max"));
+        assert!(PositionControllerParams { k_x: -1.0, ..d() }.validate().unwrap_err().contains("k_x"));
+        assert!(PositionControllerParams { k_theta_e_neg: f64::NAN, ..d() }
+            .validate()
+            .unwrap_err()
+            .contains("k_theta_e_neg"));
+        assert!(PositionControllerParams { k_theta_d_neg: -3e5, ..d() }.validate().is_ok());
+        assert!(
+            PositionController::new(PositionControllerParams { omega_min: -1.0, ..d() }, table()).is_err()
+        );
+    }
+}

@@ -1,1 +1,454 @@
-//! (in progress)
+//! Motor speed controller: inverse dynamics of eq (6) plus a PI law, eq (10) as corrected in
+//! NOTES.md section 4:
+//!
+//! V_s = [(k_T^2 + R b) w + R m g r sin(theta) + c R sign(w)] / k_T + d + u,
+//! u   = K_P (w_ref - w) + K_I * integral(w_ref - w) dt,
+//!
+//! saturated to |V_s| <= V_max. `sign(0) = 0`: a rotor at rest gets no Coulomb compensation
+//! (at rest eq (6)'s friction is static and its direction unknown); the PI term breaks it away.
+//!
+//! Anti-windup: conditional integration (clamping). Over a step the error is held, so the
+//! integral gains exactly `e h`, unless the unsaturated output is beyond a limit and `e`
+//! would push it further out (`V > V_max` with `e > 0`, or `V < -V_max` with `e < 0`); then
+//! the integral is frozen for that step. It needs `K_I >= 0`, which `validate` enforces.
+//!
+//! Co-simulation shape: `output` is a pure function of the held inputs and the integral;
+//! `advance` integrates the integral over one communication step.
+
+use crate::motor::MotorParams;
+use serde::{Deserialize, Serialize};
+
+/// Gains, limits and the controller's own copy of the motor model (eq 10). The model copy
+/// defaults to `MotorParams::default()`; change it to study model mismatch.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpeedControllerParams {
+    /// K_P, V s/rad.
+    pub k_p: f64,
+    /// K_I, V/rad.
+    pub k_i: f64,
+    /// d, V: constant error of the inverse dynamics (eq 10's disturbance).
+    pub disturbance: f64,
+    /// V_max, V: |V_s| <= V_max.
+    pub v_max: f64,
+    /// k_T, N m/A, as the controller believes it.
+    pub torque_constant: f64,
+    /// R, ohm.
+    pub resistance: f64,
+    /// b, N m s/rad.
+    pub viscous_friction: f64,
+    /// c, N m.
+    pub coulomb_friction: f64,
+    /// m, kg.
+    pub eccentric_mass: f64,
+    /// r, m.
+    pub eccentricity: f64,
+    /// g, m/s^2.
+    pub gravity: f64,
+}
+
+impl Default for SpeedControllerParams {
+    fn default() -> Self {
+        Self::with_motor_model(&MotorParams::default())
+    }
+}
+
+impl SpeedControllerParams {
+    /// Default gains and limits (NOTES.md section 4) with the model copied from `motor`.
+    pub fn with_motor_model(motor: &MotorParams) -> Self {
+        Self {
+            k_p: 0.0072,
+            k_i: 0.72,
+            disturbance: 0.0,
+            v_max: 3.0,
+            torque_constant: motor.torque_constant,
+            resistance: motor.resistance,
+            viscous_friction: motor.viscous_friction,
+            coulomb_friction: motor.coulomb_friction,
+            eccentric_mass: motor.eccentric_mass,
+            eccentricity: motor.eccentricity,
+            gravity: motor.gravity,
+        }
+    }
+
+    /// Rejects parameters the law cannot use; the message names the parameter and why.
+    pub fn validate(&self) -> Result<(), String> {
+        let all = [
+            ("K_P", self.k_p),
+            ("K_I", self.k_i),
+            ("d", self.disturbance),
+            ("V_max", self.v_max),
+            ("k_T", self.torque_constant),
+            ("R", self.resistance),
+            ("b", self.viscous_friction),
+            ("c", self.coulomb_friction),
+            ("m", self.eccentric_mass),
+            ("r", self.eccentricity),
+            ("g", self.gravity),
+        ];
+        for (name, value) in all {
+            if !value.is_finite() {
+                return Err(format!("parameter {name} = {value} is not a finite number"));
+            }
+        }
+        for (name, value) in [("k_T", self.torque_constant), ("R", self.resistance), ("V_max", self.v_max)] {
+            if value <= 0.0 {
+                return Err(format!("parameter {name} = {value} must be > 0"));
+            }
+        }
+        let non_negative = [
+            // Conditional integration (and plain stability) needs non-negative gains.
+            ("K_P", self.k_p),
+            ("K_I", self.k_i),
+            ("b", self.viscous_friction),
+            ("c", self.coulomb_friction),
+            ("m", self.eccentric_mass),
+            ("r", self.eccentricity),
+            ("g", self.gravity),
+        ];
+        for (name, value) in non_negative {
+            if value < 0.0 {
+                return Err(format!("parameter {name} = {value} must be >= 0"));
+            }
+        }
+        Ok(())
+    }
+
+    /// The inverse-dynamics part of eq (10), V: the voltage that holds speed `omega` at
+    /// angle `theta` in the controller's model.
+    pub fn inverse_dynamics(&self, omega: f64, theta: f64) -> f64 {
+        let (k_t, r) = (self.torque_constant, self.resistance);
+        ((k_t * k_t + r * self.viscous_friction) * omega
+            + r * self.eccentric_mass * self.gravity * self.eccentricity * theta.sin()
+            + self.coulomb_friction * r * sign(omega))
+            / k_t
+    }
+}
+
+/// sign(x) with sign(0) = 0 (eq 10's Coulomb compensation is off for a rotor at rest).
+fn sign(x: f64) -> f64 {
+    if x > 0.0 {
+        1.0
+    } else if x < 0.0 {
+        -1.0
+    } else {
+        0.0
+    }
+}
+
+/// Inputs, sampled at a communication point and held over the step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SpeedControllerInputs {
+    /// w_ref, rad/s (signed).
+    pub omega_ref: f64,
+    /// w, rad/s: measured rotor speed.
+    pub omega: f64,
+    /// theta, rad: measured rotor angle from the downward vertical.
+    pub theta: f64,
+}
+
+/// Outputs; all have direct feedthrough from the inputs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SpeedControllerOutputs {
+    /// V_s, V, after saturation: |voltage| <= V_max.
+    pub voltage: f64,
+    /// V_s before saturation, V (diagnostic).
+    pub voltage_unsaturated: f64,
+    /// True when the limit is active.
+    pub saturated: bool,
+}
+
+/// The controller's internal state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SpeedControllerState {
+    /// integral(w_ref - w) dt, rad. At steady state K_I * integral = -d plus model errors.
+    pub integral: f64,
+}
+
+/// Eq (10) with saturation and conditional-integration anti-windup.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SpeedController {
+    pub params: SpeedControllerParams,
+    pub state: SpeedControllerState,
+}
+
+impl SpeedController {
+    /// Validates `params`; the integral starts at 0.
+    pub fn new(params: SpeedControllerParams) -> Result<Self, String> {
+        params.validate()?;
+        Ok(Self { params, state: SpeedControllerState::default() })
+    }
+
+    /// The integral that makes `u = 0` the steady state despite `d` (K_I * integral = -d),
+    /// for starting a simulation in equilibrium. Zero when K_I = 0.
+    pub fn equilibrium_integral(&self) -> f64 {
+        if self.params.k_i > 0.0 {
+            -self.params.disturbance / self.params.k_i
+        } else {
+            0.0
+        }
+    }
+
+    /// V_s from the held inputs and the current integral (eq 10, saturated). No state change.
+    pub fn output(&self, inputs: &SpeedControllerInputs) -> SpeedControllerOutputs {
+        let p = &self.params;
+        let error = inputs.omega_ref - inputs.omega;
+        let u = p.k_p * error + p.k_i * self.state.integral;
+        let raw = p.inverse_dynamics(inputs.omega, inputs.theta) + p.disturbance + u;
+        let voltage = raw.clamp(-p.v_max, p.v_max);
+        SpeedControllerOutputs { voltage, voltage_unsaturated: raw, saturated: raw.abs() > p.v_max }
+    }
+
+    /// Integrates the error over [t, t+h] with the inputs held (exactly `e h`), unless that
+    /// would drive a saturated output further into saturation (conditional integration).
+    pub fn advance(&mut self, inputs: &SpeedControllerInputs, h: f64) {
+        let error = inputs.omega_ref - inputs.omega;
+        let out = self.output(inputs);
+        let winding_up = (out.voltage_unsaturated > self.params.v_max && error > 0.0)
+            || (out.voltage_unsaturated < -self.params.v_max && error < 0.0);
+        if !winding_up {
+            self.state.integral += error * h;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motor::{Motor, MotorState};
+
+    const H: f64 = 1e-5;
+
+    struct Trace {
+        t: Vec<f64>,
+        omega: Vec<f64>,
+        voltage: Vec<f64>,
+        integral: Vec<f64>,
+    }
+
+    /// Closed loop with the real motor: output from the current motor state, then both advance.
+    fn run(
+        ctrl: &mut SpeedController,
+        motor: &mut Motor,
+        seconds: f64,
+        omega_ref: impl Fn(f64) -> f64,
+    ) -> Trace {
+        let n = (seconds / H).round() as usize;
+        let mut tr = Trace { t: vec![], omega: vec![], voltage: vec![], integral: vec![] };
+        for i in 0..n {
+            let t = i as f64 * H;
+            let inputs = SpeedControllerInputs {
+                omega_ref: omega_ref(t),
+                omega: motor.state.omega,
+                theta: motor.state.theta,
+            };
+            let out = ctrl.output(&inputs);
+            tr.t.push(t);
+            tr.omega.push(motor.state.omega);
+            tr.voltage.push(out.voltage);
+            tr.integral.push(ctrl.state.integral);
+            motor.advance(out.voltage, H);
+            ctrl.advance(&inputs, H);
+        }
+        tr
+    }
+
+    /// Last time |omega - target| > band, measured from `t0`: the settling time.
+    fn settling_time(tr: &Trace, t0: f64, target: f64, band: f64) -> f64 {
+        let last =
+            tr.t.iter()
+                .zip(&tr.omega)
+                .filter(|(t, w)| **t >= t0 && (**w - target).abs() > band)
+                .map(|(t, _)| *t)
+                .fold(t0, f64::max);
+        last + H - t0
+    }
+
+    fn mean_error_over(tr: &Trace, from: f64, target: f64) -> f64 {
+        let tail: Vec<f64> =
+            tr.t.iter().zip(&tr.omega).filter(|(t, _)| **t >= from).map(|(_, w)| *w - target).collect();
+        tail.iter().sum::<f64>() / tail.len() as f64
+    }
+
+    /// Step 1200 -> 1000 rad/s from steady state: returns (settling 20 rad/s, settling 4 rad/s,
+    /// overshoot below 1000 in rad/s).
+    fn step_figures(params: SpeedControllerParams) -> (f64, f64, f64, Trace) {
+        let mut ctrl = SpeedController::new(params).unwrap();
+        let mut motor = Motor::new(MotorParams::default(), MotorState { theta: 0.0, omega: 1200.0 });
+        let tr = run(&mut ctrl, &mut motor, 0.1, |_| 1000.0);
+        let t20 = settling_time(&tr, 0.0, 1000.0, 20.0);
+        let t4 = settling_time(&tr, 0.0, 1000.0, 4.0);
+        let overshoot = 1000.0 - tr.omega.iter().cloned().fold(f64::INFINITY, f64::min);
+        (t20, t4, overshoot, tr)
+    }
+
+    #[test]
+    fn holds_steady_state_at_1200() {
+        let mut ctrl = SpeedController::new(SpeedControllerParams::default()).unwrap();
+        let mut motor = Motor::new(MotorParams::default(), MotorState { theta: 0.0, omega: 1200.0 });
+        let tr = run(&mut ctrl, &mut motor, 0.05, |_| 1200.0);
+        let worst = tr.omega.iter().map(|w| (w - 1200.0).abs()).fold(0.0, f64::max);
+        eprintln!("steady 1200: worst deviation {worst:.4} rad/s");
+        assert!(worst < 0.5, "{worst}");
+    }
+
+    #[test]
+    fn step_1200_to_1000_settles_within_20_ms() {
+        let (t20, t4, overshoot, tr) = step_figures(SpeedControllerParams::default());
+        let final_err = mean_error_over(&tr, 0.08, 1000.0);
+        eprintln!(
+            "step 1200->1000, K_P=0.0072 K_I=0.72: settling(+-20 rad/s, 2 % of final) = {:.2} ms, \
+             settling(+-4 rad/s, 2 % of step) = {:.2} ms, overshoot = {overshoot:.2} rad/s \
+             ({:.1} % of step), mean error 80-100 ms = {final_err:.4} rad/s",
+            t20 * 1e3,
+            t4 * 1e3,
+            overshoot / 2.0
+        );
+        assert!(t20 <= 0.020, "settling {t20}");
+        // Linear theory (double pole at 200 rad/s, zero at 100 rad/s): 15.0 ms, 27 ms, 13.5 %.
+        assert!((t20 - 0.0150).abs() < 0.5e-3, "{t20}");
+        assert!((t4 - 0.0270).abs() < 0.5e-3, "{t4}");
+        assert!((overshoot - 27.07).abs() < 0.5, "{overshoot}");
+        assert!(final_err.abs() < 0.1);
+    }
+
+    #[test]
+    fn proposed_gains_settle_in_2_percent_of_step_within_20_ms() {
+        // Same critical damping, poles at 300 rad/s: K_P = 600/a, K_I = 300^2/a, a = k_T/(R J).
+        let p = SpeedControllerParams { k_p: 0.0108, k_i: 1.62, ..Default::default() };
+        let (t20, t4, overshoot, _) = step_figures(p);
+        eprintln!(
+            "step 1200->1000, K_P=0.0108 K_I=1.62: settling(20) = {:.2} ms, settling(4) = {:.2} ms, \
+             overshoot = {overshoot:.2} rad/s",
+            t20 * 1e3,
+            t4 * 1e3
+        );
+        assert!(t4 <= 0.020, "{t4}");
+        assert!(t20 <= 0.011, "{t20}");
+    }
+
+    #[test]
+    fn zero_steady_state_error_with_disturbance() {
+        let params = SpeedControllerParams { disturbance: 0.2, ..Default::default() };
+        let mut ctrl = SpeedController::new(params).unwrap();
+        let mut motor = Motor::new(MotorParams::default(), MotorState { theta: 0.0, omega: 1200.0 });
+        let tr = run(&mut ctrl, &mut motor, 0.32, |t| if t < 0.05 { 1200.0 } else { 1000.0 });
+        let err = mean_error_over(&tr, 0.30, 1000.0);
+        eprintln!(
+            "d = 0.2 V: mean error over 300-320 ms = {err:.5} rad/s, K_I*integral = {:.4} V",
+            ctrl.params.k_i * ctrl.state.integral
+        );
+        assert!(err.abs() < 0.5, "{err}");
+        // The integral has learned -d.
+        assert!((ctrl.params.k_i * ctrl.state.integral + 0.2).abs() < 1e-3);
+    }
+
+    #[test]
+    fn saturation_and_anti_windup() {
+        // 4000 rad/s is out of reach at 3 V (no-load speed at 3 V is 3434 rad/s); 3000 rad/s
+        // would not saturate for long (it needs only 2.64 V).
+        let p = MotorParams::default();
+        assert!(p.no_load_speed(3.0) < 3500.0);
+        let mut ctrl = SpeedController::new(SpeedControllerParams::default()).unwrap();
+        let mut motor = Motor::new(p, MotorState { theta: 0.0, omega: 1000.0 });
+        let tr = run(&mut ctrl, &mut motor, 0.4, |t| if t < 0.2 { 4000.0 } else { 1000.0 });
+        let v_max = tr.voltage.iter().map(|v| v.abs()).fold(0.0, f64::max);
+        assert!(v_max <= 3.0, "{v_max}");
+        // Integral while the reference is out of reach, and over the whole run.
+        let i_sat =
+            tr.t.iter()
+                .zip(&tr.integral)
+                .filter(|(t, _)| **t < 0.2)
+                .map(|(_, z)| z.abs())
+                .fold(0.0, f64::max);
+        let i_max = tr.integral.iter().map(|z| z.abs()).fold(0.0, f64::max);
+        let after: Vec<(f64, f64)> =
+            tr.t.iter().cloned().zip(tr.omega.iter().cloned()).filter(|(t, _)| *t >= 0.2).collect();
+        let w_min = after.iter().map(|(_, w)| *w).fold(f64::INFINITY, f64::min);
+        let w_peak = tr.omega.iter().cloned().fold(0.0, f64::max);
+        let settle = settling_time(&tr, 0.2, 1000.0, 20.0);
+        eprintln!(
+            "anti-windup: peak speed {w_peak:.1} rad/s, max |V| {v_max:.3} V, max |K_I*integral| \
+             {:.4} V while saturated, {:.4} V overall, undershoot after return {:.2} rad/s, \
+             settling(20) {:.2} ms after return",
+            ctrl.params.k_i * i_sat,
+            ctrl.params.k_i * i_max,
+            1000.0 - w_min,
+            settle * 1e3
+        );
+        // The integral froze on entering saturation (it was 0 there): no windup at all. Without
+        // anti-windup it would have gained ~0.2 s * 600 rad/s = 120 rad, i.e. K_I * 120 = 86 V.
+        assert!(ctrl.params.k_i * i_sat < 0.05, "{i_sat}");
+        // Afterwards it only carries the ordinary linear transient: from e0 = -625 rad/s the
+        // integral peaks at e0/(200 e) = -1.15 rad, K_I * 1.15 = 0.83 V.
+        assert!(ctrl.params.k_i * i_max < 1.0, "{i_max}");
+        // On the way back V = -3 V until w ~ 1625 rad/s, then the loop is linear from an error
+        // of ~ -625 rad/s with the integral near 0: linear overshoot 13.5 % * 625 = 84 rad/s.
+        // Allow 100 rad/s; a wound-up integral would keep V = +3 V for > 50 ms instead.
+        assert!(1000.0 - w_min < 100.0, "undershoot {}", 1000.0 - w_min);
+        assert!(settle < 0.040, "{settle}");
+    }
+
+    #[test]
+    fn start_from_rest_respects_v_max_and_sign_zero() {
+        let ctrl = SpeedController::new(SpeedControllerParams::default()).unwrap();
+        // sign(0) = 0: at rest only the gravity term and u act.
+        let at_rest = ctrl.output(&SpeedControllerInputs { omega_ref: 0.0, omega: 0.0, theta: 0.0 });
+        assert_eq!(at_rest.voltage, 0.0);
+        let mut ctrl = ctrl;
+        let mut motor = Motor::new(MotorParams::default(), MotorState::default());
+        let tr = run(&mut ctrl, &mut motor, 0.2, |_| -1050.0);
+        assert!(tr.voltage.iter().all(|v| v.abs() <= 3.0));
+        let err = mean_error_over(&tr, 0.18, -1050.0);
+        assert!(err.abs() < 0.5, "{err}");
+    }
+
+    #[test]
+    fn model_mismatch_converges() {
+        let motor_params = MotorParams::default();
+        for (what, params) in [
+            ("R +10 %", SpeedControllerParams { resistance: 13.2, ..Default::default() }),
+            ("R -10 %", SpeedControllerParams { resistance: 10.8, ..Default::default() }),
+            ("k_T +10 %", SpeedControllerParams { torque_constant: 8.8e-4, ..Default::default() }),
+        ] {
+            let mut ctrl = SpeedController::new(params).unwrap();
+            let mut motor = Motor::new(motor_params.clone(), MotorState { theta: 0.0, omega: 1200.0 });
+            let tr = run(&mut ctrl, &mut motor, 0.3, |_| 1000.0);
+            let err = mean_error_over(&tr, 0.28, 1000.0);
+            let t20 = settling_time(&tr, 0.0, 1000.0, 20.0);
+            eprintln!(
+                "mismatch {what}: mean error 280-300 ms {err:.4} rad/s, settling(20) {:.2} ms",
+                t20 * 1e3
+            );
+            assert!(err.abs() < 0.5, "{what}: {err}");
+            assert!(t20 < 0.030, "{what}: {t20}");
+        }
+    }
+
+    #[test]
+    fn output_is_pure_and_advance_integrates_held_error() {
+        let mut ctrl = SpeedController::new(SpeedControllerParams::default()).unwrap();
+        let inputs = SpeedControllerInputs { omega_ref: 1000.0, omega: 990.0, theta: 0.3 };
+        let a = ctrl.output(&inputs);
+        let b = ctrl.output(&inputs);
+        assert_eq!(a, b);
+        assert_eq!(ctrl.state.integral, 0.0);
+        ctrl.advance(&inputs, 1e-3);
+        assert!((ctrl.state.integral - 10.0 * 1e-3).abs() < 1e-15);
+        let p = &ctrl.params;
+        let expected = p.inverse_dynamics(990.0, 0.3) + p.k_p * 10.0 + p.k_i * 0.01;
+        assert!((ctrl.output(&inputs).voltage - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn validate_names_the_bad_parameter() {
+        let bad = SpeedControllerParams { v_max: 0.0, ..Default::default() };
+        assert!(bad.validate().unwrap_err().contains("V_max"));
+        let bad = SpeedControllerParams { k_i: -1.0, ..Default::default() };
+        assert!(bad.validate().unwrap_err().contains("K_I"));
+        let bad = SpeedControllerParams { resistance: f64::NAN, ..Default::default() };
+        assert!(bad.validate().unwrap_err().contains("R"));
+        assert!(SpeedController::new(SpeedControllerParams { torque_constant: 0.0, ..Default::default() })
+            .is_err());
+        assert!(SpeedControllerParams::default().validate().is_ok());
+    }
+}
