@@ -1,5 +1,6 @@
 //! The micro-robot as FMI 2.0 co-simulation FMUs: the packager that builds the `.fmu` files,
-//! and (see `master`) the co-simulation master that composes them.
+//! the characterisation of the plant, and the co-simulation master that composes the FMUs.
 
+pub mod characterise;
 pub mod package;
 pub mod registry;
