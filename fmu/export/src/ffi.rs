@@ -169,7 +169,7 @@ impl<M: FmuModel> Instance<M> {
         match self.live.machine {
             InitializationMode => {
                 let mut messages = Messages::default();
-                if let Err(e) = self.live.model.initialize(&mut messages) {
+                if let Err(e) = self.live.model.initialize(self.live.time, &mut messages) {
                     return Err(self.error(&format!("{call}: outputs cannot be computed: {e}")));
                 }
                 self.live.model.calculate_outputs();
@@ -466,7 +466,7 @@ pub unsafe fn exit_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Sta
             return s;
         }
         let mut messages = Messages::default();
-        if let Err(e) = inst.live.model.initialize(&mut messages) {
+        if let Err(e) = inst.live.model.initialize(inst.live.time, &mut messages) {
             inst.pass_on(messages);
             return inst.fail(&format!("fmi2ExitInitializationMode: {e}"));
         }

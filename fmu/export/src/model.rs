@@ -69,9 +69,10 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     fn vars(&self) -> &Self::Vars;
     fn vars_mut(&mut self) -> &mut Self::Vars;
 
-    /// Checks the parameters and builds the internal state from them; called when leaving
-    /// Initialization Mode (and for outputs requested during it). `Err` names what is wrong.
-    fn initialize(&mut self, messages: &mut Messages) -> Result<(), String>;
+    /// Checks the parameters and builds the internal state from them at `start_time`; called
+    /// when leaving Initialization Mode (and for outputs requested during it). `Err` names
+    /// what is wrong.
+    fn initialize(&mut self, start_time: f64, messages: &mut Messages) -> Result<(), String>;
 
     /// Recomputes the outputs from the inputs and the internal state, without advancing time:
     /// the direct feedthrough of the outputs' declared dependencies.

@@ -84,7 +84,7 @@ impl FmuModel for VibrationMotorFmu {
         &mut self.vars
     }
 
-    fn initialize(&mut self, _messages: &mut Messages) -> Result<(), String> {
+    fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         let params = self.params();
         params.validate()?;
         for (name, value) in [("theta_start", self.vars.theta_start), ("omega_start", self.vars.omega_start)] {
@@ -149,10 +149,10 @@ mod tests {
     fn bad_parameters_are_refused_at_initialization() {
         let mut fmu = VibrationMotorFmu::new(&InstanceContext::default());
         fmu.vars.J = 0.0;
-        let err = fmu.initialize(&mut Messages::default()).unwrap_err();
+        let err = fmu.initialize(0.0, &mut Messages::default()).unwrap_err();
         assert!(err.contains("J"), "{err}");
         fmu.vars.J = 1e-9;
         fmu.vars.theta_start = f64::NAN;
-        assert!(fmu.initialize(&mut Messages::default()).unwrap_err().contains("theta_start"));
+        assert!(fmu.initialize(0.0, &mut Messages::default()).unwrap_err().contains("theta_start"));
     }
 }
