@@ -1,1 +1,319 @@
-//! (in progress)
+//! The paper's one-dof example (section II, Figs 1-2): a block on a line driven by one rotating
+//! eccentric, Coulomb friction with exact stick-slip at the contact.
+//!
+//! Input is the motor's body-frame `MotorForces` (eq 1 = eq 2 for one motor): f_x acts along the
+//! line, and the normal force is N = M g - f_z = (M + m) g + m r w^2 cos(theta), since the motor's
+//! f_z = -m g - m r w^2 cos(theta) already carries the eccentric's weight. Moving mass M + m.
+
+use crate::motor::MotorForces;
+use crate::platform::AdvanceReport;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of the one-dof block.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OneDofParams {
+    /// M, kg: block mass without the eccentric. Default 0.06 kg: slip threshold
+    /// m r w^2 sqrt(1 + mu^2) = mu (M + m) g at about 768 rad/s, lift-off at about 1260 rad/s.
+    pub mass: f64,
+    /// m, kg: eccentric mass (part of the moving mass).
+    pub eccentric_mass: f64,
+    pub mu_s: f64,
+    pub mu_k: f64,
+    /// v_s, m/s: Stribeck velocity, 0 = off (see `PlatformParams::stribeck_velocity`).
+    pub stribeck_velocity: f64,
+    /// Initial position along the line, m.
+    pub y0: f64,
+    /// Largest internal sub-step, s.
+    pub solver_step: f64,
+    /// g, m/s^2.
+    pub gravity: f64,
+}
+
+impl Default for OneDofParams {
+    fn default() -> Self {
+        Self {
+            mass: 0.06,
+            eccentric_mass: 0.21e-3,
+            mu_s: 0.4,
+            mu_k: 0.4,
+            stribeck_velocity: 0.0,
+            y0: 0.0,
+            solver_step: 1e-6,
+            gravity: crate::GRAVITY,
+        }
+    }
+}
+
+impl OneDofParams {
+    /// Rejects parameters the equations cannot use; the message names the parameter and why.
+    pub fn validate(&self) -> Result<(), String> {
+        let all = [
+            ("M", self.mass),
+            ("m", self.eccentric_mass),
+            ("mu_s", self.mu_s),
+            ("mu_k", self.mu_k),
+            ("stribeck_velocity", self.stribeck_velocity),
+            ("y0", self.y0),
+            ("solver_step", self.solver_step),
+            ("g", self.gravity),
+        ];
+        for (name, value) in all {
+            if !value.is_finite() {
+                return Err(format!("parameter {name} = {value} is not a finite number"));
+            }
+        }
+        for (name, value) in [("M", self.mass), ("solver_step", self.solver_step)] {
+            if value <= 0.0 {
+                return Err(format!("parameter {name} = {value} must be > 0"));
+            }
+        }
+        let non_negative = [
+            ("m", self.eccentric_mass),
+            ("mu_s", self.mu_s),
+            ("mu_k", self.mu_k),
+            ("stribeck_velocity", self.stribeck_velocity),
+            ("g", self.gravity),
+        ];
+        for (name, value) in non_negative {
+            if value < 0.0 {
+                return Err(format!("parameter {name} = {value} must be >= 0"));
+            }
+        }
+        if self.mu_k > self.mu_s {
+            return Err(format!("parameter mu_k = {} must not exceed mu_s = {}", self.mu_k, self.mu_s));
+        }
+        Ok(())
+    }
+}
+
+/// Outputs of the one-dof block.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct OneDofOutputs {
+    /// Position along the line, m.
+    pub y: f64,
+    /// Velocity, m/s.
+    pub v: f64,
+    /// Normal force used in the last step, N (0 when lifted).
+    pub normal: f64,
+    /// Friction force during the last sub-step, N.
+    pub friction: f64,
+    /// In contact and at rest (v exactly 0).
+    pub stuck: bool,
+    /// N would be negative: the block hops.
+    pub lifted: bool,
+}
+
+/// The block: parameters plus state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OneDof {
+    params: OneDofParams,
+    y: f64,
+    v: f64,
+    normal: f64,
+    friction: f64,
+    lifted: bool,
+}
+
+impl OneDof {
+    pub fn new(params: OneDofParams) -> Result<Self, String> {
+        params.validate()?;
+        let normal = (params.mass + params.eccentric_mass) * params.gravity;
+        Ok(Self { y: params.y0, params, v: 0.0, normal, friction: 0.0, lifted: false })
+    }
+
+    pub fn params(&self) -> &OneDofParams {
+        &self.params
+    }
+
+    fn mu_kinetic(&self, speed: f64) -> f64 {
+        let p = &self.params;
+        if p.stribeck_velocity > 0.0 {
+            let r = speed / p.stribeck_velocity;
+            p.mu_k + (p.mu_s - p.mu_k) * (-r * r).exp()
+        } else {
+            p.mu_k
+        }
+    }
+
+    /// Advances by `h` with `forces` held constant, sub-steps of at most `solver_step`
+    /// (exact constant-acceleration kinematics per sub-step, exact stick-slip).
+    pub fn advance(&mut self, forces: &MotorForces, h: f64) -> AdvanceReport {
+        let p = &self.params;
+        let raw = p.mass * p.gravity - forces.f_z;
+        let lifted = raw < 0.0;
+        let report = AdvanceReport { lifted_any: lifted, new_lift_off: lifted && !self.lifted };
+        self.lifted = lifted;
+        self.normal = raw.max(0.0);
+        if !(h > 0.0) {
+            return report;
+        }
+        let inv_m = 1.0 / (p.mass + p.eccentric_mass);
+        let hold = p.mu_s * self.normal;
+        let f = forces.f_x;
+        let n = (h / p.solver_step * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+        let dt = h / n as f64;
+        // Within a sub-step the force and N are constant and (without Stribeck) so is the
+        // acceleration between stick events: the kinematics below are exact for that, with the
+        // stop time of a velocity reversal resolved inside the sub-step.
+        for _ in 0..n {
+            if self.lifted {
+                self.friction = 0.0;
+                let a = inv_m * f;
+                self.y += (self.v + 0.5 * a * dt) * dt;
+                self.v += a * dt;
+                continue;
+            }
+            let mut rest = dt;
+            if self.v != 0.0 {
+                self.friction = -self.mu_kinetic(self.v.abs()) * self.normal * self.v.signum();
+                let a = inv_m * (f + self.friction);
+                let nv = self.v + a * dt;
+                if nv * self.v > 0.0 {
+                    self.y += (self.v + 0.5 * a * dt) * dt;
+                    self.v = nv;
+                    continue;
+                }
+                // Velocity reversal inside the step: friction stops the block at t* = -v/a.
+                let t_stop = (-self.v / a).min(dt);
+                self.y += 0.5 * self.v * t_stop;
+                self.v = 0.0;
+                rest = dt - t_stop;
+                if f.abs() <= hold || rest <= 0.0 {
+                    continue;
+                }
+            }
+            if f.abs() <= hold {
+                // Stuck: static friction holds the block exactly; the rest of h changes nothing.
+                self.friction = -f;
+                break;
+            }
+            // Break-away along the force, kinetic friction against it.
+            self.friction = -self.mu_kinetic(0.0) * self.normal * f.signum();
+            let a = inv_m * (f + self.friction);
+            self.y += 0.5 * a * rest * rest;
+            self.v = a * rest;
+        }
+        report
+    }
+
+    pub fn outputs(&self) -> OneDofOutputs {
+        OneDofOutputs {
+            y: self.y,
+            v: self.v,
+            normal: self.normal,
+            friction: self.friction,
+            stuck: !self.lifted && self.v == 0.0,
+            lifted: self.lifted,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::motor::{Motor, MotorParams, MotorState};
+
+    /// Net displacement over `revs` revolutions after `skip` start-up revolutions, motor D
+    /// (phi = +90 deg) at constant `omega`; also the per-revolution increments.
+    fn run(omega: f64, skip: usize, revs: usize) -> (f64, Vec<f64>) {
+        let mut block = OneDof::new(OneDofParams::default()).unwrap();
+        let mut motor = Motor::new(MotorParams::default(), MotorState::default());
+        let period = std::f64::consts::TAU / omega.abs();
+        let per_rev = 2000;
+        let h = period / per_rev as f64;
+        let mut marks = Vec::new();
+        let mut y_start = 0.0;
+        for k in 0..(skip + revs) * per_rev {
+            if k % per_rev == 0 {
+                if k == skip * per_rev {
+                    y_start = block.outputs().y;
+                }
+                marks.push(block.outputs().y);
+            }
+            let t = (k as f64 + 0.5) * h;
+            motor.state = MotorState { theta: omega * t, omega };
+            block.advance(&motor.forces(), h);
+        }
+        marks.push(block.outputs().y);
+        let steps = marks.windows(2).map(|w| w[1] - w[0]).collect();
+        (block.outputs().y - y_start, steps)
+    }
+
+    #[test]
+    fn fig2_net_displacement_per_revolution_reverses_with_spin() {
+        let (fwd, steps_fwd) = run(1000.0, 3, 10);
+        let (back, _) = run(-1000.0, 3, 10);
+        let per_rev = fwd / 10.0;
+        eprintln!("one-dof at +1000 rad/s: {:.4e} m per revolution; at -1000: {:.4e}", per_rev, back / 10.0);
+        assert!(per_rev.abs() > 1e-8, "net displacement per revolution {per_rev}");
+        // Steady: every revolution after the start-up advances by the same amount.
+        for s in &steps_fwd[3..] {
+            assert!((s - per_rev).abs() < 1e-3 * per_rev.abs(), "{s} vs {per_rev}");
+        }
+        // Reversal: same magnitude, opposite sign.
+        assert!(back * fwd < 0.0);
+        assert!((back + fwd).abs() < 1e-6 * fwd.abs(), "{fwd} vs {back}");
+    }
+
+    #[test]
+    fn one_dof_exactly_still_below_threshold() {
+        let (d, _) = run(700.0, 0, 20);
+        assert_eq!(d, 0.0);
+        let (d, _) = run(-700.0, 0, 20);
+        assert_eq!(d, 0.0);
+    }
+
+    #[test]
+    fn one_dof_lifts_above_liftoff_speed() {
+        let p = OneDofParams::default();
+        let mut block = OneDof::new(p.clone()).unwrap();
+        let mut motor = Motor::new(MotorParams::default(), MotorState { theta: std::f64::consts::PI, omega: 1300.0 });
+        let r = block.advance(&motor.forces(), 1e-5);
+        assert!(r.lifted_any && r.new_lift_off && block.outputs().lifted);
+        motor.state.theta = 0.0;
+        let r = block.advance(&motor.forces(), 1e-5);
+        assert!(!r.lifted_any && !block.outputs().lifted);
+        motor.state.omega = 1200.0;
+        motor.state.theta = std::f64::consts::PI;
+        assert!(!block.advance(&motor.forces(), 1e-5).lifted_any);
+    }
+
+    #[test]
+    fn one_dof_validate_names_the_bad_parameter() {
+        let d = OneDofParams::default();
+        assert!(d.validate().is_ok());
+        let e = OneDofParams { mass: 0.0, ..d.clone() }.validate().unwrap_err();
+        assert!(e.contains("M"), "{e}");
+        let e = OneDofParams { mu_k: 0.5, ..d.clone() }.validate().unwrap_err();
+        assert!(e.contains("mu_k"), "{e}");
+        let e = OneDofParams { mu_s: -0.1, mu_k: -0.2, ..d.clone() }.validate().unwrap_err();
+        assert!(e.contains("mu_s"), "{e}");
+        let e = OneDofParams { solver_step: f64::NAN, ..d.clone() }.validate().unwrap_err();
+        assert!(e.contains("solver_step") && e.contains("finite"), "{e}");
+        let e = OneDofParams { eccentric_mass: -1e-3, ..d }.validate().unwrap_err();
+        assert!(e.contains("m ="), "{e}");
+    }
+
+    #[test]
+    fn one_dof_is_exact_for_piecewise_constant_loads() {
+        // Constant-acceleration kinematics with resolved stop times: the sub-step does not matter.
+        let ys: Vec<f64> = [4e-6, 1e-6, 2.5e-7]
+            .iter()
+            .map(|&step| {
+                let mut block = OneDof::new(OneDofParams { solver_step: step, ..OneDofParams::default() }).unwrap();
+                let mut motor = Motor::new(MotorParams::default(), MotorState::default());
+                let h = 5e-6;
+                for k in 0..100_000 {
+                    let t = (k as f64 + 0.5) * h;
+                    motor.state = MotorState { theta: 1000.0 * t, omega: 1000.0 };
+                    block.advance(&motor.forces(), h);
+                }
+                block.outputs().y
+            })
+            .collect();
+        assert!(ys[0].abs() > 1e-5);
+        for y in &ys {
+            assert!((y - ys[0]).abs() < 1e-12 * ys[0].abs(), "{ys:?}");
+        }
+    }
+}
