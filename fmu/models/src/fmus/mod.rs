@@ -2,6 +2,8 @@
 //! crates under `fmu/` export them with `fmi_export::export_fmu!`.
 
 pub mod motor;
+pub mod one_dof;
+pub mod platform;
 pub mod position_controller;
 pub mod speed_controller;
 pub mod trajectory;
@@ -17,5 +19,7 @@ mod tests {
         check_declarations::<speed_controller::SpeedControllerFmu>().unwrap();
         check_declarations::<position_controller::PositionControllerFmu>().unwrap();
         check_declarations::<trajectory::TrajectoryFmu>().unwrap();
+        check_declarations::<platform::PlatformFmu>().unwrap();
+        check_declarations::<one_dof::OneDofFmu>().unwrap();
     }
 }
