@@ -1,0 +1,25 @@
+#!/usr/bin/env bash
+# Installs the system packages the build and the tests need, once: libclang for fmi-sys's
+# bindgen, fontconfig and a font for the plots, valgrind for the leak checks, and the
+# de_DE.UTF-8 locale for the decimal-comma test. Idempotent; quiet when all is there.
+set -euo pipefail
+
+packages=(libclang-dev pkg-config libfontconfig1-dev fonts-dejavu-core valgrind locales python3-venv)
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
+
+if [ ${#missing[@]} -gt 0 ]; then
+  echo "setup: installing ${missing[*]}"
+  as_root apt-get update -qq
+  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
+fi
+
+if ! locale -a 2>/dev/null | grep -qi '^de_DE\.utf-\?8$'; then
+  echo "setup: generating the de_DE.UTF-8 locale"
+  as_root sed -i 's/^# *de_DE.UTF-8 UTF-8/de_DE.UTF-8 UTF-8/' /etc/locale.gen
+  as_root locale-gen >/dev/null
+fi

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Runs every test: builds the FMUs, the Rust unit, C-ABI, conformance and master tests, then
+# the FMPy / fmutool tests in a Python venv. Exits non-zero on the first failing stage.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+bash scripts/setup.sh
+export VENV="${VENV:-$PWD/.venv}"
+bash scripts/python-env.sh >/dev/null
+
+echo "== building and packaging the FMUs"
+cargo fmus
+
+echo "== Rust tests"
+cargo test --workspace --release
+
+echo "== Python tests (FMPy, fmutool)"
+"$VENV/bin/python" -m pytest tests/python -q -p no:cacheprovider
