@@ -1,0 +1,47 @@
+"""pytest configuration for the Python-side tests of the micro-robot FMUs.
+
+Run from the repository root:  $VENV/bin/python -m pytest tests/python -q
+(scripts/python-env.sh creates $VENV).  The FMUs must have been built with
+`cargo fmus` into out/fmus/; a missing build is a failure, never a skip."""
+
+import sys
+from pathlib import Path
+
+import pytest
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parents[1] / "examples"))
+
+from fmu_helpers import FMU_DIR, MISSING_FMUS  # noqa: E402
+
+
+def all_fmus():
+    return sorted(FMU_DIR.glob("*.fmu")) if FMU_DIR.is_dir() else []
+
+
+def pytest_generate_tests(metafunc):
+    # Every .fmu in out/fmus, found by glob so that new FMUs are covered.
+    # An empty list would make pytest skip silently; parametrize with a
+    # sentinel instead so that the test fails with the build hint.
+    if "any_fmu" in metafunc.fixturenames:
+        fmus = all_fmus()
+        metafunc.parametrize("any_fmu", fmus or [None],
+                             ids=[p.stem for p in fmus] or ["no-fmus"])
+
+
+@pytest.fixture
+def any_fmu(request):
+    if request.param is None:
+        pytest.fail(MISSING_FMUS)
+    return request.param
+
+
+@pytest.fixture(scope="session", autouse=True)
+def require_fmus():
+    if not all_fmus():
+        pytest.fail(MISSING_FMUS)
+    for name in ("VibrationMotor", "Platform", "OneDof", "SpeedController",
+                 "PositionController", "TrajectoryGenerator"):
+        if not (FMU_DIR / f"{name}.fmu").is_file():
+            pytest.fail(f"{FMU_DIR / (name + '.fmu')} is missing: run cargo fmus first")

@@ -1,0 +1,53 @@
+"""Every FMU in out/fmus: FMPy's validator, fmutool's checker, and a run of its
+DefaultExperiment with FMPy."""
+
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+from fmpy import read_model_description, simulate_fmu
+from fmpy.validation import validate_fmu
+
+
+def test_fmpy_validate(any_fmu):
+    problems = validate_fmu(str(any_fmu))
+    assert problems == [], f"fmpy validate {any_fmu.name}: " + "\n".join(problems)
+
+
+def _fmutool():
+    exe = Path(sys.executable).with_name("fmutool")
+    if exe.is_file():
+        return [str(exe)]
+    found = shutil.which("fmutool")
+    assert found, "fmutool (fmu-manipulation-toolbox) is not installed in this venv"
+    return [found]
+
+
+def test_fmutool_check(any_fmu):
+    proc = subprocess.run(_fmutool() + ["-input", str(any_fmu), "-check"],
+                          capture_output=True, text=True, timeout=120,
+                          env=dict(os.environ, PYTHONIOENCODING="utf-8"))
+    out = proc.stdout + proc.stderr
+    assert proc.returncode == 0, out
+    assert "seems to be compliant with FMI-2.0" in out, out
+    assert "No semantic error" in out, out
+    # fmutool prefixes each line with its level ("INFO     | ..."); anything
+    # else than INFO is a finding.
+    levels = {line.split("|", 1)[0].strip() for line in out.splitlines() if "|" in line}
+    assert levels <= {"INFO"}, out
+
+
+def test_default_experiment(any_fmu):
+    md = read_model_description(str(any_fmu))
+    assert md.defaultExperiment is not None and md.defaultExperiment.stopTime
+    result = simulate_fmu(str(any_fmu))
+    stop = float(md.defaultExperiment.stopTime)
+    assert np.isclose(result["time"][-1], stop, rtol=0, atol=1e-9)
+    outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+    assert outputs, "an FMU without outputs"
+    for name in outputs:
+        col = np.asarray(result[name], dtype=float)
+        assert np.all(np.isfinite(col)), f"{any_fmu.stem}.{name} is not finite"
