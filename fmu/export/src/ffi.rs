@@ -1022,3 +1022,25 @@ macro_rules! export_fmu {
         }
     };
 }
+
+#[cfg(test)]
+mod tests {
+    use super::resource_dir;
+    use std::path::Path;
+
+    #[test]
+    fn resource_locations_in_every_common_form() {
+        assert_eq!(resource_dir("file:///tmp/fmu/resources").unwrap(), Path::new("/tmp/fmu/resources"));
+        assert_eq!(resource_dir("file:/tmp/fmu/resources").unwrap(), Path::new("/tmp/fmu/resources"));
+        assert_eq!(resource_dir("file:///tmp/my%20fmu/resources").unwrap(), Path::new("/tmp/my fmu/resources"));
+        assert_eq!(resource_dir("file:///tmp/my fmu/resources").unwrap(), Path::new("/tmp/my fmu/resources"));
+        assert_eq!(resource_dir("file://localhost/tmp/r").unwrap(), Path::new("/tmp/r"));
+        assert_eq!(resource_dir("/tmp/plain path").unwrap(), Path::new("/tmp/plain path"));
+    }
+
+    #[test]
+    fn other_schemes_and_garbage_are_refused_with_a_reason() {
+        assert!(resource_dir("http://example.org/r").unwrap_err().contains("scheme"));
+        assert!(resource_dir("not a uri").unwrap_err().contains("not a URI"));
+    }
+}
