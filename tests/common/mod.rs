@@ -1,0 +1,720 @@
+//! Shared harness of the C-ABI and conformance suites: unpacks every FMU the registry lists
+//! from `out/fmus/<Id>.fmu`, loads its shared library through `fmi-sys`, reads the variables
+//! from the packaged `modelDescription.xml`, and wraps instances with a logger that records
+//! every message per instance.
+#![allow(dead_code)]
+
+use fmi_model_description::{ModelDescription, VariableKind};
+use fmi_sys::fmi2 as f;
+use std::collections::HashSet;
+use std::ffi::{c_char, c_void, CStr, CString};
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::{Command, Output};
+use std::sync::Mutex;
+
+pub use f::{fmi2Component, fmi2FMUstate, fmi2Status, fmi2StatusKind, fmi2String};
+
+pub const OK: fmi2Status = f::fmi2Status_fmi2OK;
+pub const WARNING: fmi2Status = f::fmi2Status_fmi2Warning;
+pub const DISCARD: fmi2Status = f::fmi2Status_fmi2Discard;
+pub const ERROR: fmi2Status = f::fmi2Status_fmi2Error;
+pub const FATAL: fmi2Status = f::fmi2Status_fmi2Fatal;
+pub const PENDING: fmi2Status = f::fmi2Status_fmi2Pending;
+
+pub const CO_SIMULATION: f::fmi2Type = f::fmi2Type_fmi2CoSimulation;
+pub const MODEL_EXCHANGE: f::fmi2Type = f::fmi2Type_fmi2ModelExchange;
+
+pub const DO_STEP_STATUS: fmi2StatusKind = f::fmi2StatusKind_fmi2DoStepStatus;
+pub const PENDING_STATUS: fmi2StatusKind = f::fmi2StatusKind_fmi2PendingStatus;
+pub const LAST_SUCCESSFUL_TIME: fmi2StatusKind = f::fmi2StatusKind_fmi2LastSuccessfulTime;
+pub const TERMINATED: fmi2StatusKind = f::fmi2StatusKind_fmi2Terminated;
+
+/// The log categories every FMU of the project declares.
+pub const CATEGORIES: [&str; 5] = ["logEvents", "logStatusWarning", "logStatusError", "logStatusFatal", "logAll"];
+
+pub fn status_name(s: fmi2Status) -> &'static str {
+    match s {
+        OK => "fmi2OK",
+        WARNING => "fmi2Warning",
+        DISCARD => "fmi2Discard",
+        ERROR => "fmi2Error",
+        FATAL => "fmi2Fatal",
+        PENDING => "fmi2Pending",
+        _ => "<not a status>",
+    }
+}
+
+/// `OK` or `Warning`: the call did what it was asked.
+pub fn succeeded(s: fmi2Status) -> bool {
+    s == OK || s == WARNING
+}
+
+pub fn workspace_root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+pub fn fmu_dir() -> PathBuf {
+    workspace_root().join("out").join("fmus")
+}
+
+/// Every model identifier of the registry: the suites iterate over this, never over a list.
+pub fn model_ids() -> Vec<&'static str> {
+    let ids: Vec<&'static str> = microrobot::registry::FMUS.iter().map(|e| (e.model_identifier)()).collect();
+    assert!(!ids.is_empty(), "the registry lists no FMU");
+    ids
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Causality {
+    FixedParameter,
+    TunableParameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    Local,
+    Independent,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Ty {
+    Real,
+    Integer,
+    Boolean,
+    String,
+    Enumeration,
+}
+
+#[derive(Clone, Debug)]
+pub struct Var {
+    pub name: String,
+    pub vr: u32,
+    pub causality: Causality,
+    pub ty: Ty,
+    pub start: Option<String>,
+    pub unit: String,
+}
+
+impl Var {
+    pub fn start_real(&self) -> Option<f64> {
+        self.start.as_deref().map(|s| s.parse::<f64>().unwrap_or_else(|e| panic!("{}: start {s:?}: {e}", self.name)))
+    }
+    pub fn is_parameter(&self) -> bool {
+        matches!(self.causality, Causality::FixedParameter | Causality::TunableParameter)
+    }
+}
+
+/// One unpacked and loaded FMU.
+pub struct Fmu {
+    pub id: String,
+    pub md: ModelDescription,
+    pub guid: CString,
+    pub vars: Vec<Var>,
+    /// Value references of the inputs some output depends on directly (ModelStructure/Outputs).
+    pub feedthrough_inputs: HashSet<u32>,
+    pub resource_uri: CString,
+    pub lib: f::Fmi2Binding,
+    pub so_path: PathBuf,
+    /// Where the FMU is unpacked.
+    pub root: PathBuf,
+    // Last: the folder goes after the library is unloaded.
+    _tmp: Option<tempfile::TempDir>,
+}
+
+fn missing(path: &std::path::Path, why: &str) -> ! {
+    panic!("{}: {why}: run `cargo fmus` first", path.display())
+}
+
+impl Fmu {
+    /// Unpacks `out/fmus/<id>.fmu` to a fresh temporary folder and loads its library.
+    pub fn load(id: &str) -> Fmu {
+        let dir = tempfile::Builder::new().prefix(&format!("fmu-{id}-")).tempdir().expect("temp dir");
+        let root = dir.path().to_path_buf();
+        Self::load_into(id, root, Some(dir))
+    }
+
+    /// Unpacks into a fixed folder (emptied first): for runs whose FMU states must compare
+    /// equal across processes (a model may keep its resource path in its state).
+    pub fn load_at(id: &str, root: &std::path::Path) -> Fmu {
+        let _ = std::fs::remove_dir_all(root);
+        std::fs::create_dir_all(root).unwrap();
+        Self::load_into(id, root.to_path_buf(), None)
+    }
+
+    fn load_into(id: &str, root: PathBuf, tmp: Option<tempfile::TempDir>) -> Fmu {
+        let path = fmu_dir().join(format!("{id}.fmu"));
+        if !path.is_file() {
+            missing(&path, "missing");
+        }
+        let dir = &root;
+        let file = std::fs::File::open(&path).unwrap_or_else(|e| missing(&path, &e.to_string()));
+        let mut archive = zip::ZipArchive::new(file).unwrap_or_else(|e| missing(&path, &format!("not a zip: {e}")));
+        archive.extract(dir).unwrap_or_else(|e| missing(&path, &format!("cannot unpack: {e}")));
+        let xml_path = dir.join("modelDescription.xml");
+        let xml = std::fs::read_to_string(&xml_path).unwrap_or_else(|e| missing(&path, &format!("modelDescription.xml: {e}")));
+        let md = ModelDescription::from_xml(&xml).unwrap_or_else(|e| panic!("{}: modelDescription.xml: {e}", path.display()));
+        let cs = md.co_simulation.as_ref().unwrap_or_else(|| panic!("{id}: no <CoSimulation> element"));
+        assert_eq!(cs.model_identifier, id, "{}: modelIdentifier", path.display());
+        let entry = microrobot::registry::find(id).unwrap_or_else(|| panic!("{id} is not in the registry"));
+        let registry_guid = (entry.description)().guid;
+        if registry_guid != md.guid {
+            missing(&path, &format!("stale: its GUID {} is not this build's {registry_guid}", md.guid));
+        }
+        let so_path = dir.join("binaries").join("linux64").join(format!("{id}.so"));
+        if !so_path.is_file() {
+            missing(&path, "has no binaries/linux64 library");
+        }
+        let lib = unsafe { f::Fmi2Binding::new(&so_path) }.unwrap_or_else(|e| panic!("{}: dlopen: {e}", so_path.display()));
+        let vars: Vec<Var> = md
+            .model_variables
+            .variables
+            .iter()
+            .map(|v| {
+                let causality = match (v.causality(), v.variability()) {
+                    ("parameter", "tunable") => Causality::TunableParameter,
+                    ("parameter", _) => Causality::FixedParameter,
+                    ("calculatedParameter", _) => Causality::CalculatedParameter,
+                    ("input", _) => Causality::Input,
+                    ("output", _) => Causality::Output,
+                    ("independent", _) => Causality::Independent,
+                    _ => Causality::Local,
+                };
+                let ty = match &v.kind {
+                    VariableKind::Real(_) => Ty::Real,
+                    VariableKind::Integer(_) => Ty::Integer,
+                    VariableKind::Boolean(_) => Ty::Boolean,
+                    VariableKind::String(_) => Ty::String,
+                    VariableKind::Enumeration(_) => Ty::Enumeration,
+                };
+                let unit = match &v.kind {
+                    VariableKind::Real(t) => t.unit.clone().unwrap_or_default(),
+                    _ => String::new(),
+                };
+                Var { name: v.name.clone(), vr: v.value_reference, causality, ty, start: v.start().map(str::to_string), unit }
+            })
+            .collect();
+        let mut feedthrough_inputs = HashSet::new();
+        if let Some(outputs) = &md.model_structure.outputs {
+            for u in &outputs.unknowns {
+                let deps: Vec<u32> = match u.dependency_indices() {
+                    Some(d) => d.expect("dependency indices"),
+                    // Absent: depends on all inputs.
+                    None => (1..=vars.len() as u32).collect(),
+                };
+                for i in deps {
+                    let v = &vars[i as usize - 1];
+                    if v.causality == Causality::Input {
+                        feedthrough_inputs.insert(v.vr);
+                    }
+                }
+            }
+        }
+        let resource_uri = CString::new(format!("file://{}/resources", dir.display())).unwrap();
+        let guid = CString::new(md.guid.clone()).unwrap();
+        Fmu { id: id.to_string(), md, guid, vars, feedthrough_inputs, resource_uri, lib, so_path, root, _tmp: tmp }
+    }
+
+    pub fn all() -> Vec<Fmu> {
+        model_ids().into_iter().map(Fmu::load).collect()
+    }
+
+    pub fn vars_of(&self, c: Causality) -> Vec<&Var> {
+        self.vars.iter().filter(|v| v.causality == c).collect()
+    }
+    pub fn reals(&self) -> Vec<&Var> {
+        self.vars.iter().filter(|v| v.ty == Ty::Real).collect()
+    }
+    pub fn real_vrs(&self) -> Vec<u32> {
+        self.reals().iter().map(|v| v.vr).collect()
+    }
+    pub fn inputs(&self) -> Vec<&Var> {
+        self.vars_of(Causality::Input)
+    }
+    pub fn outputs(&self) -> Vec<&Var> {
+        self.vars_of(Causality::Output)
+    }
+    pub fn output_vrs(&self) -> Vec<u32> {
+        self.outputs().iter().filter(|v| v.ty == Ty::Real).map(|v| v.vr).collect()
+    }
+    pub fn parameters(&self) -> Vec<&Var> {
+        self.vars.iter().filter(|v| v.is_parameter()).collect()
+    }
+    pub fn var(&self, name: &str) -> &Var {
+        self.vars.iter().find(|v| v.name == name).unwrap_or_else(|| panic!("{}: no variable {name}", self.id))
+    }
+    pub fn by_vr(&self, vr: u32, ty: Ty) -> Option<&Var> {
+        self.vars.iter().find(|v| v.vr == vr && v.ty == ty)
+    }
+    /// A value reference no variable of any type has.
+    pub fn unknown_vr(&self) -> u32 {
+        self.vars.iter().map(|v| v.vr).max().unwrap_or(0) + 1000
+    }
+    pub fn step_size(&self) -> f64 {
+        self.md.default_experiment.as_ref().and_then(|d| d.step_size).unwrap_or(1e-4)
+    }
+    /// A plausible input value: its start plus `u` (in [-1, 1]) times a magnitude typical of
+    /// its unit for this micro-robot (a 0.1 N.m moment is not a value a gram-sized platform meets).
+    pub fn sane_input(&self, v: &Var, u: f64) -> f64 {
+        let s = v.start_real().unwrap_or(0.0);
+        let scale = match v.unit.as_str() {
+            "V" => 1.0,
+            "N" => 2e-3,
+            "N.m" => 5e-6,
+            "rad/s" => 300.0,
+            "rad" => 1.0,
+            "m" => 0.01,
+            "m/s" => 0.02,
+            _ => s.abs().max(1.0) * 0.5,
+        };
+        s + u * scale
+    }
+    pub fn cap(&self, which: fn(&fmi_model_description::CoSimulation) -> Option<bool>) -> bool {
+        self.md.co_simulation.as_ref().and_then(which).unwrap_or(false)
+    }
+}
+
+/// One message the FMU sent to the logger.
+#[derive(Clone, Debug)]
+pub struct LogEntry {
+    pub instance: String,
+    pub status: fmi2Status,
+    pub category: String,
+    pub message: String,
+    /// The format was "%s" (our FMUs pass the message as its one argument).
+    pub format_is_percent_s: bool,
+}
+
+#[derive(Default)]
+pub struct LogSink {
+    pub entries: Mutex<Vec<LogEntry>>,
+}
+
+unsafe fn text(p: *const c_char) -> String {
+    if p.is_null() {
+        "<NULL>".into()
+    } else {
+        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    }
+}
+
+/// The logger: FMI's is variadic; ours read exactly one vararg, the "%s" argument, which is how
+/// every FMU of the project calls it (on x86-64 SysV a non-variadic callee reads the same
+/// registers). Any other format is recorded as the message itself, its arguments untouched.
+unsafe extern "C" fn record_log(
+    env: *mut c_void,
+    name: *const c_char,
+    status: fmi2Status,
+    category: *const c_char,
+    format: *const c_char,
+    arg: *const c_char,
+) {
+    let format_text = unsafe { text(format) };
+    let percent_s = format_text == "%s";
+    let message = if percent_s { unsafe { text(arg) } } else { format_text };
+    let entry = LogEntry {
+        instance: unsafe { text(name) },
+        status,
+        category: unsafe { text(category) },
+        message,
+        format_is_percent_s: percent_s,
+    };
+    if env.is_null() {
+        GLOBAL_LOG.lock().unwrap().push(entry);
+    } else {
+        let sink = unsafe { &*(env as *const LogSink) };
+        sink.entries.lock().unwrap().push(entry);
+    }
+}
+
+/// Messages logged with a NULL componentEnvironment.
+pub static GLOBAL_LOG: Mutex<Vec<LogEntry>> = Mutex::new(Vec::new());
+
+type Logger6 = unsafe extern "C" fn(*mut c_void, *const c_char, fmi2Status, *const c_char, *const c_char, *const c_char);
+
+pub fn logger() -> f::fmi2CallbackLogger {
+    let six: Logger6 = record_log;
+    // SAFETY: see record_log: same calling convention for the arguments our FMUs pass.
+    Some(unsafe {
+        std::mem::transmute::<
+            Logger6,
+            unsafe extern "C" fn(f::fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
+        >(six)
+    })
+}
+
+pub fn callbacks(env: *const LogSink) -> Box<f::fmi2CallbackFunctions> {
+    Box::new(f::fmi2CallbackFunctions {
+        logger: logger(),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: env as *mut c_void,
+    })
+}
+
+/// An instance with its own log; freed on drop.
+pub struct Instance<'a> {
+    pub fmu: &'a Fmu,
+    pub c: fmi2Component,
+    pub sink: Box<LogSink>,
+    pub callbacks: Box<f::fmi2CallbackFunctions>,
+    /// The communication point the next doStep starts from.
+    pub t: f64,
+}
+
+unsafe impl Send for Instance<'_> {}
+
+impl<'a> Instance<'a> {
+    pub fn new(fmu: &'a Fmu, name: &str) -> Instance<'a> {
+        Self::with_logging(fmu, name, false)
+    }
+
+    pub fn with_logging(fmu: &'a Fmu, name: &str, logging_on: bool) -> Instance<'a> {
+        let sink = Box::new(LogSink::default());
+        let callbacks = callbacks(&*sink);
+        let cname = CString::new(name).unwrap();
+        let c = unsafe {
+            fmu.lib.fmi2Instantiate(
+                cname.as_ptr(),
+                CO_SIMULATION,
+                fmu.guid.as_ptr(),
+                fmu.resource_uri.as_ptr(),
+                &*callbacks,
+                0,
+                logging_on as i32,
+            )
+        };
+        let log = sink.entries.lock().unwrap().clone();
+        assert!(!c.is_null(), "{}: fmi2Instantiate returned NULL; log: {log:?}", fmu.id);
+        Instance { fmu, c, sink, callbacks, t: 0.0 }
+    }
+
+    pub fn log(&self) -> Vec<LogEntry> {
+        self.sink.entries.lock().unwrap().clone()
+    }
+    pub fn take_log(&self) -> Vec<LogEntry> {
+        std::mem::take(&mut *self.sink.entries.lock().unwrap())
+    }
+    pub fn clear_log(&self) {
+        self.sink.entries.lock().unwrap().clear();
+    }
+    /// The messages logged since the last take, joined.
+    pub fn messages(&self) -> String {
+        self.take_log().iter().map(|e| e.message.clone()).collect::<Vec<_>>().join(" | ")
+    }
+
+    pub fn setup(&mut self, start: f64, stop: Option<f64>) -> fmi2Status {
+        let s = unsafe {
+            self.fmu.lib.fmi2SetupExperiment(self.c, 0, 0.0, start, stop.is_some() as i32, stop.unwrap_or(0.0))
+        };
+        if s == OK {
+            self.t = start;
+        }
+        s
+    }
+    pub fn enter_init(&self) -> fmi2Status {
+        unsafe { self.fmu.lib.fmi2EnterInitializationMode(self.c) }
+    }
+    pub fn exit_init(&self) -> fmi2Status {
+        unsafe { self.fmu.lib.fmi2ExitInitializationMode(self.c) }
+    }
+    pub fn terminate(&self) -> fmi2Status {
+        unsafe { self.fmu.lib.fmi2Terminate(self.c) }
+    }
+    pub fn reset(&mut self) -> fmi2Status {
+        let s = unsafe { self.fmu.lib.fmi2Reset(self.c) };
+        if s == OK {
+            self.t = 0.0;
+        }
+        s
+    }
+    /// SetupExperiment(0), Enter, Exit: all must succeed.
+    pub fn init(&mut self) {
+        self.init_with(&[]);
+    }
+    pub fn init_with(&mut self, values: &[(u32, f64)]) {
+        let id = &self.fmu.id;
+        assert_eq!(self.setup(0.0, None), OK, "{id}: fmi2SetupExperiment: {}", self.messages());
+        assert_eq!(self.enter_init(), OK, "{id}: fmi2EnterInitializationMode: {}", self.messages());
+        for &(vr, v) in values {
+            assert_eq!(self.set_real(&[vr], &[v]), OK, "{id}: fmi2SetReal({vr}, {v}): {}", self.messages());
+        }
+        assert!(succeeded(self.exit_init()), "{id}: fmi2ExitInitializationMode: {}", self.messages());
+    }
+    pub fn do_step(&mut self, t: f64, h: f64) -> fmi2Status {
+        let s = unsafe { self.fmu.lib.fmi2DoStep(self.c, t, h, 1) };
+        if succeeded(s) {
+            self.t = t + h;
+        }
+        s
+    }
+    /// A doStep from the current communication point that must succeed.
+    pub fn step(&mut self, h: f64) {
+        let t = self.t;
+        let s = self.do_step(t, h);
+        assert!(succeeded(s), "{}: fmi2DoStep({t}, {h}) = {}: {}", self.fmu.id, status_name(s), self.messages());
+    }
+    pub fn get_real(&self, vrs: &[u32]) -> (fmi2Status, Vec<f64>) {
+        let mut v = vec![f64::from_bits(0x7ff4_dead_beef_0000); vrs.len()];
+        let s = unsafe { self.fmu.lib.fmi2GetReal(self.c, vrs.as_ptr(), vrs.len(), v.as_mut_ptr()) };
+        (s, v)
+    }
+    /// GetReal that must succeed.
+    pub fn reals(&self, vrs: &[u32]) -> Vec<f64> {
+        let (s, v) = self.get_real(vrs);
+        assert_eq!(s, OK, "{}: fmi2GetReal: {}", self.fmu.id, self.messages());
+        v
+    }
+    pub fn set_real(&self, vrs: &[u32], values: &[f64]) -> fmi2Status {
+        assert_eq!(vrs.len(), values.len());
+        unsafe { self.fmu.lib.fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
+    }
+    pub fn get_fmu_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
+        unsafe { self.fmu.lib.fmi2GetFMUstate(self.c, state) }
+    }
+    pub fn set_fmu_state(&self, state: fmi2FMUstate) -> fmi2Status {
+        unsafe { self.fmu.lib.fmi2SetFMUstate(self.c, state) }
+    }
+    pub fn free_fmu_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
+        unsafe { self.fmu.lib.fmi2FreeFMUstate(self.c, state) }
+    }
+    pub fn serialized_size(&self, state: fmi2FMUstate) -> (fmi2Status, usize) {
+        let mut size = 0usize;
+        let s = unsafe { self.fmu.lib.fmi2SerializedFMUstateSize(self.c, state, &mut size) };
+        (s, size)
+    }
+    pub fn serialize(&self, state: fmi2FMUstate) -> Result<Vec<u8>, fmi2Status> {
+        let (s, size) = self.serialized_size(state);
+        if s != OK {
+            return Err(s);
+        }
+        let mut bytes = vec![0u8; size];
+        let s = unsafe { self.fmu.lib.fmi2SerializeFMUstate(self.c, state, bytes.as_mut_ptr() as *mut _, size) };
+        if s == OK {
+            Ok(bytes)
+        } else {
+            Err(s)
+        }
+    }
+    pub fn deserialize(&self, bytes: &[u8], state: &mut fmi2FMUstate) -> fmi2Status {
+        unsafe { self.fmu.lib.fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const _, bytes.len(), state) }
+    }
+    /// The serialized bytes of the instance's current FMU state (a fingerprint of everything).
+    pub fn snapshot_bytes(&self) -> Vec<u8> {
+        let mut state: fmi2FMUstate = std::ptr::null_mut();
+        assert_eq!(self.get_fmu_state(&mut state), OK, "{}: fmi2GetFMUstate: {}", self.fmu.id, self.messages());
+        let bytes = self.serialize(state).unwrap_or_else(|s| panic!("{}: serialize: {}", self.fmu.id, status_name(s)));
+        assert_eq!(self.free_fmu_state(&mut state), OK);
+        bytes
+    }
+    pub fn real_status(&self, kind: fmi2StatusKind) -> (fmi2Status, f64) {
+        let mut v = f64::NAN;
+        let s = unsafe { self.fmu.lib.fmi2GetRealStatus(self.c, kind, &mut v) };
+        (s, v)
+    }
+    pub fn boolean_status(&self, kind: fmi2StatusKind) -> (fmi2Status, i32) {
+        let mut v = -7;
+        let s = unsafe { self.fmu.lib.fmi2GetBooleanStatus(self.c, kind, &mut v) };
+        (s, v)
+    }
+    pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
+        let owned: Vec<CString> = categories.iter().map(|c| CString::new(*c).unwrap()).collect();
+        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        let p = if ptrs.is_empty() { std::ptr::null() } else { ptrs.as_ptr() };
+        unsafe { self.fmu.lib.fmi2SetDebugLogging(self.c, on as i32, ptrs.len(), p) }
+    }
+    /// Sets every parameter and input to its XML start value.
+    pub fn set_starts(&self) {
+        for v in self.fmu.vars.iter().filter(|v| v.ty == Ty::Real && (v.is_parameter() || v.causality == Causality::Input)) {
+            let x = v.start_real().unwrap_or_else(|| panic!("{}: {} has no start", self.fmu.id, v.name));
+            assert_eq!(self.set_real(&[v.vr], &[x]), OK, "{}: set {} = {x}: {}", self.fmu.id, v.name, self.messages());
+        }
+    }
+    pub fn free(mut self) {
+        unsafe { self.fmu.lib.fmi2FreeInstance(self.c) };
+        self.c = std::ptr::null_mut();
+    }
+}
+
+impl Drop for Instance<'_> {
+    fn drop(&mut self) {
+        if !self.c.is_null() {
+            unsafe { self.fmu.lib.fmi2FreeInstance(self.c) };
+        }
+    }
+}
+
+pub fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// Re-runs this test binary for one test, with `env` set: for checks that need a process of
+/// their own (stdout/stderr capture, locale, valgrind).
+pub fn child_command(test: &str, env: &[(&str, &str)]) -> Command {
+    let exe = std::env::current_exe().expect("current_exe");
+    let mut cmd = Command::new(exe);
+    cmd.args([test, "--exact", "--nocapture", "--test-threads=1"]);
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    cmd
+}
+
+pub fn run_child(test: &str, env: &[(&str, &str)]) -> Output {
+    child_command(test, env).output().expect("spawning the test binary")
+}
+
+/// Writes straight to file descriptor 1 or 2, past the test harness's capture.
+pub fn raw_write(fd: i32, text: &str) {
+    if fd == 1 {
+        let mut o = std::io::stdout().lock();
+        o.write_all(text.as_bytes()).unwrap();
+        o.flush().unwrap();
+    } else {
+        let mut o = std::io::stderr().lock();
+        o.write_all(text.as_bytes()).unwrap();
+        o.flush().unwrap();
+    }
+}
+
+/// The text between `begin` and `end` markers in `out`.
+pub fn between<'t>(out: &'t str, begin: &str, end: &str) -> Option<&'t str> {
+    let a = out.find(begin)? + begin.len();
+    let b = a + out[a..].find(end)?;
+    Some(&out[a..b])
+}
+
+/// Elapsed-time printer for the suites' summaries.
+pub struct Timer(std::time::Instant, String);
+impl Timer {
+    pub fn start(what: &str) -> Timer {
+        Timer(std::time::Instant::now(), what.to_string())
+    }
+}
+impl Drop for Timer {
+    fn drop(&mut self) {
+        println!("[time] {}: {:.2} s", self.1, self.0.elapsed().as_secs_f64());
+    }
+}
+
+pub fn env_usize(name: &str, default: usize) -> usize {
+    std::env::var(name).ok().map(|v| v.parse().unwrap_or_else(|e| panic!("{name}={v:?}: {e}"))).unwrap_or(default)
+}
+
+/// The FMI 2.0 co-simulation states (section 4.2.4) an instance can be in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum State {
+    Instantiated,
+    InitializationMode,
+    StepComplete,
+    StepFailed,
+    Terminated,
+    Error,
+    Fatal,
+}
+
+/// The states the FFI layer can be driven into from outside. StepFailed is never entered (a
+/// failing doStep returns fmi2Error and leads to Error, never fmi2Discard) and Fatal only by a
+/// panic inside the FFI layer, which no argument can provoke.
+pub const REACHABLE: [State; 5] =
+    [State::Instantiated, State::InitializationMode, State::StepComplete, State::Terminated, State::Error];
+
+/// Drives a freshly instantiated instance into `state`.
+pub fn drive(inst: &mut Instance, state: State) {
+    let id = inst.fmu.id.clone();
+    match state {
+        State::Instantiated => {}
+        State::InitializationMode => {
+            assert_eq!(inst.setup(0.0, None), OK, "{id}: setup: {}", inst.messages());
+            assert_eq!(inst.enter_init(), OK, "{id}: enter: {}", inst.messages());
+        }
+        State::StepComplete => {
+            inst.init();
+            let h = inst.fmu.step_size();
+            inst.step(h);
+        }
+        State::Terminated => {
+            drive(inst, State::StepComplete);
+            assert_eq!(inst.terminate(), OK, "{id}: terminate: {}", inst.messages());
+        }
+        State::Error => {
+            let input = inst.fmu.inputs().into_iter().find(|v| v.ty == Ty::Real).map(|v| v.vr);
+            if let Some(vr) = input {
+                drive(inst, State::StepComplete);
+                assert_eq!(inst.set_real(&[vr], &[f64::NAN]), OK, "{id}: set NaN input: {}", inst.messages());
+                let t = inst.t;
+                assert_eq!(inst.do_step(t, 1e-4), ERROR, "{id}: doStep with a NaN input must fail");
+            } else {
+                let p = inst.fmu.parameters().into_iter().find(|v| v.ty == Ty::Real).expect("an input or a parameter").vr;
+                drive(inst, State::InitializationMode);
+                assert_eq!(inst.set_real(&[p], &[f64::NAN]), OK, "{id}: set NaN parameter: {}", inst.messages());
+                assert_eq!(inst.exit_init(), ERROR, "{id}: exit with a NaN parameter must fail");
+            }
+            inst.clear_log();
+        }
+        State::StepFailed | State::Fatal => panic!("{state:?} cannot be reached from outside"),
+    }
+    inst.clear_log();
+}
+
+/// Which state the instance is in, from three queries without effect on the FMU's results:
+/// fmi2GetString(n = 0) (readable states), fmi2GetRealStatus (stepComplete, terminated) and
+/// fmi2SetString(n = 0) (settable states).
+pub fn probe(inst: &Instance) -> Option<State> {
+    let lib = &inst.fmu.lib;
+    let readable = unsafe { lib.fmi2GetString(inst.c, std::ptr::null(), 0, std::ptr::null_mut()) } == OK;
+    let mut t = 0.0;
+    let status = unsafe { lib.fmi2GetRealStatus(inst.c, LAST_SUCCESSFUL_TIME, &mut t) } == OK;
+    let settable = unsafe { lib.fmi2SetString(inst.c, std::ptr::null(), 0, std::ptr::null()) } == OK;
+    inst.clear_log();
+    match (readable, status, settable) {
+        (false, false, true) => Some(State::Instantiated),
+        (true, false, true) => Some(State::InitializationMode),
+        (true, true, true) => Some(State::StepComplete),
+        (true, true, false) => Some(State::Terminated),
+        (true, false, false) => Some(State::Error),
+        _ => None,
+    }
+}
+
+/// From `state`, the legal way on to a successful doStep: proves the instance still works.
+pub fn continue_works(inst: &mut Instance, state: State) {
+    let id = inst.fmu.id.clone();
+    let h = inst.fmu.step_size();
+    match state {
+        State::Instantiated => {
+            inst.init();
+        }
+        State::InitializationMode => {
+            assert!(succeeded(inst.exit_init()), "{id}: exit: {}", inst.messages());
+        }
+        State::StepComplete => {}
+        _ => {
+            assert_eq!(inst.reset(), OK, "{id}: reset: {}", inst.messages());
+            inst.init();
+        }
+    }
+    inst.step(h);
+    let (s, out) = inst.get_real(&inst.fmu.output_vrs());
+    assert_eq!(s, OK, "{id}: outputs after continuing: {}", inst.messages());
+    assert!(out.iter().all(|x| x.is_finite()), "{id}: outputs {out:?}");
+}
+
+/// A deterministic workload: before step k every Real input gets `sane_input(sin(...))`; returns
+/// the bits of every output after every step.
+pub fn run_steps(inst: &mut Instance, k0: usize, n: usize, h: f64, salt: f64) -> Vec<u64> {
+    let inputs: Vec<(u32, f64)> = inst.fmu.inputs().iter().filter(|v| v.ty == Ty::Real).map(|v| (v.vr, 0.0)).collect();
+    let outs = inst.fmu.output_vrs();
+    let fmu = inst.fmu;
+    let mut record = Vec::with_capacity(n * outs.len());
+    for k in k0..k0 + n {
+        for (j, (vr, _)) in inputs.iter().enumerate() {
+            let var = fmu.by_vr(*vr, Ty::Real).unwrap();
+            let u = (0.37 * k as f64 + 1.3 * j as f64 + salt).sin();
+            assert_eq!(inst.set_real(&[*vr], &[fmu.sane_input(var, u)]), OK, "{}: {}", fmu.id, inst.messages());
+        }
+        inst.step(h);
+        record.extend(bits(&inst.reals(&outs)));
+    }
+    record
+}
