@@ -239,17 +239,31 @@ pub struct PositionControllerParams {
 }
 
 impl Default for PositionControllerParams {
+    /// Tuned in closed loop on scenario (c) (`closed_loop::ClosedLoopConfig::default()`: LSPB of
+    /// 100 um in 0.9 s, theta_des = 0, CM at (2, 2) mm, start from asynchronous speeds, the
+    /// bundled feed-forward map made for exactly these defaults). Signs verified on the plant
+    /// (tests in `closed_loop`):
+    /// - s_d = -1, s_e = +1 moves +x (eq (2)'s signs: (+w, -w) moves -x).
+    /// - Making D faster than E (|w_d| - |w_e| up) turns the robot clockwise (theta down) at the
+    ///   operating speeds, so positive theta gains are right: e_theta > 0 lowers |w_d| and
+    ///   raises |w_e|, and theta grows. Negated gains run away (theta ~5e-3 rad, e_x ~40 um).
+    /// - offset = 230 rad/s is about the speed difference at which the (2, 2) mm CM robot does
+    ///   not turn on average (with the CM at the origin the rotation is odd in the difference
+    ///   and any offset turns it); it also makes the beat 27 ms, so the staircase steps are
+    ///   about 4 um at the cruise speed.
     fn default() -> Self {
         Self {
-            k_x: 1.0e7,
-            k_ix: 0.0,
+            // 10 um of error adds 150 rad/s; the integral removes the map's residual error.
+            k_x: 1.5e7,
+            k_ix: 1.0e8,
             k_theta_d_pos: 2.0e5,
             k_theta_d_neg: 2.0e5,
             k_theta_e_pos: 2.0e5,
             k_theta_e_neg: 2.0e5,
-            offset: 150.0,
+            offset: 230.0,
             omega_min: 0.0,
-            omega_max: 1300.0,
+            // Below the whole-robot lift-off speed (~1261 rad/s); scenario (c) peaks near 1190.
+            omega_max: 1250.0,
             // NOTES.md section 2: under eq (2)'s signs the paper's (w_d, w_e) = (+1200, -1050)
             // moves in -x, so +x (the default task) needs w_d < 0 < w_e.
             spin_sign_d: -1.0,
@@ -429,9 +443,9 @@ mod tests {
         PositionController::new(params, table()).unwrap()
     }
 
-    /// Paper-like signs (s_d = +1, s_e = -1), no offset, symmetric theta gains.
+    /// Paper-like signs (s_d = +1, s_e = -1), no offset, symmetric theta gains, P law.
     fn plain() -> PositionControllerParams {
-        PositionControllerParams { offset: 0.0, spin_sign_d: 1.0, spin_sign_e: -1.0, ..Default::default() }
+        PositionControllerParams { offset: 0.0, k_ix: 0.0, spin_sign_d: 1.0, spin_sign_e: -1.0, ..Default::default() }
     }
 
     fn at(x_des: f64, v_des: f64, theta: f64) -> PositionControllerInputs {
@@ -466,15 +480,17 @@ mod tests {
     }
 
     #[test]
-    fn bundled_placeholder_parses_and_is_plausible() {
+    fn bundled_map_parses_and_is_plausible() {
+        // data/feedforward.csv is regenerated from the plant (closed_loop::feedforward_csv) for
+        // the default offset 230 rad/s and the scenario (c) CM (2, 2) mm.
         let t = FeedforwardTable::bundled().unwrap();
-        assert!(t.velocity_for_omega(760.0) == 0.0);
+        assert!(t.velocity_for_omega(650.0) == 0.0);
         let v1100 = t.velocity_for_omega(1100.0);
         let v1250 = t.velocity_for_omega(1250.0);
-        assert!((0.4e-3..0.8e-3).contains(&v1100) && (1.0e-3..1.6e-3).contains(&v1250));
+        assert!((0.2e-3..0.4e-3).contains(&v1100) && (0.8e-3..1.2e-3).contains(&v1250), "{v1100} {v1250}");
         let w = t.omega_for_velocity(1.5e-4);
-        assert!((900.0..1050.0).contains(&w), "{w}");
-        assert_eq!(t.omega_for_velocity(0.0), 770.0);
+        assert!((1040.0..1080.0).contains(&w), "{w}");
+        assert_eq!(t.omega_for_velocity(0.0), 660.0);
         let from_file =
             FeedforwardTable::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/data/feedforward.csv"))
                 .unwrap();
@@ -547,9 +563,9 @@ mod tests {
         let base = c.output(&at(0.0, 3e-4, 0.0));
         let o = c.output(&at(10e-6, 3e-4, 0.0));
         assert_eq!(o.e_x, 10e-6);
-        // k_x = 1e7: 10 um -> +100 rad/s on both.
-        assert!((o.omega_ref_d.abs() - base.omega_ref_d.abs() - 100.0).abs() < 1e-9);
-        assert!((o.omega_ref_e.abs() - base.omega_ref_e.abs() - 100.0).abs() < 1e-9);
+        // k_x = 1.5e7: 10 um -> +150 rad/s on both.
+        assert!((o.omega_ref_d.abs() - base.omega_ref_d.abs() - 150.0).abs() < 1e-9);
+        assert!((o.omega_ref_e.abs() - base.omega_ref_e.abs() - 150.0).abs() < 1e-9);
         assert!(o.omega_ref_d > 0.0 && o.omega_ref_e < 0.0);
     }
 
@@ -645,31 +661,31 @@ mod tests {
         assert!((after.omega_ref_d - before.omega_ref_d - 2.0).abs() < 1e-9);
         assert!((after.omega_ref_e - before.omega_ref_e + 2.0).abs() < 1e-9);
         // At the upper limit with positive error: frozen, however long.
-        let high = at(60e-6, 1.0, 0.0); // 1200 + 600 > 1300
+        let high = at(60e-6, 1.0, 0.0); // 1200 + 900 > 1250
         let frozen = c.state.integral_e_x;
         for _ in 0..1000 {
             c.advance(&high, 0.01);
         }
         assert_eq!(c.state.integral_e_x, frozen);
         // But an error that unwinds is integrated even while limited.
-        // e_x = -1 um, e_theta = +1e-3: |w_e| = 1200 - 10 + 2 + 200 > 1300, |w_d| = 992.
+        // e_x = -1 um, e_theta = +1e-3: |w_e| = 1200 - 15 + 2 + 200 > 1250, |w_d| = 987.
         let high_neg = PositionControllerInputs { x: 61e-6, ..at(60e-6, 1.0, -1e-3) };
         let o = c.output(&high_neg);
-        assert!(o.e_x < 0.0 && o.omega_ref_e == -1300.0);
+        assert!(o.e_x < 0.0 && o.omega_ref_e == -1250.0);
         c.advance(&high_neg, 0.01);
         assert!(c.state.integral_e_x < frozen);
         // At the lower limit with negative error: frozen.
-        let low = at(-100e-6, 0.0, 0.0); // 700 - 1000 < 0
+        let low = at(-100e-6, 0.0, 0.0); // 700 - 1500 < 0
         let frozen = c.state.integral_e_x;
         c.advance(&low, 1.0);
         assert_eq!(c.state.integral_e_x, frozen);
         // One motor limited is enough to freeze (the offset puts E at the floor first).
         let mut c = controller(PositionControllerParams { k_ix: 1e8, offset: 1000.0, ..plain() });
-        // |w_d| = 900 + 500 - 10 above omega_max but e_x < 0 unwinds; |w_e| = 390 is free.
+        // |w_d| = 900 + 500 - 15 above omega_max but e_x < 0 unwinds; |w_e| = 385 is free.
         let i = at(-1e-6, 3e-4, 0.0);
         c.advance(&i, 0.01);
         assert!(c.state.integral_e_x < 0.0);
-        // |w_e| = 900 - 500 - 500 - 1 < 0 = omega_min with e_x < 0; |w_d| = 899 is free.
+        // |w_e| = 900 - 500 - 750 - 1 < 0 = omega_min with e_x < 0; |w_d| = 649 is free.
         let i = at(-50e-6, 3e-4, 0.0);
         let frozen = c.state.integral_e_x;
         c.advance(&i, 0.01);
