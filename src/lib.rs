@@ -2,5 +2,6 @@
 //! the characterisation of the plant, and the co-simulation master that composes the FMUs.
 
 pub mod characterise;
+pub mod master;
 pub mod package;
 pub mod registry;
