@@ -82,6 +82,19 @@ pub struct Instance<M: FmuModel> {
     strings: Vec<CString>,
     /// FMU states this instance allocated and has not freed.
     states: HashSet<usize>,
+    /// Real inputs some output depends on directly (ModelStructure), by value reference.
+    feedthrough_inputs: Vec<u32>,
+}
+
+/// The Real inputs that at least one output lists in its dependencies.
+fn feedthrough_inputs<M: FmuModel>() -> Vec<u32> {
+    let decls = M::Vars::declarations();
+    decls
+        .iter()
+        .filter(|d| d.causality == Causality::Input && d.var_type == VarType::Real)
+        .filter(|d| decls.iter().any(|o| o.depends_on.contains(&d.name)))
+        .map(|d| d.value_reference)
+        .collect()
 }
 
 thread_local! {
@@ -161,24 +174,43 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 
-    /// Brings outputs up to date with the inputs and parameters before they are read.
+    /// The first parameter, or input that an output depends on directly, that is NaN or
+    /// infinite, by its FMI name. Inputs without feedthrough are checked at doStep.
+    fn non_finite_known(&self) -> Option<(&'static str, &'static str)> {
+        let vars = self.live.model.vars();
+        let parameter = [Causality::Parameter, Causality::TunableParameter]
+            .into_iter()
+            .find_map(|c| vars.first_non_finite(c))
+            .map(|name| ("parameter", name));
+        parameter.or_else(|| {
+            self.feedthrough_inputs
+                .iter()
+                .find(|&&vr| !vars.get_real(vr).is_none_or(f64::is_finite))
+                .and_then(|&vr| M::Vars::declaration(vr))
+                .map(|d| ("input", d.name))
+        })
+    }
+
+    /// Brings outputs up to date with the inputs and parameters before they are read. A NaN
+    /// or infinite input refuses the read (its outputs cannot be computed); the state is kept.
     fn refresh_outputs(&mut self, call: &str) -> Result<(), fmi2Status> {
-        if !self.live.outputs_stale {
+        if !self.live.outputs_stale || !matches!(self.live.machine, InitializationMode | StepComplete) {
             return Ok(());
         }
-        match self.live.machine {
-            InitializationMode => {
-                let mut messages = Messages::default();
-                if let Err(e) = self.live.model.initialize(self.live.time, &mut messages) {
-                    return Err(self.error(&format!("{call}: outputs cannot be computed: {e}")));
-                }
-                self.live.model.calculate_outputs();
-            }
-            StepComplete => self.live.model.calculate_outputs(),
-            _ => return Ok(()),
+        if let Some((kind, name)) = self.non_finite_known() {
+            return Err(self.error(&format!(
+                "{call}: {kind} {name} is NaN or infinite, so the outputs cannot be computed"
+            )));
         }
+        if self.live.machine == InitializationMode {
+            let mut messages = Messages::default();
+            if let Err(e) = self.live.model.initialize(self.live.time, &mut messages) {
+                return Err(self.error(&format!("{call}: outputs cannot be computed: {e}")));
+            }
+        }
+        self.live.model.calculate_outputs();
         self.live.outputs_stale = false;
-        Ok(())
+        self.check_outputs_finite(call)
     }
 
     fn check_outputs_finite(&mut self, call: &str) -> Result<(), fmi2Status> {
@@ -361,6 +393,7 @@ pub unsafe fn instantiate<M: FmuModel>(
             live: Snapshot { model, machine: Instantiated, time: 0.0, stop_time: None, outputs_stale: true },
             strings: Vec::new(),
             states: HashSet::new(),
+            feedthrough_inputs: feedthrough_inputs::<M>(),
         });
         for w in &warnings {
             inst.log(WARNING, Cat::Warning, w);
@@ -464,6 +497,9 @@ pub unsafe fn exit_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Sta
     with_instance::<M>(c, "fmi2ExitInitializationMode", |inst| {
         if let Err(s) = inst.require("fmi2ExitInitializationMode", &[InitializationMode]) {
             return s;
+        }
+        if let Some((kind, name)) = inst.non_finite_known() {
+            return inst.fail(&format!("fmi2ExitInitializationMode: {kind} {name} is NaN or infinite"));
         }
         let mut messages = Messages::default();
         if let Err(e) = inst.live.model.initialize(inst.live.time, &mut messages) {
@@ -892,6 +928,9 @@ pub unsafe fn do_step<M: FmuModel>(c: fmi2Component, t: fmi2Real, h: fmi2Real, _
             if t + h > stop + tolerance {
                 return inst.error(&format!("fmi2DoStep: step to {} goes past stopTime {stop}", t + h));
             }
+        }
+        if let Err(e) = inst.live.model.check_step(h) {
+            return inst.error(&format!("fmi2DoStep: {e}"));
         }
         if let Some(name) = inst.live.model.vars().first_non_finite(Causality::Input) {
             return inst.fail(&format!("fmi2DoStep: input {name} is NaN or infinite at t = {t}"));

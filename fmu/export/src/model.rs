@@ -78,6 +78,12 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// the direct feedthrough of the outputs' declared dependencies.
     fn calculate_outputs(&mut self);
 
+    /// Refuses a communication step the model cannot take (the call is then rejected and
+    /// nothing changes), e.g. one that would need an unbounded number of internal steps.
+    fn check_step(&self, _h: f64) -> Result<(), String> {
+        Ok(())
+    }
+
     /// Advances from `time` to `time + h` with the inputs held, then updates the outputs.
     fn do_step(&mut self, time: f64, h: f64, messages: &mut Messages) -> Result<(), String>;
 }

@@ -52,8 +52,8 @@ impl OneDofParams {
             ("m", self.eccentric_mass),
             ("mu_s", self.mu_s),
             ("mu_k", self.mu_k),
-            ("stribeck_velocity", self.stribeck_velocity),
-            ("y0", self.y0),
+            ("v_stribeck", self.stribeck_velocity),
+            ("y_start", self.y0),
             ("solver_step", self.solver_step),
             ("g", self.gravity),
         ];
@@ -71,7 +71,7 @@ impl OneDofParams {
             ("m", self.eccentric_mass),
             ("mu_s", self.mu_s),
             ("mu_k", self.mu_k),
-            ("stribeck_velocity", self.stribeck_velocity),
+            ("v_stribeck", self.stribeck_velocity),
             ("g", self.gravity),
         ];
         for (name, value) in non_negative {

@@ -87,21 +87,21 @@ impl PlatformParams {
     pub fn validate(&self) -> Result<(), String> {
         let all = [
             ("M", self.mass),
-            ("cm_x", self.cm_x),
-            ("cm_y", self.cm_y),
+            ("c_x", self.cm_x),
+            ("c_y", self.cm_y),
             ("l", self.side),
             ("d", self.motor_offset),
             ("h_o", self.axis_height),
             ("mu_s", self.mu_s),
             ("mu_k", self.mu_k),
-            ("stribeck_velocity", self.stribeck_velocity),
+            ("v_stribeck", self.stribeck_velocity),
             ("k", self.stiffness),
-            ("damping_ratio", self.damping_ratio),
+            ("zeta", self.damping_ratio),
             ("m_d", self.eccentric_mass_d),
             ("m_e", self.eccentric_mass_e),
-            ("x0", self.x0),
-            ("y0", self.y0),
-            ("theta0", self.theta0),
+            ("x_start", self.x0),
+            ("y_start", self.y0),
+            ("theta_start", self.theta0),
             ("solver_step", self.solver_step),
             ("g", self.gravity),
         ];
@@ -128,8 +128,8 @@ impl PlatformParams {
             ("m_e", self.eccentric_mass_e),
             ("mu_s", self.mu_s),
             ("mu_k", self.mu_k),
-            ("stribeck_velocity", self.stribeck_velocity),
-            ("damping_ratio", self.damping_ratio),
+            ("v_stribeck", self.stribeck_velocity),
+            ("zeta", self.damping_ratio),
             ("h_o", self.axis_height),
         ];
         for (name, value) in non_negative {
@@ -146,14 +146,14 @@ impl PlatformParams {
         let lambda = barycentric(self.side, self.cm_x, self.cm_y);
         if lambda.iter().any(|&w| w <= 0.0) {
             return Err(format!(
-                "parameters cm_x = {}, cm_y = {}: the CM lies outside the support triangle (l = {})",
+                "parameters c_x = {}, c_y = {}: the CM lies outside the support triangle (l = {})",
                 self.cm_x, self.cm_y, self.side
             ));
         }
         let masses = static_lumped_masses(self);
         if let Some(i) = masses.iter().position(|&m| m <= 0.0) {
             return Err(format!(
-                "parameters cm_x, cm_y, d, m_d, m_e: static load of leg {} is {} N <= 0 (the robot tips over)",
+                "parameters c_x, c_y, d, m_d, m_e: static load of leg {} is {} N <= 0 (the robot tips over)",
                 i + 1,
                 masses[i] * self.gravity
             ));
@@ -964,8 +964,8 @@ mod tests {
         let cases: Vec<(PlatformParams, &str)> = vec![
             (PlatformParams { side: 0.0, ..d.clone() }, "l ="),
             (PlatformParams { side: -0.03, ..d.clone() }, "l ="),
-            (PlatformParams { cm_x: 0.02, ..d.clone() }, "cm_x"),
-            (PlatformParams { cm_y: -0.016, ..d.clone() }, "cm_y"),
+            (PlatformParams { cm_x: 0.02, ..d.clone() }, "c_x"),
+            (PlatformParams { cm_y: -0.016, ..d.clone() }, "c_y"),
             (PlatformParams { mass: -0.1, ..d.clone() }, "M ="),
             (PlatformParams { eccentric_mass_d: -1e-4, ..d.clone() }, "m_d"),
             (PlatformParams { eccentric_mass_e: -1e-4, ..d.clone() }, "m_e"),
@@ -976,10 +976,10 @@ mod tests {
             (PlatformParams { stiffness: f64::INFINITY, ..d.clone() }, "k ="),
             (PlatformParams { axis_height: f64::NAN, ..d.clone() }, "h_o"),
             (PlatformParams { solver_step: 0.0, ..d.clone() }, "solver_step"),
-            (PlatformParams { damping_ratio: -0.1, ..d.clone() }, "damping_ratio"),
+            (PlatformParams { damping_ratio: -0.1, ..d.clone() }, "zeta"),
             (PlatformParams { gravity: 0.0, ..d.clone() }, "g ="),
-            (PlatformParams { stribeck_velocity: -1e-4, ..d.clone() }, "stribeck_velocity"),
-            (PlatformParams { x0: f64::NAN, ..d.clone() }, "x0"),
+            (PlatformParams { stribeck_velocity: -1e-4, ..d.clone() }, "v_stribeck"),
+            (PlatformParams { x0: f64::NAN, ..d.clone() }, "x_start"),
         ];
         for (p, name) in cases {
             let e = p.validate().unwrap_err();

@@ -179,6 +179,9 @@ impl FeedforwardTable {
     /// the robot at once; |v| at or above the highest velocity gives the lowest omega reaching
     /// it. Inside a flat stretch the inverse jumps from its lowest to its highest omega.
     pub fn omega_for_velocity(&self, v: f64) -> f64 {
+        if v.is_nan() {
+            return f64::NAN; // no speed gives it; the caller's finiteness checks report it
+        }
         let s = v.abs();
         let n = self.speed.len();
         let (s_min, s_max) = (self.speed[0], self.speed[n - 1]);
@@ -191,7 +194,7 @@ impl FeedforwardTable {
             return self.omega[first];
         }
         // First row with speed >= s; the row before has speed < s (so no division by zero).
-        let j = self.speed.partition_point(|x| *x < s);
+        let j = self.speed.partition_point(|x| *x < s).max(1);
         let (w0, w1, s0, s1) = (self.omega[j - 1], self.omega[j], self.speed[j - 1], self.speed[j]);
         w0 + (s - s0) / (s1 - s0) * (w1 - w0)
     }
@@ -285,8 +288,8 @@ impl PositionControllerParams {
             ("offset", self.offset),
             ("omega_min", self.omega_min),
             ("omega_max", self.omega_max),
-            ("s_d", self.spin_sign_d),
-            ("s_e", self.spin_sign_e),
+            ("spin_sign_d", self.spin_sign_d),
+            ("spin_sign_e", self.spin_sign_e),
         ];
         for (name, value) in all {
             if !value.is_finite() {
@@ -305,7 +308,7 @@ impl PositionControllerParams {
                 self.omega_max, self.omega_min
             ));
         }
-        for (name, value) in [("s_d", self.spin_sign_d), ("s_e", self.spin_sign_e)] {
+        for (name, value) in [("spin_sign_d", self.spin_sign_d), ("spin_sign_e", self.spin_sign_e)] {
             if value != 1.0 && value != -1.0 {
                 return Err(format!("parameter {name} = {value} must be +1 or -1"));
             }
@@ -696,8 +699,8 @@ mod tests {
     fn validate_names_the_bad_parameter() {
         let d = PositionControllerParams::default;
         assert!(d().validate().is_ok());
-        assert!(PositionControllerParams { spin_sign_d: 0.5, ..d() }.validate().unwrap_err().contains("s_d"));
-        assert!(PositionControllerParams { spin_sign_e: 0.0, ..d() }.validate().unwrap_err().contains("s_e"));
+        assert!(PositionControllerParams { spin_sign_d: 0.5, ..d() }.validate().unwrap_err().contains("spin_sign_d"));
+        assert!(PositionControllerParams { spin_sign_e: 0.0, ..d() }.validate().unwrap_err().contains("spin_sign_e"));
         assert!(PositionControllerParams { omega_max: -1.0, ..d() }
             .validate()
             .unwrap_err()

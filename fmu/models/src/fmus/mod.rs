@@ -8,6 +8,23 @@ pub mod position_controller;
 pub mod speed_controller;
 pub mod trajectory;
 
+/// Most internal steps one fmi2DoStep may take: beyond it a call would hang the host for
+/// minutes, so the step is refused instead (about 0.3 s of work for the Platform).
+pub const MAX_SUBSTEPS: f64 = 1e7;
+
+/// Refuses a communication step `h` that needs more than `MAX_SUBSTEPS` steps of `solver_step`.
+pub fn check_substeps(h: f64, solver_step: f64) -> Result<(), String> {
+    let n = h / solver_step;
+    if n > MAX_SUBSTEPS {
+        Err(format!(
+            "communication step {h} s needs {n:.3e} internal steps of solver_step = {solver_step} s, \
+             more than the {MAX_SUBSTEPS:e} one fmi2DoStep may take: use shorter communication steps"
+        ))
+    } else {
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

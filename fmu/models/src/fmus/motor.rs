@@ -107,6 +107,10 @@ impl FmuModel for VibrationMotorFmu {
         v.current = self.motor.current(v.V_s);
     }
 
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        super::check_substeps(h, self.vars.solver_step)
+    }
+
     fn do_step(&mut self, _time: f64, h: f64, _messages: &mut Messages) -> Result<(), String> {
         self.motor.advance(self.vars.V_s, h);
         self.calculate_outputs();

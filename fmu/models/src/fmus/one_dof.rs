@@ -85,6 +85,10 @@ impl FmuModel for OneDofFmu {
         (v.y, v.v, v.N, v.F, v.stuck, v.lifted) = (o.y, o.v, o.normal, o.friction, o.stuck, o.lifted);
     }
 
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        super::check_substeps(h, self.vars.solver_step)
+    }
+
     fn do_step(&mut self, time: f64, h: f64, messages: &mut Messages) -> Result<(), String> {
         let forces = MotorForces { f_x: self.vars.f_x, f_z: self.vars.f_z, n_y: 0.0 };
         let block = self.block.as_mut().ok_or("the block was not initialized")?;

@@ -148,6 +148,10 @@ impl FmuModel for PlatformFmu {
         v.hopping = self.hopping;
     }
 
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        super::check_substeps(h, self.vars.solver_step)
+    }
+
     fn do_step(&mut self, time: f64, h: f64, messages: &mut Messages) -> Result<(), String> {
         let loads = self.loads();
         let platform = self.platform.as_mut().ok_or("the platform was not initialized")?;
