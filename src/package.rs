@@ -66,6 +66,7 @@ pub fn package(entry: &FmuEntry, library: &Path, out_dir: &Path) -> Result<PathB
         }
     }
     zip.finish().map_err(zip_error)?;
+    crate::master::output::publishable(tmp.as_file());
     tmp.persist(&target).map_err(zip_error)?;
     Ok(target)
 }
