@@ -60,22 +60,14 @@ impl MotorParams {
             ("g", self.gravity),
             ("solver_step", self.solver_step),
         ];
-        for (name, value) in all {
-            if !value.is_finite() {
-                return Err(format!("parameter {name} = {value} is not a finite number"));
-            }
-        }
+        crate::checks::finite(&all)?;
         let positive = [
             ("k_T", self.torque_constant),
             ("R", self.resistance),
             ("J", self.inertia),
             ("solver_step", self.solver_step),
         ];
-        for (name, value) in positive {
-            if value <= 0.0 {
-                return Err(format!("parameter {name} = {value} must be > 0"));
-            }
-        }
+        crate::checks::positive(&positive)?;
         let non_negative = [
             ("c", self.coulomb_friction),
             ("b", self.viscous_friction),
@@ -83,11 +75,7 @@ impl MotorParams {
             ("r", self.eccentricity),
             ("g", self.gravity),
         ];
-        for (name, value) in non_negative {
-            if value < 0.0 {
-                return Err(format!("parameter {name} = {value} must be >= 0"));
-            }
-        }
+        crate::checks::non_negative(&non_negative)?;
         Ok(())
     }
 

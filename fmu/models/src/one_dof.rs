@@ -57,16 +57,8 @@ impl OneDofParams {
             ("solver_step", self.solver_step),
             ("g", self.gravity),
         ];
-        for (name, value) in all {
-            if !value.is_finite() {
-                return Err(format!("parameter {name} = {value} is not a finite number"));
-            }
-        }
-        for (name, value) in [("M", self.mass), ("solver_step", self.solver_step)] {
-            if value <= 0.0 {
-                return Err(format!("parameter {name} = {value} must be > 0"));
-            }
-        }
+        crate::checks::finite(&all)?;
+        crate::checks::positive(&[("M", self.mass), ("solver_step", self.solver_step)])?;
         let non_negative = [
             ("m", self.eccentric_mass),
             ("mu_s", self.mu_s),
@@ -74,11 +66,7 @@ impl OneDofParams {
             ("v_stribeck", self.stribeck_velocity),
             ("g", self.gravity),
         ];
-        for (name, value) in non_negative {
-            if value < 0.0 {
-                return Err(format!("parameter {name} = {value} must be >= 0"));
-            }
-        }
+        crate::checks::non_negative(&non_negative)?;
         if self.mu_k > self.mu_s {
             return Err(format!("parameter mu_k = {} must not exceed mu_s = {}", self.mu_k, self.mu_s));
         }

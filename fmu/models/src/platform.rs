@@ -105,11 +105,7 @@ impl PlatformParams {
             ("solver_step", self.solver_step),
             ("g", self.gravity),
         ];
-        for (name, value) in all {
-            if !value.is_finite() {
-                return Err(format!("parameter {name} = {value} is not a finite number"));
-            }
-        }
+        crate::checks::finite(&all)?;
         let positive = [
             ("M", self.mass),
             ("l", self.side),
@@ -118,11 +114,7 @@ impl PlatformParams {
             // The lumped masses are N_i,static / g (eq 4).
             ("g", self.gravity),
         ];
-        for (name, value) in positive {
-            if value <= 0.0 {
-                return Err(format!("parameter {name} = {value} must be > 0"));
-            }
-        }
+        crate::checks::positive(&positive)?;
         let non_negative = [
             ("m_d", self.eccentric_mass_d),
             ("m_e", self.eccentric_mass_e),
@@ -132,11 +124,7 @@ impl PlatformParams {
             ("zeta", self.damping_ratio),
             ("h_o", self.axis_height),
         ];
-        for (name, value) in non_negative {
-            if value < 0.0 {
-                return Err(format!("parameter {name} = {value} must be >= 0"));
-            }
-        }
+        crate::checks::non_negative(&non_negative)?;
         if self.mu_k > self.mu_s {
             return Err(format!(
                 "parameter mu_k = {} must not exceed mu_s = {}",

@@ -291,17 +291,9 @@ impl PositionControllerParams {
             ("spin_sign_d", self.spin_sign_d),
             ("spin_sign_e", self.spin_sign_e),
         ];
-        for (name, value) in all {
-            if !value.is_finite() {
-                return Err(format!("parameter {name} = {value} is not a finite number"));
-            }
-        }
+        crate::checks::finite(&all)?;
         // A positive e_x must speed the robot up; the direction is set by s_d, s_e.
-        for (name, value) in [("k_x", self.k_x), ("k_ix", self.k_ix), ("omega_min", self.omega_min)] {
-            if value < 0.0 {
-                return Err(format!("parameter {name} = {value} must be >= 0"));
-            }
-        }
+        crate::checks::non_negative(&[("k_x", self.k_x), ("k_ix", self.k_ix), ("omega_min", self.omega_min)])?;
         if self.omega_max <= self.omega_min {
             return Err(format!(
                 "parameter omega_max = {} must be > omega_min = {}",

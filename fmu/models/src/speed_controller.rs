@@ -85,16 +85,8 @@ impl SpeedControllerParams {
             ("r", self.eccentricity),
             ("g", self.gravity),
         ];
-        for (name, value) in all {
-            if !value.is_finite() {
-                return Err(format!("parameter {name} = {value} is not a finite number"));
-            }
-        }
-        for (name, value) in [("k_T", self.torque_constant), ("R", self.resistance), ("V_max", self.v_max)] {
-            if value <= 0.0 {
-                return Err(format!("parameter {name} = {value} must be > 0"));
-            }
-        }
+        crate::checks::finite(&all)?;
+        crate::checks::positive(&[("k_T", self.torque_constant), ("R", self.resistance), ("V_max", self.v_max)])?;
         let non_negative = [
             // Conditional integration (and plain stability) needs non-negative gains.
             ("K_P", self.k_p),
@@ -105,11 +97,7 @@ impl SpeedControllerParams {
             ("r", self.eccentricity),
             ("g", self.gravity),
         ];
-        for (name, value) in non_negative {
-            if value < 0.0 {
-                return Err(format!("parameter {name} = {value} must be >= 0"));
-            }
-        }
+        crate::checks::non_negative(&non_negative)?;
         Ok(())
     }
 
