@@ -207,41 +207,10 @@ impl ClosedLoop {
     /// by letting x_des follow the robot.
     pub fn step_with_reference(&mut self, reference: TrajectoryOutputs) -> Sample {
         let h = self.config.h;
-        let t = self.time();
-        // 1-2: trajectory and position controller.
-        let pin = inputs_from(&self.platform, &reference);
-        let pout = self.position.output(&pin);
-        // 3: speed controllers from the motor states at t.
-        let sin_d = SpeedControllerInputs {
-            omega_ref: pout.omega_ref_d,
-            omega: self.motor_d.state.omega,
-            theta: self.motor_d.state.theta,
-        };
-        let sin_e = SpeedControllerInputs {
-            omega_ref: pout.omega_ref_e,
-            omega: self.motor_e.state.omega,
-            theta: self.motor_e.state.theta,
-        };
-        let v_d = self.speed_d.output(&sin_d).voltage;
-        let v_e = self.speed_e.output(&sin_e).voltage;
+        let Observation { mut sample, pin, sin_d, sin_e } = self.observe(&reference);
+        let (v_d, v_e) = (sample.v_d, sample.v_e);
         // 4: loads from the motors at t.
         let loads = ActuatorLoads { d: self.motor_d.forces(), e: self.motor_e.forces() };
-        let mut sample = Sample {
-            time: t,
-            x: pin.x,
-            y: pin.y,
-            theta: pin.theta,
-            x_des: pin.x_des,
-            e_x: pout.e_x,
-            e_theta: pout.e_theta,
-            w_d: sin_d.omega,
-            w_e: sin_e.omega,
-            w_ref_d: pout.omega_ref_d,
-            w_ref_e: pout.omega_ref_e,
-            v_d,
-            v_e,
-            lifted: false,
-        };
         // 5: advance everything over [t, t+h] with the held inputs.
         self.position.advance(&pin, h);
         self.speed_d.advance(&sin_d, h);
@@ -279,13 +248,19 @@ impl ClosedLoop {
 
     /// The sample at the current time without stepping (no state change).
     pub fn peek(&self) -> Sample {
-        let t = self.time();
-        let pin = position_inputs(&self.platform, &self.trajectory, t);
+        let mut sample = self.observe(&self.trajectory.output(self.time())).sample;
+        sample.lifted = self.platform.outputs().lifted.iter().any(|&l| l);
+        sample
+    }
+
+    /// Steps 1-3 at the current time: trajectory, position controller, speed controllers.
+    fn observe(&self, reference: &TrajectoryOutputs) -> Observation {
+        let pin = inputs_from(&self.platform, reference);
         let pout = self.position.output(&pin);
         let sin = |m: &Motor, r: f64| SpeedControllerInputs { omega_ref: r, omega: m.state.omega, theta: m.state.theta };
         let (sin_d, sin_e) = (sin(&self.motor_d, pout.omega_ref_d), sin(&self.motor_e, pout.omega_ref_e));
-        Sample {
-            time: t,
+        let sample = Sample {
+            time: self.time(),
             x: pin.x,
             y: pin.y,
             theta: pin.theta,
@@ -298,9 +273,18 @@ impl ClosedLoop {
             w_ref_e: pout.omega_ref_e,
             v_d: self.speed_d.output(&sin_d).voltage,
             v_e: self.speed_e.output(&sin_e).voltage,
-            lifted: self.platform.outputs().lifted.iter().any(|&l| l),
-        }
+            lifted: false, // known only once the platform advances (or, for `peek`, from its state)
+        };
+        Observation { sample, pin, sin_d, sin_e }
     }
+}
+
+/// What one step sees at its start, before anything advances.
+struct Observation {
+    sample: Sample,
+    pin: PositionControllerInputs,
+    sin_d: SpeedControllerInputs,
+    sin_e: SpeedControllerInputs,
 }
 
 fn position_inputs(platform: &Platform, trajectory: &Trajectory, t: f64) -> PositionControllerInputs {
