@@ -14,7 +14,7 @@
 //!   (copy it over) and checked (see the test below).
 //!
 //! The PNG: plotters' bitmap backend renders into a buffer (the workspace builds plotters
-//! without its `image` encoder), which `encode_png` writes as an uncompressed (stored-deflate)
+//! without its `image` encoder), which the master's `output::encode_png` writes as a deflated
 //! RGB PNG. Text uses plotters' `ttf` feature, which finds "sans-serif" through fontconfig
 //! (DejaVu Sans on the project machine, Debian package fonts-dejavu-core). Without any font
 //! the plot is drawn without text and a warning is printed, rather than failing.
@@ -199,13 +199,12 @@ fn creep_map_png(rows: &[CreepRow]) -> Result<(Vec<u8>, bool), String> {
         ("negative spin (w_d = -w, w_e = +w)", rows.iter().map(|r| (r.omega, r.negative.v_x * 1e3)).collect()),
     ];
     let (w, h) = PNG_SIZE;
-    match render(&series, true) {
-        Ok(buf) => Ok((encode_png(w, h, &buf), true)),
-        Err(_) => {
-            let buf = render(&series, false)?;
-            Ok((encode_png(w, h, &buf), false))
-        }
-    }
+    let (buf, with_text) = match render(&series, true) {
+        Ok(buf) => (buf, true),
+        Err(_) => (render(&series, false)?, false),
+    };
+    let png = crate::master::output::encode_png(&buf, w, h).map_err(|e| format!("creep_map.png: {e}"))?;
+    Ok((png, with_text))
 }
 
 /// Draws the line plot into an RGB buffer of `PNG_SIZE`.
@@ -280,65 +279,6 @@ fn render(series: &[(&str, Vec<(f64, f64)>)], with_text: bool) -> Result<Vec<u8>
     Ok(buf)
 }
 
-/// Encodes an RGB8 buffer (`width * height * 3` bytes, rows top to bottom) as a PNG with
-/// stored (uncompressed) deflate blocks: no compression library needed.
-pub fn encode_png(width: u32, height: u32, rgb: &[u8]) -> Vec<u8> {
-    assert_eq!(rgb.len(), (width * height * 3) as usize);
-    let row = (width * 3) as usize;
-    // Raw scanlines, each with filter type 0.
-    let mut raw = Vec::with_capacity((row + 1) * height as usize);
-    for line in rgb.chunks_exact(row) {
-        raw.push(0);
-        raw.extend_from_slice(line);
-    }
-    // zlib stream: header, stored blocks of at most 65535 bytes, Adler-32.
-    let mut z = vec![0x78, 0x01];
-    let blocks: Vec<&[u8]> = raw.chunks(65_535).collect();
-    for (i, b) in blocks.iter().enumerate() {
-        z.push(if i + 1 == blocks.len() { 1 } else { 0 });
-        let len = b.len() as u16;
-        z.extend_from_slice(&len.to_le_bytes());
-        z.extend_from_slice(&(!len).to_le_bytes());
-        z.extend_from_slice(b);
-    }
-    let (mut a, mut bsum) = (1u32, 0u32);
-    for &byte in &raw {
-        a = (a + byte as u32) % 65_521;
-        bsum = (bsum + a) % 65_521;
-    }
-    z.extend_from_slice(&((bsum << 16) | a).to_be_bytes());
-
-    let mut out = vec![0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A];
-    let mut ihdr = Vec::with_capacity(13);
-    ihdr.extend_from_slice(&width.to_be_bytes());
-    ihdr.extend_from_slice(&height.to_be_bytes());
-    ihdr.extend_from_slice(&[8, 2, 0, 0, 0]); // 8 bit, RGB, deflate, adaptive filter, no interlace
-    chunk(&mut out, b"IHDR", &ihdr);
-    chunk(&mut out, b"IDAT", &z);
-    chunk(&mut out, b"IEND", &[]);
-    out
-}
-
-fn chunk(out: &mut Vec<u8>, kind: &[u8; 4], data: &[u8]) {
-    out.extend_from_slice(&(data.len() as u32).to_be_bytes());
-    let start = out.len();
-    out.extend_from_slice(kind);
-    out.extend_from_slice(data);
-    let crc = crc32(&out[start..]);
-    out.extend_from_slice(&crc.to_be_bytes());
-}
-
-fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = 0xFFFF_FFFFu32;
-    for &b in bytes {
-        crc ^= b as u32;
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
-        }
-    }
-    !crc
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -352,15 +292,6 @@ mod tests {
                 CreepRow { omega: w, positive: stats(w, -v), negative: stats(w, v) }
             })
             .collect()
-    }
-
-    #[test]
-    fn crc_and_png_structure() {
-        assert_eq!(crc32(b"IEND"), 0xAE42_6082);
-        let png = encode_png(2, 1, &[255, 0, 0, 0, 255, 0]);
-        assert_eq!(&png[..8], &[0x89, b'P', b'N', b'G', 0x0D, 0x0A, 0x1A, 0x0A]);
-        assert_eq!(&png[12..16], b"IHDR");
-        assert_eq!(&png[png.len() - 8..png.len() - 4], b"IEND");
     }
 
     #[test]
@@ -397,12 +328,8 @@ mod tests {
     }
 
     #[test]
+    #[cfg_attr(debug_assertions, ignore = "runs the plant for ~20 s of simulated time: run with --release")]
     fn write_all_writes_every_file_and_the_shipped_feedforward_map() {
-        // Release only: it runs the plant for ~20 s of simulated time.
-        if cfg!(debug_assertions) {
-            eprintln!("skipped in a debug build (run with --release)");
-            return;
-        }
         let dir = tempfile::tempdir().unwrap();
         write_all(dir.path()).unwrap();
         for name in ["creep_map.csv", "creep_map.png", "speed_range.csv", "feedforward.csv"] {
