@@ -32,12 +32,23 @@ fn in_process_run() {
     }
 }
 
-fn time_it(mut run: impl FnMut() -> Duration, n: u32) -> Duration {
-    let mut best = Duration::MAX;
-    for _ in 0..n {
-        best = best.min(run());
-    }
-    best
+/// Wall time of one master run (initialize and step; loading excluded).
+fn time_master(scenario: &Scenario) -> Duration {
+    let mut s = System::load(scenario).expect("loads");
+    let t = Instant::now();
+    master_run(&mut s);
+    t.elapsed()
+}
+
+fn time_in_process() -> Duration {
+    let t = Instant::now();
+    in_process_run();
+    t.elapsed()
+}
+
+fn median(mut v: Vec<Duration>) -> Duration {
+    v.sort();
+    v[v.len() / 2]
 }
 
 fn bench(c: &mut Criterion) {
@@ -50,30 +61,26 @@ fn bench(c: &mut Criterion) {
     group.bench_function("in_process", |b| b.iter(in_process_run));
     group.finish();
 
-    // A plain summary (best of 5) for the report.
-    let master = time_it(
-        || {
-            let mut s = System::load(&scenario).expect("loads");
-            let t = Instant::now();
-            master_run(&mut s);
-            t.elapsed()
-        },
-        5,
-    );
-    let inproc = time_it(
-        || {
-            let t = Instant::now();
-            in_process_run();
-            t.elapsed()
-        },
-        5,
-    );
+    // The report: runs of the two alternate, so a busy machine slows both alike; medians.
+    const ROUNDS: usize = 15;
+    let (mut master, mut inproc) = (Vec::new(), Vec::new());
+    for _ in 0..ROUNDS {
+        master.push(time_master(&scenario));
+        inproc.push(time_in_process());
+    }
+    let (best_master, best_inproc) = (*master.iter().min().unwrap(), *inproc.iter().min().unwrap());
+    let (master, inproc) = (median(master), median(inproc));
     let per_s = |d: Duration| d.as_secs_f64() / STOP;
+    let overhead = |m: Duration, i: Duration| (m.as_secs_f64() / i.as_secs_f64() - 1.0) * 100.0;
     println!(
-        "closed loop, 0.9 s at h = 1e-5 s (best of 5): master+FFI {:.3} s per simulated second, in-process {:.3} s per simulated second, overhead {:+.0} %",
+        "closed loop, 0.9 s at h = 1e-5 s, median of {ROUNDS} alternating runs: master+FFI {:.3} s per simulated second, \
+         in-process {:.3} s per simulated second, overhead {:+.1} % (best runs: {:.3} and {:.3}, {:+.1} %)",
         per_s(master),
         per_s(inproc),
-        (master.as_secs_f64() / inproc.as_secs_f64() - 1.0) * 100.0
+        overhead(master, inproc),
+        per_s(best_master),
+        per_s(best_inproc),
+        overhead(best_master, best_inproc),
     );
 }
 

@@ -16,11 +16,14 @@ pub fn target_dir() -> PathBuf {
     std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| workspace_root().join("target"))
 }
 
-/// Runs `cargo build --release` for every FMU crate.
+/// The cargo profile the FMU libraries are built with (see the workspace Cargo.toml).
+pub const PROFILE: &str = "fmu";
+
+/// Runs `cargo build --profile fmu` for every FMU crate.
 pub fn build_libraries() -> Result<(), String> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(cargo);
-    cmd.current_dir(workspace_root()).args(["build", "--release", "--quiet"]);
+    cmd.current_dir(workspace_root()).args(["build", "--profile", PROFILE, "--quiet"]);
     for e in FMUS {
         cmd.args(["-p", e.package]);
     }
@@ -74,7 +77,7 @@ pub fn package(entry: &FmuEntry, library: &Path, out_dir: &Path) -> Result<PathB
 /// Builds and packages every FMU into `out_dir`; returns the `.fmu` paths.
 pub fn build_all(out_dir: &Path) -> Result<Vec<PathBuf>, String> {
     build_libraries()?;
-    let lib_dir = target_dir().join("release");
+    let lib_dir = target_dir().join(PROFILE);
     FMUS.iter()
         .map(|e| package(e, &lib_dir.join(format!("lib{}.so", e.library)), out_dir))
         .collect()

@@ -102,6 +102,16 @@ pub const REQUIRED_FUNCTIONS: &[&str] = &[
 pub struct Library {
     pub package: Arc<FmuPackage>,
     binding: f::Fmi2Binding,
+    step_functions: StepFunctions,
+}
+
+/// The functions of every communication step, resolved once (the binding's methods check for
+/// a missing symbol on every call).
+#[derive(Clone, Copy)]
+struct StepFunctions {
+    do_step: unsafe extern "C" fn(f::fmi2Component, f::fmi2Real, f::fmi2Real, f::fmi2Boolean) -> f::fmi2Status,
+    get_real: unsafe extern "C" fn(f::fmi2Component, *const f::fmi2ValueReference, usize, *mut f::fmi2Real) -> f::fmi2Status,
+    set_real: unsafe extern "C" fn(f::fmi2Component, *const f::fmi2ValueReference, usize, *const f::fmi2Real) -> f::fmi2Status,
 }
 
 impl Library {
@@ -149,7 +159,12 @@ impl Library {
         if version != "2.0" {
             return config(format!("FMU {}: fmi2GetVersion returns {version:?}, expected \"2.0\"", package.path.display()));
         }
-        Ok(Library { package, binding })
+        let (Ok(&do_step), Ok(&get_real), Ok(&set_real)) =
+            (binding.fmi2DoStep.as_ref(), binding.fmi2GetReal.as_ref(), binding.fmi2SetReal.as_ref())
+        else {
+            return config(format!("FMU {}: cannot resolve fmi2DoStep, fmi2GetReal and fmi2SetReal", package.path.display()));
+        };
+        Ok(Library { package, binding, step_functions: StepFunctions { do_step, get_real, set_real } })
     }
 }
 
@@ -281,6 +296,7 @@ pub struct Instance {
     _callbacks: Box<f::fmi2CallbackFunctions>,
     /// Kept alive for as long as the FMU may read them.
     _strings: Vec<CString>,
+    step_functions: StepFunctions,
     pub library: Arc<Library>,
 }
 
@@ -319,6 +335,7 @@ impl Instance {
             sink,
             _callbacks: callbacks,
             _strings: vec![cname, guid, resources],
+            step_functions: library.step_functions,
             library: library.clone(),
         };
         if component.is_null() {
@@ -394,7 +411,7 @@ impl Instance {
     #[inline]
     pub fn do_step(&mut self, t: f64, h: f64) -> Result<(), FmuError> {
         self.time = t;
-        let s = unsafe { self.library.binding.fmi2DoStep(self.component, t, h, 1) };
+        let s = unsafe { (self.step_functions.do_step)(self.component, t, h, 1) };
         if s == 0 {
             return Ok(());
         }
@@ -407,7 +424,7 @@ impl Instance {
         if vrs.is_empty() {
             return Ok(());
         }
-        let s = unsafe { self.library.binding.fmi2SetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        let s = unsafe { (self.step_functions.set_real)(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         if s == 0 {
             return Ok(());
         }
@@ -420,7 +437,7 @@ impl Instance {
         if vrs.is_empty() {
             return Ok(());
         }
-        let s = unsafe { self.library.binding.fmi2GetReal(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        let s = unsafe { (self.step_functions.get_real)(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
         if s == 0 {
             return Ok(());
         }

@@ -55,6 +55,27 @@ struct Node {
     out_start: usize,
 }
 
+impl Node {
+    /// One fmi2SetReal with all connected inputs, from the connected-output buffer.
+    #[inline(always)]
+    fn set_inputs(&mut self, values: &[f64]) -> Result<(), FmuError> {
+        if self.in_vrs.is_empty() {
+            return Ok(());
+        }
+        for (b, &src) in self.in_buf.iter_mut().zip(&self.in_src) {
+            *b = values[src];
+        }
+        self.instance.set_real(&self.in_vrs, &self.in_buf)
+    }
+
+    /// One fmi2GetReal with all connected outputs, into the connected-output buffer.
+    #[inline(always)]
+    fn get_outputs(&mut self, values: &mut [f64]) -> Result<(), FmuError> {
+        let n = self.out_vrs.len();
+        self.instance.get_real(&self.out_vrs, &mut values[self.out_start..self.out_start + n])
+    }
+}
+
 /// Parameters grouped per instance and type, applied right after fmi2Instantiate.
 #[derive(Default)]
 struct Bindings {
@@ -269,23 +290,12 @@ impl System {
         (s.node, s.vr, s.ty)
     }
 
-    #[inline]
     fn set_inputs(&mut self, i: usize) -> Result<(), FmuError> {
-        let node = &mut self.nodes[i];
-        if node.in_vrs.is_empty() {
-            return Ok(());
-        }
-        for (b, &src) in node.in_buf.iter_mut().zip(&node.in_src) {
-            *b = self.values[src];
-        }
-        node.instance.set_real(&node.in_vrs, &node.in_buf)
+        self.nodes[i].set_inputs(&self.values)
     }
 
-    #[inline]
     fn get_outputs(&mut self, i: usize) -> Result<(), FmuError> {
-        let node = &mut self.nodes[i];
-        let n = node.out_vrs.len();
-        node.instance.get_real(&node.out_vrs, &mut self.values[node.out_start..node.out_start + n])
+        self.nodes[i].get_outputs(&mut self.values)
     }
 
     /// Applies the parameter bindings, fmi2SetupExperiment, fmi2EnterInitializationMode, two
@@ -331,11 +341,12 @@ impl System {
         let t = self.time;
         match self.method {
             Method::GaussSeidel => {
-                for k in 0..self.order.len() {
-                    let i = self.order[k];
-                    self.set_inputs(i)?;
-                    self.nodes[i].instance.do_step(t, h)?;
-                    self.get_outputs(i)?;
+                let values = &mut self.values;
+                for &i in &self.order {
+                    let node = &mut self.nodes[i];
+                    node.set_inputs(values)?;
+                    node.instance.do_step(t, h)?;
+                    node.get_outputs(values)?;
                 }
             }
             Method::Jacobi => {

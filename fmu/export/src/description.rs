@@ -93,6 +93,32 @@ pub fn check_declarations<M: FmuModel>() -> Result<(), String> {
             }
         }
     }
+    check_real_offsets::<M>()
+}
+
+/// The FFI layer reads and writes Reals through `real_offsets`: each must be the field that
+/// `get_real`/`set_real` name, and only Reals have one.
+fn check_real_offsets<M: FmuModel>() -> Result<(), String> {
+    let decls = M::Vars::declarations();
+    let offsets = M::Vars::real_offsets();
+    if offsets.len() != decls.len() {
+        return Err(format!("{} real offsets for {} variables", offsets.len(), decls.len()));
+    }
+    let mut vars = M::Vars::default();
+    for d in decls.iter().filter(|d| d.var_type == VarType::Real) {
+        vars.set_real(d.value_reference, 1000.0 + d.value_reference as f64);
+    }
+    for (d, &offset) in decls.iter().zip(offsets) {
+        let real = d.var_type == VarType::Real;
+        if real != (offset != crate::variables::NOT_REAL) {
+            return Err(format!("{}: real offset {offset} does not match its type {:?}", d.name, d.var_type));
+        }
+        let in_bounds = offset as usize % std::mem::align_of::<f64>() == 0
+            && offset as usize + std::mem::size_of::<f64>() <= std::mem::size_of::<M::Vars>();
+        if real && !(in_bounds && crate::ffi::read_real(&vars, offset) == 1000.0 + d.value_reference as f64) {
+            return Err(format!("{}: real offset {offset} is not its field", d.name));
+        }
+    }
     Ok(())
 }
 

@@ -36,6 +36,7 @@ const STATE_MAGIC: &[u8; 8] = b"MRFMUst\x01";
 /// The FMI 2.0 co-simulation states this implementation can be in. doStep is synchronous, so
 /// stepInProgress and stepCanceled never occur.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[repr(u8)]
 pub enum Machine {
     Instantiated,
     InitializationMode,
@@ -46,6 +47,26 @@ pub enum Machine {
     Fatal,
 }
 use Machine::*;
+
+/// A set of machine states, one bit each: the hot calls test membership with one AND.
+#[derive(Clone, Copy)]
+struct States(u8);
+
+impl States {
+    const fn of(list: &[Machine]) -> States {
+        let mut bits = 0u8;
+        let mut i = 0;
+        while i < list.len() {
+            bits |= 1 << list[i] as u8;
+            i += 1;
+        }
+        States(bits)
+    }
+    #[inline(always)]
+    fn contains(self, m: Machine) -> bool {
+        self.0 & (1 << m as u8) != 0
+    }
+}
 
 /// Log categories, in `LOG_CATEGORIES` order.
 #[derive(Clone, Copy)]
@@ -84,6 +105,8 @@ pub struct Instance<M: FmuModel> {
     states: HashSet<usize>,
     /// Real inputs some output depends on directly (ModelStructure), by value reference.
     feedthrough_inputs: Vec<u32>,
+    /// What the model says during fmi2DoStep (empty between calls).
+    messages: Messages,
 }
 
 /// The Real inputs that at least one output lists in its dependencies.
@@ -139,28 +162,101 @@ impl<M: FmuModel> Instance<M> {
         ERROR
     }
 
+    // Error paths of the hot calls, kept out of line so the calls themselves stay small.
+    #[cold]
+    #[inline(never)]
+    fn null_arrays(&self, call: &str, n: usize) -> fmi2Status {
+        self.error(&format!("{call}: vr or value is NULL with nvr = {n}"))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn bad_reference(&self, call: &str, vr: u32, ty: VarType) -> fmi2Status {
+        self.error(&format!("{call}: {}", not_declared::<M>(vr, ty)))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_settable_now(&self, call: &str, vr: u32) -> fmi2Status {
+        let d = &M::Vars::declarations()[vr as usize];
+        self.error(&format!("{call}: {}", not_settable(d, self.live.machine)))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn step_refused(&self, t: f64, h: f64) -> fmi2Status {
+        let time = self.live.time;
+        if !(h > 0.0 && h.is_finite()) {
+            return self.error(&format!("fmi2DoStep: communicationStepSize {h} must be a finite number > 0"));
+        }
+        if !((t - time).abs() <= step_tolerance(time, h)) {
+            return self.error(&format!("fmi2DoStep: currentCommunicationPoint {t} does not match the FMU's time {time}"));
+        }
+        let stop = self.live.stop_time.unwrap_or(f64::NAN);
+        self.error(&format!("fmi2DoStep: step to {} goes past stopTime {stop}", t + h))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn step_not_allowed(&self, why: String) -> fmi2Status {
+        self.error(&format!("fmi2DoStep: {why}"))
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn step_failed(&mut self, t: f64, why: Result<&str, String>) -> fmi2Status {
+        match why {
+            Ok(input) => self.fail(&format!("fmi2DoStep: input {input} is NaN or infinite at t = {t}")),
+            Err(e) => self.fail(&format!("fmi2DoStep at t = {t}: {e}")),
+        }
+    }
+
     /// The model failed: log, enter the Error state.
     fn fail(&mut self, message: &str) -> fmi2Status {
         self.live.machine = Error;
         self.error(message)
     }
 
+    #[inline(always)]
     fn trace(&self, call: &str) {
         if self.log_enabled[Cat::All as usize] {
-            self.log(OK, Cat::All, &format!("{call} in state {:?}", self.live.machine));
+            self.trace_call(call);
         }
     }
 
-    fn require(&self, call: &str, allowed: &[Machine]) -> Result<(), fmi2Status> {
+    #[cold]
+    #[inline(never)]
+    fn trace_call(&self, call: &str) {
+        self.log(OK, Cat::All, &format!("{call} in state {:?}", self.live.machine));
+    }
+
+    #[inline(always)]
+    fn require(&self, call: &str, allowed: States) -> Result<(), fmi2Status> {
         self.trace(call);
-        if allowed.contains(&self.live.machine) {
+        if allowed.contains(self.live.machine) {
             Ok(())
         } else {
-            Err(self.error(&format!("{call}: illegal call sequence: not allowed in state {:?}", self.live.machine)))
+            Err(self.illegal(call))
         }
     }
 
+    #[cold]
+    #[inline(never)]
+    fn illegal(&self, call: &str) -> fmi2Status {
+        self.error(&format!("{call}: illegal call sequence: not allowed in state {:?}", self.live.machine))
+    }
+
+    #[inline(always)]
     fn pass_on(&self, messages: Messages) -> fmi2Status {
+        if messages.events.is_empty() && messages.warnings.is_empty() {
+            return OK;
+        }
+        self.pass_on_messages(messages)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn pass_on_messages(&self, messages: Messages) -> fmi2Status {
         for e in &messages.events {
             self.log(OK, Cat::Events, e);
         }
@@ -193,10 +289,16 @@ impl<M: FmuModel> Instance<M> {
 
     /// Brings outputs up to date with the inputs and parameters before they are read. A NaN
     /// or infinite input refuses the read (its outputs cannot be computed); the state is kept.
+    #[inline(always)]
     fn refresh_outputs(&mut self, call: &str) -> Result<(), fmi2Status> {
         if !self.live.outputs_stale || !matches!(self.live.machine, InitializationMode | StepComplete) {
             return Ok(());
         }
+        self.recompute_outputs(call)
+    }
+
+    #[inline(never)]
+    fn recompute_outputs(&mut self, call: &str) -> Result<(), fmi2Status> {
         if let Some((kind, name)) = self.non_finite_known() {
             return Err(self.error(&format!(
                 "{call}: {kind} {name} is NaN or infinite, so the outputs cannot be computed"
@@ -213,18 +315,23 @@ impl<M: FmuModel> Instance<M> {
         self.check_outputs_finite(call)
     }
 
+    #[inline(always)]
     fn check_outputs_finite(&mut self, call: &str) -> Result<(), fmi2Status> {
         match self.live.model.vars().first_non_finite(Causality::Output) {
             None => Ok(()),
-            Some(name) => Err(self.fail(&format!(
-                "{call}: output {name} is not finite at t = {}; the model cannot continue",
-                self.live.time
-            ))),
+            Some(name) => Err(self.output_not_finite(call, name)),
         }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn output_not_finite(&mut self, call: &str, name: &str) -> fmi2Status {
+        self.fail(&format!("{call}: output {name} is not finite at t = {}; the model cannot continue", self.live.time))
     }
 }
 
 /// The instance behind `c`, if `c` is one of ours for this model.
+#[inline(always)]
 unsafe fn instance<'a, M: FmuModel>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
     let p = c as *mut Instance<M>;
     if p.is_null() || (p as usize) % std::mem::align_of::<Instance<M>>() != 0 {
@@ -245,6 +352,7 @@ fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
 }
 
 /// Runs `body` on the instance behind `c` under catch_unwind.
+#[inline(always)]
 fn with_instance<M: FmuModel>(
     c: fmi2Component,
     call: &str,
@@ -254,14 +362,17 @@ fn with_instance<M: FmuModel>(
     let raw: *mut Instance<M> = inst;
     match catch_unwind(AssertUnwindSafe(|| body(unsafe { &mut *raw }))) {
         Ok(status) => status,
-        Err(payload) => {
-            let inst = unsafe { &mut *raw };
-            inst.live.machine = Fatal;
-            let message = panic_message(payload);
-            inst.log(FATAL, Cat::Fatal, &format!("{call}: internal error, instance unusable: {message}"));
-            FATAL
-        }
+        Err(payload) => unsafe { panicked(&mut *raw, call, payload) },
     }
+}
+
+#[cold]
+#[inline(never)]
+fn panicked<M: FmuModel>(inst: &mut Instance<M>, call: &str, payload: Box<dyn std::any::Any + Send>) -> fmi2Status {
+    inst.live.machine = Fatal;
+    let message = panic_message(payload);
+    inst.log(FATAL, Cat::Fatal, &format!("{call}: internal error, instance unusable: {message}"));
+    FATAL
 }
 
 unsafe fn c_str<'a>(p: *const c_char) -> Option<&'a str> {
@@ -273,6 +384,7 @@ unsafe fn c_str<'a>(p: *const c_char) -> Option<&'a str> {
 }
 
 /// A slice from a C array; `n == 0` needs no pointer, otherwise a null pointer is refused.
+#[inline(always)]
 unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     if n == 0 {
         Some(&[])
@@ -283,6 +395,7 @@ unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
     }
 }
 
+#[inline(always)]
 unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
     if n == 0 {
         Some(&mut [])
@@ -394,6 +507,7 @@ pub unsafe fn instantiate<M: FmuModel>(
             strings: Vec::new(),
             states: HashSet::new(),
             feedthrough_inputs: feedthrough_inputs::<M>(),
+            messages: Messages::default(),
         });
         for w in &warnings {
             inst.log(WARNING, Cat::Warning, w);
@@ -423,7 +537,7 @@ pub unsafe fn set_debug_logging<M: FmuModel>(
 ) -> fmi2Status {
     with_instance::<M>(c, "fmi2SetDebugLogging", |inst| {
         let all_but_fatal = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error];
-        if let Err(s) = inst.require("fmi2SetDebugLogging", &all_but_fatal) {
+        if let Err(s) = inst.require("fmi2SetDebugLogging", States::of(&all_but_fatal)) {
             return s;
         }
         let Some(names) = (unsafe { slice(categories, n) }) else {
@@ -464,7 +578,7 @@ pub unsafe fn setup_experiment<M: FmuModel>(
     stop_time: fmi2Real,
 ) -> fmi2Status {
     with_instance::<M>(c, "fmi2SetupExperiment", |inst| {
-        if let Err(s) = inst.require("fmi2SetupExperiment", &[Instantiated]) {
+        if let Err(s) = inst.require("fmi2SetupExperiment", const { States::of(&[Instantiated]) }) {
             return s;
         }
         if !start_time.is_finite() {
@@ -484,7 +598,7 @@ pub unsafe fn setup_experiment<M: FmuModel>(
 
 pub unsafe fn enter_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Status {
     with_instance::<M>(c, "fmi2EnterInitializationMode", |inst| {
-        if let Err(s) = inst.require("fmi2EnterInitializationMode", &[Instantiated]) {
+        if let Err(s) = inst.require("fmi2EnterInitializationMode", const { States::of(&[Instantiated]) }) {
             return s;
         }
         inst.live.machine = InitializationMode;
@@ -495,7 +609,7 @@ pub unsafe fn enter_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2St
 
 pub unsafe fn exit_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Status {
     with_instance::<M>(c, "fmi2ExitInitializationMode", |inst| {
-        if let Err(s) = inst.require("fmi2ExitInitializationMode", &[InitializationMode]) {
+        if let Err(s) = inst.require("fmi2ExitInitializationMode", const { States::of(&[InitializationMode]) }) {
             return s;
         }
         if let Some((kind, name)) = inst.non_finite_known() {
@@ -518,7 +632,7 @@ pub unsafe fn exit_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Sta
 
 pub unsafe fn terminate<M: FmuModel>(c: fmi2Component) -> fmi2Status {
     with_instance::<M>(c, "fmi2Terminate", |inst| {
-        if let Err(s) = inst.require("fmi2Terminate", &[StepComplete, StepFailed]) {
+        if let Err(s) = inst.require("fmi2Terminate", const { States::of(&[StepComplete, StepFailed]) }) {
             return s;
         }
         inst.live.machine = Terminated;
@@ -529,7 +643,7 @@ pub unsafe fn terminate<M: FmuModel>(c: fmi2Component) -> fmi2Status {
 pub unsafe fn reset<M: FmuModel>(c: fmi2Component) -> fmi2Status {
     with_instance::<M>(c, "fmi2Reset", |inst| {
         let allowed = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error];
-        if let Err(s) = inst.require("fmi2Reset", &allowed) {
+        if let Err(s) = inst.require("fmi2Reset", States::of(&allowed)) {
             return s;
         }
         inst.live = Snapshot {
@@ -543,14 +657,21 @@ pub unsafe fn reset<M: FmuModel>(c: fmi2Component) -> fmi2Status {
     })
 }
 
-const READABLE: [Machine; 5] = [InitializationMode, StepComplete, StepFailed, Terminated, Error];
+const READABLE: States = States::of(&[InitializationMode, StepComplete, StepFailed, Terminated, Error]);
 
 /// The declaration behind `vr`, if it exists and has type `ty`.
-fn declared<M: FmuModel>(vr: u32, ty: VarType) -> Result<&'static crate::VariableDecl, String> {
+#[inline(always)]
+fn declared<M: FmuModel>(vr: u32, ty: VarType) -> Option<&'static crate::VariableDecl> {
+    M::Vars::declaration(vr).filter(|d| d.var_type == ty)
+}
+
+/// Why `vr` is not a variable of type `ty`.
+#[cold]
+#[inline(never)]
+fn not_declared<M: FmuModel>(vr: u32, ty: VarType) -> String {
     match M::Vars::declaration(vr) {
-        Some(d) if d.var_type == ty => Ok(d),
-        Some(d) => Err(format!("value reference {vr} ({}) is a {:?}, not a {ty:?}", d.name, d.var_type)),
-        None => Err(format!("unknown value reference {vr}")),
+        Some(d) => format!("value reference {vr} ({}) is a {:?}, not a {ty:?}", d.name, d.var_type),
+        None => format!("unknown value reference {vr}"),
     }
 }
 
@@ -565,16 +686,14 @@ unsafe fn get_values<M: FmuModel, T>(
     read: impl Fn(&mut Instance<M>, u32, &mut T),
 ) -> fmi2Status {
     with_instance::<M>(c, call, |inst| {
-        if let Err(s) = inst.require(call, &READABLE) {
+        if let Err(s) = inst.require(call, READABLE) {
             return s;
         }
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, n) }, unsafe { slice_mut(values, n) }) else {
             return inst.error(&format!("{call}: vr or value is NULL with nvr = {n}"));
         };
-        for &r in vrs {
-            if let Err(e) = declared::<M>(r, ty) {
-                return inst.error(&format!("{call}: {e}"));
-            }
+        if let Some(&r) = vrs.iter().find(|&&r| declared::<M>(r, ty).is_none()) {
+            return inst.error(&format!("{call}: {}", not_declared::<M>(r, ty)));
         }
         if let Err(s) = inst.refresh_outputs(call) {
             return s;
@@ -587,15 +706,25 @@ unsafe fn get_values<M: FmuModel, T>(
 }
 
 /// Whether the variable may be set in the instance's current state (FMI 2.0 table 4.2.4).
-fn settable(d: &crate::VariableDecl, machine: Machine) -> Result<(), String> {
+#[inline(always)]
+fn may_set(d: &crate::VariableDecl, machine: Machine) -> bool {
+    match d.causality {
+        Causality::Parameter => matches!(machine, Instantiated | InitializationMode),
+        Causality::TunableParameter | Causality::Input => matches!(machine, Instantiated | InitializationMode | StepComplete),
+        Causality::Output | Causality::Local => false,
+    }
+}
+
+/// Why the variable may not be set in the instance's current state.
+#[cold]
+#[inline(never)]
+fn not_settable(d: &crate::VariableDecl, machine: Machine) -> String {
     match (machine, d.causality) {
-        (Instantiated | InitializationMode, Causality::Parameter | Causality::TunableParameter | Causality::Input) => Ok(()),
-        (StepComplete, Causality::TunableParameter | Causality::Input) => Ok(()),
         (StepComplete, Causality::Parameter) => {
-            Err(format!("{} is a fixed parameter: set it before fmi2ExitInitializationMode", d.name))
+            format!("{} is a fixed parameter: set it before fmi2ExitInitializationMode", d.name)
         }
-        (_, Causality::Output | Causality::Local) => Err(format!("{} is an {:?} and cannot be set", d.name, d.causality)),
-        (m, _) => Err(format!("{} cannot be set in state {m:?}", d.name)),
+        (_, Causality::Output | Causality::Local) => format!("{} is an {:?} and cannot be set", d.name, d.causality),
+        (m, _) => format!("{} cannot be set in state {m:?}", d.name),
     }
 }
 
@@ -611,17 +740,20 @@ unsafe fn set_values<M: FmuModel, T: Copy>(
     write: impl Fn(&mut M::Vars, u32, T) -> bool,
 ) -> fmi2Status {
     with_instance::<M>(c, call, |inst| {
-        if let Err(s) = inst.require(call, &[Instantiated, InitializationMode, StepComplete]) {
+        if let Err(s) = inst.require(call, const { States::of(&[Instantiated, InitializationMode, StepComplete]) }) {
             return s;
         }
         let (Some(vrs), Some(vals)) = (unsafe { slice(vr, n) }, unsafe { slice(values, n) }) else {
             return inst.error(&format!("{call}: vr or value is NULL with nvr = {n}"));
         };
+        let machine = inst.live.machine;
         for (&r, &v) in vrs.iter().zip(vals) {
-            let checked = declared::<M>(r, ty)
-                .and_then(|d| settable(d, inst.live.machine))
-                .and_then(|_| check(v));
-            if let Err(e) = checked {
+            let problem = match declared::<M>(r, ty) {
+                None => Some(not_declared::<M>(r, ty)),
+                Some(d) if !may_set(d, machine) => Some(not_settable(d, machine)),
+                Some(_) => check(v).err(),
+            };
+            if let Some(e) = problem {
                 return inst.error(&format!("{call}: {e}"));
             }
         }
@@ -634,12 +766,55 @@ unsafe fn set_values<M: FmuModel, T: Copy>(
     })
 }
 
+/// The Real at byte `offset` of `vars`, an entry of `V::real_offsets()`.
+#[inline(always)]
+pub(crate) fn read_real<V: Variables>(vars: &V, offset: u32) -> f64 {
+    // SAFETY: by the `Variables` contract, `offset` is that of an f64 field of V.
+    unsafe { (vars as *const V as *const u8).add(offset as usize).cast::<f64>().read() }
+}
+
+#[inline(always)]
+fn write_real<V: Variables>(vars: &mut V, offset: u32, value: f64) {
+    // SAFETY: as in `read_real`.
+    unsafe { (vars as *mut V as *mut u8).add(offset as usize).cast::<f64>().write(value) }
+}
+
+/// The Real offset of `vr`, if `vr` is a Real.
+#[inline(always)]
+fn real_offset<M: FmuModel>(vr: u32) -> Option<u32> {
+    M::Vars::real_offsets().get(vr as usize).copied().filter(|&o| o != crate::variables::NOT_REAL)
+}
+
+// The hot path of a co-simulation (every connection, every step): Reals go through the field
+// offsets, without a per-variable dispatch, and every error path is out of line.
 pub unsafe fn get_real<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status {
-    unsafe {
-        get_values::<M, fmi2Real>(c, "fmi2GetReal", VarType::Real, vr, n, v, |i, r, slot| {
-            *slot = i.live.model.vars().get_real(r).unwrap_or(f64::NAN)
-        })
-    }
+    const CALL: &str = "fmi2GetReal";
+    with_instance::<M>(c, CALL, |inst| {
+        if let Err(s) = inst.require(CALL, READABLE) {
+            return s;
+        }
+        let (Some(vrs), Some(out)) = (unsafe { slice(vr, n) }, unsafe { slice_mut(v, n) }) else {
+            return inst.null_arrays(CALL, n);
+        };
+        if inst.live.outputs_stale {
+            // Refreshing may fail or initialize: only for a call that is valid.
+            if let Some(&r) = vrs.iter().find(|&&r| real_offset::<M>(r).is_none()) {
+                return inst.bad_reference(CALL, r, VarType::Real);
+            }
+            if let Err(s) = inst.refresh_outputs(CALL) {
+                return s;
+            }
+        }
+        // One pass: on a bad reference the values are unspecified, as the standard allows.
+        let vars = inst.live.model.vars();
+        for (&r, slot) in vrs.iter().zip(out.iter_mut()) {
+            match real_offset::<M>(r) {
+                Some(o) => *slot = read_real(vars, o),
+                None => return inst.bad_reference(CALL, r, VarType::Real),
+            }
+        }
+        OK
+    })
 }
 
 pub unsafe fn get_integer<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status {
@@ -661,16 +836,14 @@ pub unsafe fn get_boolean<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueRef
 pub unsafe fn get_string<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status {
     const CALL: &str = "fmi2GetString";
     with_instance::<M>(c, CALL, |inst| {
-        if let Err(s) = inst.require(CALL, &READABLE) {
+        if let Err(s) = inst.require(CALL, READABLE) {
             return s;
         }
         let (Some(vrs), Some(out)) = (unsafe { slice(vr, n) }, unsafe { slice_mut(v, n) }) else {
             return inst.error(&format!("{CALL}: vr or value is NULL with nvr = {n}"));
         };
-        for &r in vrs {
-            if let Err(e) = declared::<M>(r, VarType::String) {
-                return inst.error(&format!("{CALL}: {e}"));
-            }
+        if let Some(&r) = vrs.iter().find(|&&r| declared::<M>(r, VarType::String).is_none()) {
+            return inst.error(&format!("{CALL}: {}", not_declared::<M>(r, VarType::String)));
         }
         // Pointers stay valid until the next fmi2GetString on this instance.
         let vars = inst.live.model.vars();
@@ -687,9 +860,31 @@ pub unsafe fn get_string<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueRefe
 
 pub unsafe fn set_real<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status {
     // NaN is accepted here and refused at the next doStep, where its effect would begin.
-    unsafe {
-        set_values::<M, fmi2Real>(c, "fmi2SetReal", VarType::Real, vr, n, v, |_| Ok(()), |vars, r, x| vars.set_real(r, x))
-    }
+    const CALL: &str = "fmi2SetReal";
+    with_instance::<M>(c, CALL, |inst| {
+        if let Err(s) = inst.require(CALL, const { States::of(&[Instantiated, InitializationMode, StepComplete]) }) {
+            return s;
+        }
+        let (Some(vrs), Some(vals)) = (unsafe { slice(vr, n) }, unsafe { slice(v, n) }) else {
+            return inst.null_arrays(CALL, n);
+        };
+        let machine = inst.live.machine;
+        let decls = M::Vars::declarations();
+        for &r in vrs {
+            if real_offset::<M>(r).is_none() {
+                return inst.bad_reference(CALL, r, VarType::Real);
+            }
+            if !may_set(&decls[r as usize], machine) {
+                return inst.not_settable_now(CALL, r);
+            }
+        }
+        let (vars, offsets) = (inst.live.model.vars_mut(), M::Vars::real_offsets());
+        for (&r, &x) in vrs.iter().zip(vals) {
+            write_real(vars, offsets[r as usize], x); // checked above: a Real
+        }
+        inst.live.outputs_stale = true;
+        OK
+    })
 }
 
 pub unsafe fn set_integer<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status {
@@ -723,7 +918,7 @@ pub unsafe fn set_string<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueRefe
     }
 }
 
-const STATEFUL: [Machine; 6] = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error];
+const STATEFUL: States = States::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
 
 /// A state pointer this instance allocated and still owns.
 fn owned_state<'a, M: FmuModel>(inst: &Instance<M>, state: fmi2FMUstate, call: &str) -> Result<&'a mut Snapshot<M>, fmi2Status> {
@@ -757,7 +952,7 @@ fn store_state<M: FmuModel>(inst: &mut Instance<M>, slot: *mut fmi2FMUstate, sna
 
 pub unsafe fn get_fmu_state<M: FmuModel>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     with_instance::<M>(c, "fmi2GetFMUstate", |inst| {
-        if let Err(s) = inst.require("fmi2GetFMUstate", &STATEFUL) {
+        if let Err(s) = inst.require("fmi2GetFMUstate", STATEFUL) {
             return s;
         }
         let snapshot = inst.live.clone();
@@ -767,7 +962,7 @@ pub unsafe fn get_fmu_state<M: FmuModel>(c: fmi2Component, state: *mut fmi2FMUst
 
 pub unsafe fn set_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
     with_instance::<M>(c, "fmi2SetFMUstate", |inst| {
-        if let Err(s) = inst.require("fmi2SetFMUstate", &STATEFUL) {
+        if let Err(s) = inst.require("fmi2SetFMUstate", STATEFUL) {
             return s;
         }
         match owned_state(inst, state, "fmi2SetFMUstate") {
@@ -782,7 +977,7 @@ pub unsafe fn set_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate) 
 
 pub unsafe fn free_fmu_state<M: FmuModel>(c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     with_instance::<M>(c, "fmi2FreeFMUstate", |inst| {
-        if let Err(s) = inst.require("fmi2FreeFMUstate", &STATEFUL) {
+        if let Err(s) = inst.require("fmi2FreeFMUstate", STATEFUL) {
             return s;
         }
         if state.is_null() {
@@ -834,7 +1029,7 @@ fn decode<M: FmuModel>(bytes: &[u8]) -> Result<Snapshot<M>, String> {
 
 pub unsafe fn serialized_fmu_state_size<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
     with_instance::<M>(c, "fmi2SerializedFMUstateSize", |inst| {
-        if let Err(s) = inst.require("fmi2SerializedFMUstateSize", &STATEFUL) {
+        if let Err(s) = inst.require("fmi2SerializedFMUstateSize", STATEFUL) {
             return s;
         }
         if size.is_null() {
@@ -856,7 +1051,7 @@ pub unsafe fn serialized_fmu_state_size<M: FmuModel>(c: fmi2Component, state: fm
 
 pub unsafe fn serialize_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate, out: *mut fmi2Byte, size: usize) -> fmi2Status {
     with_instance::<M>(c, "fmi2SerializeFMUstate", |inst| {
-        if let Err(s) = inst.require("fmi2SerializeFMUstate", &STATEFUL) {
+        if let Err(s) = inst.require("fmi2SerializeFMUstate", STATEFUL) {
             return s;
         }
         let snapshot = match owned_state(inst, state, "fmi2SerializeFMUstate") {
@@ -888,7 +1083,7 @@ pub unsafe fn deserialize_fmu_state<M: FmuModel>(
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
     with_instance::<M>(c, "fmi2DeSerializeFMUstate", |inst| {
-        if let Err(s) = inst.require("fmi2DeSerializeFMUstate", &STATEFUL) {
+        if let Err(s) = inst.require("fmi2DeSerializeFMUstate", STATEFUL) {
             return s;
         }
         let Some(input) = (unsafe { slice(bytes as *const u8, size) }) else {
@@ -909,37 +1104,40 @@ pub unsafe fn unsupported<M: FmuModel>(c: fmi2Component, call: &'static str, why
     })
 }
 
+/// How far currentCommunicationPoint may be from the FMU's time (rounding of the host's sums).
+#[inline(always)]
+fn step_tolerance(time: f64, h: f64) -> f64 {
+    (1e-9 * time.abs().max(1.0)).min(1e-3 * h)
+}
+
 pub unsafe fn do_step<M: FmuModel>(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
     with_instance::<M>(c, "fmi2DoStep", |inst| {
-        if let Err(s) = inst.require("fmi2DoStep", &[StepComplete]) {
+        if let Err(s) = inst.require("fmi2DoStep", const { States::of(&[StepComplete]) }) {
             return s;
         }
         let time = inst.live.time;
-        if !(h > 0.0 && h.is_finite()) {
-            return inst.error(&format!("fmi2DoStep: communicationStepSize {h} must be a finite number > 0"));
-        }
-        let tolerance = (1e-9 * time.abs().max(1.0)).min(1e-3 * h);
-        if !((t - time).abs() <= tolerance) {
-            return inst.error(&format!(
-                "fmi2DoStep: currentCommunicationPoint {t} does not match the FMU's time {time}"
-            ));
-        }
-        if let Some(stop) = inst.live.stop_time {
-            if t + h > stop + tolerance {
-                return inst.error(&format!("fmi2DoStep: step to {} goes past stopTime {stop}", t + h));
-            }
+        let tolerance = step_tolerance(time, h);
+        let stop = inst.live.stop_time.unwrap_or(f64::INFINITY);
+        // All in one test (NaN fails every comparison); the out-of-line path says which failed.
+        if !(h > 0.0 && h <= f64::MAX && (t - time).abs() <= tolerance && t + h <= stop + tolerance) {
+            return inst.step_refused(t, h);
         }
         if let Err(e) = inst.live.model.check_step(h) {
-            return inst.error(&format!("fmi2DoStep: {e}"));
+            return inst.step_not_allowed(e);
         }
         if let Some(name) = inst.live.model.vars().first_non_finite(Causality::Input) {
-            return inst.fail(&format!("fmi2DoStep: input {name} is NaN or infinite at t = {t}"));
+            return inst.step_failed(t, Ok(name));
         }
-        let mut messages = Messages::default();
-        let result = inst.live.model.do_step(t, h, &mut messages);
-        let status = inst.pass_on(messages);
+        // One Messages per instance, reused: a step that says nothing allocates nothing.
+        let result = inst.live.model.do_step(t, h, &mut inst.messages);
+        let status = if inst.messages.is_empty() {
+            OK
+        } else {
+            let messages = std::mem::take(&mut inst.messages);
+            inst.pass_on(messages)
+        };
         if let Err(e) = result {
-            return inst.fail(&format!("fmi2DoStep at t = {t}: {e}"));
+            return inst.step_failed(t, Err(e));
         }
         inst.live.time = t + h;
         inst.live.outputs_stale = false;
@@ -954,7 +1152,7 @@ pub unsafe fn cancel_step<M: FmuModel>(c: fmi2Component) -> fmi2Status {
     unsafe { unsupported::<M>(c, "fmi2CancelStep", "doStep is synchronous (canRunAsynchronuously=false)") }
 }
 
-const STATUS_STATES: [Machine; 3] = [StepComplete, StepFailed, Terminated];
+const STATUS_STATES: States = States::of(&[StepComplete, StepFailed, Terminated]);
 
 unsafe fn status_query<M: FmuModel, T>(
     c: fmi2Component,
@@ -963,7 +1161,7 @@ unsafe fn status_query<M: FmuModel, T>(
     answer: impl FnOnce(&Instance<M>) -> Option<T>,
 ) -> fmi2Status {
     with_instance::<M>(c, call, |inst| {
-        if let Err(s) = inst.require(call, &STATUS_STATES) {
+        if let Err(s) = inst.require(call, STATUS_STATES) {
             return s;
         }
         if value.is_null() {

@@ -6,7 +6,8 @@ mod description;
 pub mod ffi;
 mod model;
 pub mod units;
-mod variables;
+#[doc(hidden)]
+pub mod variables;
 
 pub use description::{check_declarations, documentation_html, guid, model_description};
 pub use model::{DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo, LOG_CATEGORIES};

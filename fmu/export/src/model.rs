@@ -45,6 +45,10 @@ pub struct Messages {
 }
 
 impl Messages {
+    #[inline]
+    pub(crate) fn is_empty(&self) -> bool {
+        self.events.is_empty() && self.warnings.is_empty()
+    }
     /// An event, logged under `logEvents` when the host enabled it.
     pub fn event(&mut self, message: impl Into<String>) {
         self.events.push(message.into());

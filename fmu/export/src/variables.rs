@@ -45,8 +45,17 @@ impl VariableDecl {
     }
 }
 
+mod sealed {
+    pub trait Sealed {}
+    impl Sealed for f64 {}
+    impl Sealed for i32 {}
+    impl Sealed for bool {}
+    impl Sealed for String {}
+}
+
 /// A value a declared variable can hold: f64 (Real), i32 (Integer), bool (Boolean), String.
-pub trait VarValue {
+/// Sealed: a Real is always an `f64`, which `Variables::real_offsets` relies on.
+pub trait VarValue: sealed::Sealed {
     const TYPE: VarType;
     fn get_real(&self) -> Option<f64> {
         None
@@ -140,9 +149,19 @@ impl VarValue for String {
     }
 }
 
+/// `real_offsets` entry of a variable that is not a Real.
+pub const NOT_REAL: u32 = u32::MAX;
+
 /// What the macro implements for a variables struct.
-pub trait Variables: Clone + Default + Send + 'static {
+///
+/// # Safety
+/// `real_offsets()` has one entry per declaration: for a Real, the byte offset of its `f64`
+/// field in `Self` (`core::mem::offset_of!`), otherwise `NOT_REAL`. The FFI layer reads and
+/// writes Reals through these offsets. Implement it with `fmu_variables!`, never by hand.
+pub unsafe trait Variables: Clone + Default + Send + 'static {
     fn declarations() -> &'static [VariableDecl];
+    /// Byte offsets of the Real fields, by value reference (see the safety contract).
+    fn real_offsets() -> &'static [u32];
     /// Start values as XML text, in declaration order.
     fn start_texts(&self) -> Vec<String>;
     fn get_real(&self, vr: u32) -> Option<f64>;
@@ -156,6 +175,7 @@ pub trait Variables: Clone + Default + Send + 'static {
     /// The first variable of this causality whose value is NaN or infinite.
     fn first_non_finite(&self, causality: Causality) -> Option<&'static str>;
 
+    #[inline]
     fn declaration(vr: u32) -> Option<&'static VariableDecl> {
         Self::declarations().get(vr as usize)
     }
@@ -234,8 +254,21 @@ macro_rules! fmu_variables {
             $( pub const $name: u32 = $crate::index_of(Self::NAMES, stringify!($name)); )*
         }
 
+        // SAFETY: the offsets are offset_of! of each f64 field, NOT_REAL for the others.
         #[allow(non_snake_case)]
-        impl $crate::Variables for $ty {
+        unsafe impl $crate::Variables for $ty {
+            #[inline]
+            fn real_offsets() -> &'static [u32] {
+                const OFFSETS: &[u32] = &[$(
+                    if matches!(<$vty as $crate::VarValue>::TYPE, $crate::VarType::Real) {
+                        ::core::mem::offset_of!($ty, $name) as u32
+                    } else {
+                        $crate::variables::NOT_REAL
+                    }
+                ),*];
+                OFFSETS
+            }
+            #[inline]
             fn declarations() -> &'static [$crate::VariableDecl] {
                 const DECLS: &[$crate::VariableDecl] = &[$(
                     $crate::VariableDecl {
@@ -253,30 +286,39 @@ macro_rules! fmu_variables {
             fn start_texts(&self) -> Vec<String> {
                 vec![$( $crate::VarValue::start_text(&self.$name) ),*]
             }
+            #[inline]
             fn get_real(&self, vr: u32) -> Option<f64> {
                 match vr { $( Self::$name => $crate::VarValue::get_real(&self.$name), )* _ => None }
             }
+            #[inline]
             fn set_real(&mut self, vr: u32, v: f64) -> bool {
                 match vr { $( Self::$name => $crate::VarValue::set_real(&mut self.$name, v), )* _ => false }
             }
+            #[inline]
             fn get_integer(&self, vr: u32) -> Option<i32> {
                 match vr { $( Self::$name => $crate::VarValue::get_integer(&self.$name), )* _ => None }
             }
+            #[inline]
             fn set_integer(&mut self, vr: u32, v: i32) -> bool {
                 match vr { $( Self::$name => $crate::VarValue::set_integer(&mut self.$name, v), )* _ => false }
             }
+            #[inline]
             fn get_boolean(&self, vr: u32) -> Option<bool> {
                 match vr { $( Self::$name => $crate::VarValue::get_boolean(&self.$name), )* _ => None }
             }
+            #[inline]
             fn set_boolean(&mut self, vr: u32, v: bool) -> bool {
                 match vr { $( Self::$name => $crate::VarValue::set_boolean(&mut self.$name, v), )* _ => false }
             }
+            #[inline]
             fn get_string(&self, vr: u32) -> Option<&str> {
                 match vr { $( Self::$name => $crate::VarValue::get_string(&self.$name), )* _ => None }
             }
+            #[inline]
             fn set_string(&mut self, vr: u32, v: &str) -> bool {
                 match vr { $( Self::$name => $crate::VarValue::set_string(&mut self.$name, v), )* _ => false }
             }
+            #[inline]
             fn first_non_finite(&self, causality: $crate::Causality) -> Option<&'static str> {
                 $( if $crate::__causality!($kind) == causality && !$crate::VarValue::is_finite(&self.$name) {
                     return Some(stringify!($name));
