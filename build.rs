@@ -5,6 +5,9 @@
 use std::{env, fs, path::Path};
 
 fn main() {
+    // The master's variadic FMI logger (stable Rust cannot define a C variadic function).
+    println!("cargo:rerun-if-changed=src/master/logger.c");
+    cc::Build::new().file("src/master/logger.c").warnings(true).compile("microrobot_logger");
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let fmu_dir = root.join("fmu");
     println!("cargo:rerun-if-changed={}", fmu_dir.display());

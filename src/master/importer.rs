@@ -1,6 +1,8 @@
 //! Importing FMI 2.0 co-simulation FMUs: unpacking, the model description, the shared library
 //! (with every fmi2 function the master calls checked up front, since `Fmi2Binding`'s methods
-//! panic on a missing symbol), and instances with their own message log.
+//! panic on a missing symbol), and instances with their own message log. The FMI logger
+//! callback is C (`logger.c`), since it is variadic; it expands the printf message and passes
+//! the text back here.
 
 use super::{config, Error, FmuError};
 use fmi_model_description::{ModelDescription, ScalarVariable};
@@ -198,40 +200,37 @@ unsafe extern "C" fn release(p: *mut c_void) {
     unsafe { free(p) }
 }
 
-/// Expands a printf format with at most one `%s` argument (`%%` is a literal `%`). Other
-/// conversions are not expanded (stable Rust cannot read C varargs), the raw format is shown.
-unsafe fn expand(format: &str, arg: *const c_char) -> String {
-    let conversions: Vec<&str> = format.split("%%").collect();
-    let specs = conversions.iter().map(|p| p.matches('%').count()).sum::<usize>();
-    let s_count = conversions.iter().map(|p| p.matches("%s").count()).sum::<usize>();
-    if specs == 0 {
-        format.replace("%%", "%")
-    } else if specs == 1 && s_count == 1 && !arg.is_null() {
-        let value = unsafe { CStr::from_ptr(arg) }.to_string_lossy();
-        conversions.iter().map(|p| p.replacen("%s", &value, 1)).collect::<Vec<_>>().join("%")
-    } else {
-        format!("{format} (printf arguments not expanded)")
-    }
+unsafe extern "C" {
+    /// The logger given to every instance (src/master/logger.c): expands the printf format
+    /// with its arguments, then calls `microrobot_record_message`.
+    fn microrobot_fmu_logger(
+        env: f::fmi2ComponentEnvironment,
+        instance: f::fmi2String,
+        status: f::fmi2Status,
+        category: f::fmi2String,
+        format: f::fmi2String,
+        ...
+    );
 }
 
-/// The logger given to every instance. Declared with one fixed argument after the format and
-/// passed as the variadic `fmi2CallbackLogger`: on the x86-64 System V and AArch64 Linux ABIs
-/// the first variadic pointer argument travels in the same register as a sixth named one, so
-/// this reads the `%s` argument our FMUs (and most others) pass. It is only dereferenced when
-/// the format contains exactly one `%s`.
-unsafe extern "C" fn logger(
+/// Receives each expanded log message (from logger.c) and files it under its instance. Never
+/// unwinds into C: a panic here loses the message, nothing else.
+#[unsafe(no_mangle)]
+extern "C" fn microrobot_record_message(
     env: f::fmi2ComponentEnvironment,
-    instance: f::fmi2String,
+    instance: *const c_char,
     status: f::fmi2Status,
-    category: f::fmi2String,
-    format: f::fmi2String,
-    arg: *const c_char,
+    category: *const c_char,
+    message: *const c_char,
 ) {
-    let text = |p: *const c_char| if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() };
-    let name = text(instance);
-    let category = text(category);
-    let message = unsafe { expand(&text(format), arg) };
-    let level = match status as i32 {
+    let _ = std::panic::catch_unwind(|| {
+        let text = |p: *const c_char| if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() };
+        record(env, &text(instance), status as i32, &text(category), text(message));
+    });
+}
+
+fn record(env: f::fmi2ComponentEnvironment, name: &str, status: i32, category: &str, message: String) {
+    let level = match status {
         0 => log::Level::Debug,
         1 => log::Level::Warn,
         2 => log::Level::Info,
@@ -241,9 +240,10 @@ unsafe extern "C" fn logger(
     if env.is_null() {
         return;
     }
+    // SAFETY: every instance's componentEnvironment is its LogSink, alive as long as it is.
     let sink = unsafe { &*(env as *const LogSink) };
     if let Ok(mut log) = sink.log.lock() {
-        if status as i32 == 1 {
+        if status == 1 {
             log.warnings += 1;
             if log.first_warnings.len() < 5 {
                 log.first_warnings.push(message.clone());
@@ -252,26 +252,9 @@ unsafe extern "C" fn logger(
         if log.messages.len() >= MAX_KEPT {
             log.messages.remove(0);
         }
-        log.messages.push((status as i32, message));
+        log.messages.push((status, message));
     }
 }
-
-type FixedLogger = unsafe extern "C" fn(
-    f::fmi2ComponentEnvironment,
-    f::fmi2String,
-    f::fmi2Status,
-    f::fmi2String,
-    f::fmi2String,
-    *const c_char,
-);
-type VariadicLogger = unsafe extern "C" fn(
-    f::fmi2ComponentEnvironment,
-    f::fmi2String,
-    f::fmi2Status,
-    f::fmi2String,
-    f::fmi2String,
-    ...
-);
 
 // ---------------------------------------------------------------- instances
 
@@ -304,9 +287,8 @@ impl Instance {
     pub fn instantiate(library: Arc<Library>, name: &str) -> Result<Instance, Error> {
         let package = &library.package;
         let sink = Box::new(LogSink { log: Mutex::new(MessageLog::default()) });
-        let logger: VariadicLogger = unsafe { std::mem::transmute::<FixedLogger, VariadicLogger>(logger) };
         let callbacks = Box::new(f::fmi2CallbackFunctions {
-            logger: Some(logger),
+            logger: Some(microrobot_fmu_logger),
             allocateMemory: Some(allocate),
             freeMemory: Some(release),
             stepFinished: None,
@@ -505,5 +487,36 @@ impl Drop for Instance {
             self.library.binding.fmi2FreeInstance(self.component);
         }
         self.component = std::ptr::null_mut();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn logged(sink: &LogSink) -> Vec<(i32, String)> {
+        sink.log.lock().unwrap().messages.clone()
+    }
+
+    #[test]
+    fn the_logger_expands_any_printf_format_and_files_it_under_its_instance() {
+        let sink = LogSink { log: Mutex::new(MessageLog::default()) };
+        let env = &sink as *const LogSink as f::fmi2ComponentEnvironment;
+        let long = "x".repeat(2000);
+        let long = CString::new(long).unwrap();
+        unsafe {
+            microrobot_fmu_logger(env, c"A".as_ptr(), 1, c"logStatusWarning".as_ptr(), c"%s".as_ptr(), c"plain".as_ptr());
+            microrobot_fmu_logger(env, c"A".as_ptr(), 3, c"logStatusError".as_ptr(), c"n = %d, x = %.3f, %s, 100%%".as_ptr(), 42i32, 2.5f64, c"text".as_ptr());
+            microrobot_fmu_logger(env, c"A".as_ptr(), 0, c"logAll".as_ptr(), c"%s!".as_ptr(), long.as_ptr());
+            microrobot_fmu_logger(env, c"A".as_ptr(), 0, c"logAll".as_ptr(), std::ptr::null());
+        }
+        let messages = logged(&sink);
+        assert_eq!(messages[0], (1, "plain".to_string()));
+        assert_eq!(messages[1], (3, "n = 42, x = 2.500, text, 100%".to_string()));
+        assert_eq!(messages[2].1.len(), 2001, "a message longer than the stack buffer is kept whole");
+        assert!(messages[2].1.ends_with("x!"));
+        assert_eq!(messages[3], (0, String::new()));
+        let log = sink.log.lock().unwrap();
+        assert_eq!((log.warnings, log.first_warnings.clone()), (1, vec!["plain".to_string()]));
     }
 }
