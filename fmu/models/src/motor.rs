@@ -121,37 +121,77 @@ pub struct MotorForces {
     pub n_y: f64,
 }
 
+/// sin and cos of one angle, kept with the angle so that a stale pair is never used (callers
+/// may set `Motor::state` or `Motor::params` directly).
+#[derive(Clone, Copy, Debug)]
+struct SinCos {
+    angle: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl Default for SinCos {
+    /// Matches no angle but the NaN it holds, whose sin and cos are NaN anyway.
+    fn default() -> Self {
+        Self { angle: f64::NAN, sin: f64::NAN, cos: f64::NAN }
+    }
+}
+
+impl SinCos {
+    fn of(angle: f64) -> Self {
+        let (sin, cos) = angle.sin_cos();
+        Self { angle, sin, cos }
+    }
+
+    /// (sin, cos) of `angle`: the stored pair if it is for exactly this angle.
+    fn at(&self, angle: f64) -> (f64, f64) {
+        if angle.to_bits() == self.angle.to_bits() {
+            (self.sin, self.cos)
+        } else {
+            angle.sin_cos()
+        }
+    }
+}
+
 /// One motor: parameters plus rotor state.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Motor {
     pub params: MotorParams,
     pub state: MotorState,
+    /// sin/cos of `state.theta`, refreshed by every sub-step: eq (6) and eq (2) both need them.
+    #[serde(skip)]
+    theta_trig: SinCos,
+    /// sin/cos of `params.mount_angle` (eq 2).
+    #[serde(skip)]
+    mount_trig: SinCos,
+}
+
+/// Equal parameters and state; the caches only hold values derived from them.
+impl PartialEq for Motor {
+    fn eq(&self, other: &Self) -> bool {
+        self.params == other.params && self.state == other.state
+    }
 }
 
 impl Motor {
     pub fn new(params: MotorParams, state: MotorState) -> Self {
-        Self { params, state }
-    }
-
-    /// Torque from the voltage and the eccentric's weight, everything in eq (6) but friction.
-    fn drive_torque(&self, theta: f64, voltage: f64) -> f64 {
-        let p = &self.params;
-        p.torque_constant / p.resistance * voltage
-            - p.eccentric_mass * p.gravity * p.eccentricity * theta.sin()
-    }
-
-    /// Eq (6) while turning in direction `dir` (+1 or -1): theta''.
-    fn acceleration(&self, theta: f64, omega: f64, voltage: f64, dir: f64) -> f64 {
-        let p = &self.params;
-        (self.drive_torque(theta, voltage) - p.damping() * omega - p.coulomb_friction * dir)
-            / p.inertia
+        let theta_trig = SinCos::of(state.theta);
+        let mount_trig = SinCos::of(params.mount_angle);
+        Self { params, state, theta_trig, mount_trig }
     }
 
     /// Advances the rotor by `h` seconds at constant voltage, in equal sub-steps no longer
     /// than `solver_step`. Between stick events the motion is smooth, so each sub-step is RK4
     /// with the Coulomb term's sign frozen; a speed that would cross zero sticks the rotor.
     pub fn advance(&mut self, voltage: f64, h: f64) {
-        let steps = (h / self.params.solver_step).ceil().max(1.0);
+        if h <= self.params.solver_step {
+            // One sub-step, as the formula below gives; this skips its division and ceil.
+            self.sub_step(voltage, h);
+            return;
+        }
+        // Guard against h/solver_step landing a rounding error above an integer (a master's
+        // h = t_next - t is often 1 ulp longer than solver_step), which would double the work.
+        let steps = (h / self.params.solver_step * (1.0 - 1e-12)).ceil().max(1.0);
         let dt = h / steps;
         for _ in 0..steps as u64 {
             self.sub_step(voltage, dt);
@@ -160,26 +200,40 @@ impl Motor {
 
     fn sub_step(&mut self, voltage: f64, dt: f64) {
         let MotorState { theta, omega } = self.state;
+        // Stages 2-4 keep libm's sin: the closed loop is chaotic (1 ulp in one motor speed moves
+        // x(0.9 s) by ~1e-5 relative), so a cheaper, differently rounded sine shows in results.
+        let (sin_theta, _) = self.theta_trig.at(theta);
+        let p = &self.params;
+        let gain = p.torque_constant / p.resistance;
+        let weight = p.eccentric_mass * p.gravity * p.eccentricity;
+        let damping = p.damping();
+        // Torque from the voltage and the eccentric's weight, everything in eq (6) but friction.
+        let drive_torque = |sin_th: f64| gain * voltage - weight * sin_th;
         let dir = if omega != 0.0 {
             omega.signum()
         } else {
             // Stuck: it breaks away only if the drive beats static Coulomb friction (eq 6).
-            let drive = self.drive_torque(theta, voltage);
-            if drive.abs() <= self.params.coulomb_friction {
+            let drive = drive_torque(sin_theta);
+            if drive.abs() <= p.coulomb_friction {
                 return;
             }
             drive.signum()
         };
-        let f = |th: f64, om: f64| (om, self.acceleration(th, om, voltage, dir));
-        let (k1t, k1w) = f(theta, omega);
-        let (k2t, k2w) = f(theta + 0.5 * dt * k1t, omega + 0.5 * dt * k1w);
-        let (k3t, k3w) = f(theta + 0.5 * dt * k2t, omega + 0.5 * dt * k2w);
-        let (k4t, k4w) = f(theta + dt * k3t, omega + dt * k3w);
+        // Eq (6) while turning in direction `dir`: (theta', theta'').
+        let f = |sin_th: f64, om: f64| {
+            (om, (drive_torque(sin_th) - damping * om - p.coulomb_friction * dir) / p.inertia)
+        };
+        let (k1t, k1w) = f(sin_theta, omega);
+        let (k2t, k2w) = f((theta + 0.5 * dt * k1t).sin(), omega + 0.5 * dt * k1w);
+        let (k3t, k3w) = f((theta + 0.5 * dt * k2t).sin(), omega + 0.5 * dt * k2w);
+        let (k4t, k4w) = f((theta + dt * k3t).sin(), omega + dt * k3w);
         let new_theta = theta + dt / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
         let new_omega = omega + dt / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
         self.state.theta = new_theta;
         // A speed reversal inside the step means friction stopped the rotor: stick.
         self.state.omega = if new_omega * dir <= 0.0 { 0.0 } else { new_omega };
+        // For the next sub-step's first stage and for `forces`.
+        self.theta_trig = SinCos::of(new_theta);
     }
 
     /// Forces and moment on the platform in the body frame, eq (2).
@@ -187,10 +241,11 @@ impl Motor {
         let p = &self.params;
         let MotorState { theta, omega } = self.state;
         let centripetal = p.eccentric_mass * p.eccentricity * omega * omega;
-        let (sin_phi, sin_theta) = (p.mount_angle.sin(), theta.sin());
+        let (sin_phi, _) = self.mount_trig.at(p.mount_angle);
+        let (sin_theta, cos_theta) = self.theta_trig.at(theta);
         MotorForces {
             f_x: -centripetal * sin_phi * sin_theta,
-            f_z: -p.eccentric_mass * p.gravity - centripetal * theta.cos(),
+            f_z: -p.eccentric_mass * p.gravity - centripetal * cos_theta,
             n_y: -p.eccentric_mass * p.gravity * p.eccentricity * sin_phi * sin_theta,
         }
     }
@@ -286,6 +341,29 @@ mod tests {
         assert!((e.f_x - a * 0.3f64.sin()).abs() < 1e-15);
         assert!((d.f_z + p.eccentric_mass * p.gravity + a * 0.3f64.cos()).abs() < 1e-15);
         assert_eq!(d.n_y, -e.n_y);
+    }
+
+    #[test]
+    fn sin_cos_caches_never_change_results() {
+        let mut motor = Motor::new(MotorParams::default(), MotorState { theta: 0.0, omega: 900.0 });
+        for _ in 0..1000 {
+            motor.advance(0.8, 1e-5);
+        }
+        // A fresh motor from the same state (no cache hits at first) matches bit for bit.
+        let mut fresh = Motor::new(motor.params.clone(), motor.state);
+        assert_eq!(fresh, motor);
+        assert_eq!(fresh.forces(), motor.forces());
+        fresh.advance(0.8, 1e-5);
+        motor.advance(0.8, 1e-5);
+        assert_eq!(fresh.state, motor.state);
+        // State and parameters set directly are seen at once.
+        motor.state = MotorState { theta: 0.3, omega: 1000.0 };
+        motor.params.mount_angle = -0.7;
+        let p = &motor.params;
+        let f = motor.forces();
+        let centripetal = p.eccentric_mass * p.eccentricity * 1e6;
+        assert_eq!(f.f_x, -centripetal * (-0.7f64).sin() * 0.3f64.sin());
+        assert_eq!(f.f_z, -p.eccentric_mass * p.gravity - centripetal * 0.3f64.cos());
     }
 
     #[test]

@@ -104,9 +104,14 @@ impl SpeedControllerParams {
     /// The inverse-dynamics part of eq (10), V: the voltage that holds speed `omega` at
     /// angle `theta` in the controller's model.
     pub fn inverse_dynamics(&self, omega: f64, theta: f64) -> f64 {
+        self.inverse_dynamics_at(omega, theta.sin())
+    }
+
+    /// `inverse_dynamics` with sin(theta) given.
+    fn inverse_dynamics_at(&self, omega: f64, sin_theta: f64) -> f64 {
         let (k_t, r) = (self.torque_constant, self.resistance);
         ((k_t * k_t + r * self.viscous_friction) * omega
-            + r * self.eccentric_mass * self.gravity * self.eccentricity * theta.sin()
+            + r * self.eccentric_mass * self.gravity * self.eccentricity * sin_theta
             + self.coulomb_friction * r * sign(omega))
             / k_t
     }
@@ -179,20 +184,32 @@ impl SpeedController {
     /// V_s from the held inputs and the current integral (eq 10, saturated). No state change.
     pub fn output(&self, inputs: &SpeedControllerInputs) -> SpeedControllerOutputs {
         let p = &self.params;
-        let error = inputs.omega_ref - inputs.omega;
-        let u = p.k_p * error + p.k_i * self.state.integral;
-        let raw = p.inverse_dynamics(inputs.omega, inputs.theta) + p.disturbance + u;
+        let raw = self.unsaturated(inputs, inputs.theta.sin());
         let voltage = raw.clamp(-p.v_max, p.v_max);
         SpeedControllerOutputs { voltage, voltage_unsaturated: raw, saturated: raw.abs() > p.v_max }
+    }
+
+    /// Eq (10) before saturation, with sin(theta) given.
+    fn unsaturated(&self, inputs: &SpeedControllerInputs, sin_theta: f64) -> f64 {
+        let p = &self.params;
+        let error = inputs.omega_ref - inputs.omega;
+        let u = p.k_p * error + p.k_i * self.state.integral;
+        p.inverse_dynamics_at(inputs.omega, sin_theta) + p.disturbance + u
     }
 
     /// Integrates the error over [t, t+h] with the inputs held (exactly `e h`), unless that
     /// would drive a saturated output further into saturation (conditional integration).
     pub fn advance(&mut self, inputs: &SpeedControllerInputs, h: f64) {
         let error = inputs.omega_ref - inputs.omega;
-        let out = self.output(inputs);
-        let winding_up = (out.voltage_unsaturated > self.params.v_max && error > 0.0)
-            || (out.voltage_unsaturated < -self.params.v_max && error < 0.0);
+        let v_max = self.params.v_max;
+        let within = |v: f64| (-v_max..=v_max).contains(&v);
+        // The rounded eq (10) is monotone in sin(theta) (each operation is), so being within the
+        // limits at sin = -1 and +1 means being within them at sin(theta): no sine needed.
+        let surely_within = within(self.unsaturated(inputs, -1.0)) && within(self.unsaturated(inputs, 1.0));
+        let winding_up = !surely_within && {
+            let raw = self.unsaturated(inputs, inputs.theta.sin());
+            (raw > v_max && error > 0.0) || (raw < -v_max && error < 0.0)
+        };
         if !winding_up {
             self.state.integral += error * h;
         }
@@ -425,6 +442,32 @@ mod tests {
         let p = &ctrl.params;
         let expected = p.inverse_dynamics(990.0, 0.3) + p.k_p * 10.0 + p.k_i * 0.01;
         assert!((ctrl.output(&inputs).voltage - expected).abs() < 1e-12);
+    }
+
+    #[test]
+    fn advance_skipping_the_sine_integrates_as_the_full_check() {
+        // Near, inside and beyond both limits, moving out and in: the bound at sin = +-1 must
+        // never change the anti-windup decision.
+        let mut ctrl = SpeedController::new(SpeedControllerParams::default()).unwrap();
+        let (mut frozen, mut near_limit) = (0, 0);
+        // Eq (10) reaches 3 V at about 3430 rad/s; its gravity term spans +-0.055 V.
+        let speeds = (0..200).map(|j| 3300.0 + 1.3 * j as f64).chain([0.0, 1000.0]);
+        for omega in speeds.flat_map(|w| [w, -w]) {
+            for e in [-500.0, -5.0, 0.0, 5.0, 500.0] {
+                for k in 0..16 {
+                    let inputs = SpeedControllerInputs { omega_ref: omega + e, omega, theta: 0.4 * k as f64 };
+                    ctrl.state.integral = 0.002 * (k as f64 - 8.0);
+                    let raw = ctrl.output(&inputs).voltage_unsaturated;
+                    let winding_up = (raw > 3.0 && e > 0.0) || (raw < -3.0 && e < 0.0);
+                    frozen += usize::from(winding_up);
+                    near_limit += usize::from(!winding_up && (2.9..3.0).contains(&raw.abs()));
+                    let expected = ctrl.state.integral + if winding_up { 0.0 } else { e * H };
+                    ctrl.advance(&inputs, H);
+                    assert_eq!(ctrl.state.integral, expected, "{inputs:?}");
+                }
+            }
+        }
+        assert!(frozen > 100 && near_limit > 100, "{frozen} {near_limit}");
     }
 
     #[test]
