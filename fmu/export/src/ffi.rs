@@ -8,6 +8,13 @@
 //! Initialization Mode, a NaN input at doStep, a non-finite output) returns fmi2Error and moves
 //! the instance to the Error state, from which fmi2Reset, fmi2SetFMUstate or fmi2FreeInstance
 //! lead on, as the standard says.
+//!
+//! # Safety
+//! The `pub unsafe fn`s are the bodies of the exported fmi2 functions; each has the contract the
+//! FMI 2.0 standard gives that function (pointers valid for the sizes passed), which is all a C
+//! caller can promise. Everything that can be checked (null pointers, foreign or freed
+//! instances, states this instance did not make) is checked.
+#![allow(clippy::missing_safety_doc)]
 
 use crate::{description, Causality, FmuModel, InstanceContext, Messages, VarType, Variables};
 use fmi_sys::fmi2 as f;
@@ -189,7 +196,8 @@ impl<M: FmuModel> Instance<M> {
         if !(h > 0.0 && h.is_finite()) {
             return self.error(&format!("fmi2DoStep: communicationStepSize {h} must be a finite number > 0"));
         }
-        if !((t - time).abs() <= step_tolerance(time, h)) {
+        let on_time = (t - time).abs() <= step_tolerance(time, h); // false for NaN
+        if !on_time {
             return self.error(&format!("fmi2DoStep: currentCommunicationPoint {t} does not match the FMU's time {time}"));
         }
         let stop = self.live.stop_time.unwrap_or(f64::NAN);
@@ -334,7 +342,7 @@ impl<M: FmuModel> Instance<M> {
 #[inline(always)]
 unsafe fn instance<'a, M: FmuModel>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
     let p = c as *mut Instance<M>;
-    if p.is_null() || (p as usize) % std::mem::align_of::<Instance<M>>() != 0 {
+    if p.is_null() || !(p as usize).is_multiple_of(std::mem::align_of::<Instance<M>>()) {
         return None;
     }
     let inst = unsafe { &mut *p };
@@ -729,6 +737,7 @@ fn not_settable(d: &crate::VariableDecl, machine: Machine) -> String {
 }
 
 /// Checks every value first, then writes them all: a refused call changes nothing.
+#[allow(clippy::too_many_arguments)] // the C signature's four plus what differs per type
 unsafe fn set_values<M: FmuModel, T: Copy>(
     c: fmi2Component,
     call: &'static str,
