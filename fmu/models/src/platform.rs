@@ -316,6 +316,9 @@ pub struct Platform {
     previous: Option<(StepLoads, f64)>,
     /// (theta, sin theta, cos theta) cache for the body-to-inertial rotation.
     trig: (f64, f64, f64),
+    /// (h, n, dt) of the last `advance` with h > 0: a cache, not state (h = 0 never matches).
+    #[serde(skip)]
+    substeps: (f64, u64, f64),
 }
 
 /// Per-`advance` constants of the sub-step (loads are held constant over h).
@@ -331,6 +334,39 @@ struct StepLoads {
     kinetic0: [f64; 3],
     normal: [f64; 3],
     lifted: [bool; 3],
+}
+
+/// `Platform::leg` result flags: the mass moved at the start or end of the sub-step (or stopped in
+/// it); it is in contact and moving at the end (the next sub-step takes the sliding branch).
+const CHANGED: u8 = 1;
+const SLIDING: u8 = 2;
+
+/// The masses' positions, velocities, held forces and friction during the sub-steps of one
+/// `advance` (locals: the fields of `Platform` are written once at the end).
+struct Masses {
+    q: [[f64; 2]; 3],
+    v: [[f64; 2]; 3],
+    held_f2: [f64; 3],
+    friction: [[f64; 2]; 3],
+}
+
+/// Constants of a run of sub-steps, derived per `advance` (not state).
+struct Kick<'a> {
+    loads: &'a StepLoads,
+    /// Kick and drift lengths, s.
+    dt: f64,
+    drift: f64,
+    /// dt / M_i: velocity change per unit force.
+    gain: [f64; 3],
+    /// -kinetic0 (sliding friction without Stribeck is -kinetic0 v/|v|).
+    neg_kinetic0: [f64; 3],
+}
+
+impl<'a> Kick<'a> {
+    #[inline(always)]
+    fn new(loads: &'a StepLoads, dt: f64, drift: f64, inv_masses: &[f64; 3]) -> Self {
+        Self { loads, dt, drift, gain: inv_masses.map(|m| dt * m), neg_kinetic0: loads.kinetic0.map(|k| -k) }
+    }
 }
 
 impl Platform {
@@ -390,6 +426,7 @@ impl Platform {
             held_f2: [-1.0; 3],
             previous: None,
             trig: (f64::NAN, 0.0, 0.0),
+            substeps: (0.0, 0, 0.0),
         })
     }
 
@@ -420,7 +457,7 @@ impl Platform {
         };
         self.normal = normal;
         self.lifted = lifted;
-        if !(h > 0.0) {
+        if h.is_nan() || h <= 0.0 {
             return report;
         }
         // Horizontal actuator forces (body x) shared with barycentric weights, rotated to O.
@@ -437,9 +474,15 @@ impl Platform {
             ay[i] = s * f;
         }
         let step = self.step_loads(ax, ay, normal, lifted);
-        // Guard against h/solver_step landing a rounding error above an integer.
-        let n = (h / self.params.solver_step * (1.0 - 1e-12)).ceil().max(1.0) as u64;
-        let dt = h / n as f64;
+        let (n, dt) = if h == self.substeps.0 {
+            (self.substeps.1, self.substeps.2)
+        } else {
+            // Guard against h/solver_step landing a rounding error above an integer.
+            let n = (h / self.params.solver_step * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+            let dt = h / n as f64;
+            self.substeps = (h, n, dt);
+            (n, dt)
+        };
         // Leapfrog: velocities live at half steps, so the first kick spans the communication
         // point, half a previous sub-step under the previous loads and half a sub-step under
         // the new ones. Blending them there keeps piecewise-constant loads integrated exactly
@@ -459,19 +502,65 @@ impl Platform {
             }
             None => (step.clone(), 0.5 * dt),
         };
-        let mut changed = self.sub_step(&first.0, first.1, dt);
-        for _ in 1..n {
-            if !self.sub_step(&step, dt, dt) {
-                // Everything at rest and held: the state is a fixed point for the rest of h.
-                break;
-            }
-            changed = true;
-        }
+        // The Stribeck test is per parameter set: decide it once, outside the sub-step loop.
+        let changed = if self.params.stribeck_velocity > 0.0 {
+            self.sub_steps::<true>(&first.0, first.1, &step, dt, n)
+        } else {
+            self.sub_steps::<false>(&first.0, first.1, &step, dt, n)
+        };
         self.previous = Some((step, dt));
         if changed {
             self.update_theta();
         }
         report
+    }
+
+    /// The `n` sub-steps of one `advance`: the first kicks by `dt_first` with `first`, the rest
+    /// by `dt` with `step`; all drift by `dt`. Returns whether the state changed.
+    #[inline(always)]
+    fn sub_steps<const STRIBECK: bool>(&mut self, first: &StepLoads, dt_first: f64, step: &StepLoads, dt: f64, n: u64) -> bool {
+        // The masses' state lives in locals for the run (written back once).
+        let mut m = Masses {
+            q: std::array::from_fn(|i| [self.qx[i], self.qy[i]]),
+            v: std::array::from_fn(|i| [self.vx[i], self.vy[i]]),
+            held_f2: self.held_f2,
+            friction: self.friction,
+        };
+        // While all three masses slide (in contact, v != 0) the sub-step can skip the lifted and
+        // stuck tests. `first.lifted` is a subset of `step.lifted`, so no lift in `step` means none.
+        let contact = !step.lifted.iter().any(|&l| l);
+        let kick = Kick::new(first, dt_first, dt, &self.inv_masses);
+        let mut sliding = contact && m.v.iter().all(|v| v[0] != 0.0 || v[1] != 0.0);
+        let mut changed = true;
+        if sliding {
+            sliding = self.sub_step_sliding::<STRIBECK>(&mut m, &kick);
+        } else {
+            let r = self.sub_step::<STRIBECK>(&mut m, &kick);
+            changed = r & CHANGED != 0;
+            sliding = contact && r & SLIDING != 0;
+        }
+        let kick = Kick::new(step, dt, dt, &self.inv_masses);
+        for _ in 1..n {
+            if sliding {
+                sliding = self.sub_step_sliding::<STRIBECK>(&mut m, &kick);
+            } else {
+                let r = self.sub_step::<STRIBECK>(&mut m, &kick);
+                if r & CHANGED == 0 {
+                    // Everything at rest and held: the state is a fixed point for the rest of h.
+                    break;
+                }
+                // (SLIDING for all three implies none is lifted under `step`.)
+                sliding = r & SLIDING != 0;
+            }
+            changed = true;
+        }
+        for i in 0..3 {
+            [self.qx[i], self.qy[i]] = m.q[i];
+            [self.vx[i], self.vy[i]] = m.v[i];
+        }
+        self.held_f2 = m.held_f2;
+        self.friction = m.friction;
+        changed
     }
 
     fn step_loads(&self, ax: [f64; 3], ay: [f64; 3], normal: [f64; 3], lifted: [bool; 3]) -> StepLoads {
@@ -491,30 +580,31 @@ impl Platform {
     /// Kinetic friction coefficient at sliding speed `speed`.
     #[inline(always)]
     fn mu_kinetic(&self, speed: f64) -> f64 {
-        let p = &self.params;
-        if p.stribeck_velocity > 0.0 {
-            let r = speed / p.stribeck_velocity;
-            p.mu_k + (p.mu_s - p.mu_k) * (-r * r).exp()
+        if self.params.stribeck_velocity > 0.0 {
+            self.mu_stribeck(speed)
         } else {
-            p.mu_k
+            self.params.mu_k
         }
     }
 
-    /// One leapfrog (symplectic Euler) sub-step of eq (5) with exact stick-slip: a kick of the
-    /// half-step velocities by `dt` (forces at the current positions), then a drift of the
-    /// positions by `drift`. Returns false if the state did not change (all masses at rest before
-    /// and after), so that further sub-steps with the same loads would not change it either.
+    /// mu(v) = mu_k + (mu_s - mu_k) exp(-(|v|/v_s)^2), for v_s > 0.
     #[inline(always)]
-    fn sub_step(&mut self, ld: &StepLoads, dt: f64, drift: f64) -> bool {
-        let was_moving = self.vx.iter().chain(self.vy.iter()).any(|&v| v != 0.0);
-        // Eq (5): actuator shares plus spring and dashpot forces (f_a + A x).
+    fn mu_stribeck(&self, speed: f64) -> f64 {
+        let p = &self.params;
+        let r = speed / p.stribeck_velocity;
+        p.mu_k + (p.mu_s - p.mu_k) * (-r * r).exp()
+    }
+
+    /// Eq (5): actuator shares plus spring and dashpot forces (f_a + A x) on each mass.
+    #[inline(always)]
+    fn forces(&self, m: &Masses, ld: &StepLoads) -> ([f64; 3], [f64; 3]) {
         let mut fx = ld.ax;
         let mut fy = ld.ay;
         for (s, &(i, j)) in SPRINGS.iter().enumerate() {
-            let dx = self.qx[j] - self.qx[i];
-            let dy = self.qy[j] - self.qy[i];
-            let dvx = self.vx[j] - self.vx[i];
-            let dvy = self.vy[j] - self.vy[i];
+            let dx = m.q[j][0] - m.q[i][0];
+            let dy = m.q[j][1] - m.q[i][1];
+            let dvx = m.v[j][0] - m.v[i][0];
+            let dvy = m.v[j][1] - m.v[i][1];
             // Small strain: k (|d| - L) d/|d| = k/(2L^2) (|d|^2 - L^2) d to first order, and
             // exactly invariant under rigid rotation of the triangle.
             let t = self.spring_coef * (dx * dx + dy * dy - self.rest_len2)
@@ -524,82 +614,145 @@ impl Platform {
             fx[j] -= t * dx;
             fy[j] -= t * dy;
         }
-        let mut moving = false;
-        for i in 0..3 {
-            let (f_x, f_y) = (fx[i], fy[i]);
-            let (vx, vy) = (self.vx[i], self.vy[i]);
-            let inv_m = self.inv_masses[i];
-            let k = dt * inv_m;
-            if ld.lifted[i] {
-                // No contact, no friction.
-                self.friction[i] = [0.0, 0.0];
-                self.held_f2[i] = -1.0;
-                self.vx[i] = vx + k * f_x;
-                self.vy[i] = vy + k * f_y;
-            } else if vx == 0.0 && vy == 0.0 {
-                let f2 = f_x * f_x + f_y * f_y;
-                if f2 <= ld.hold2[i] {
-                    // Stuck: static friction holds it exactly.
-                    self.friction[i] = [-f_x, -f_y];
-                    self.held_f2[i] = f2;
-                    continue;
-                }
-                self.break_away(i, f_x, f_y, f2, ld, dt, dt);
-            } else {
-                self.held_f2[i] = -1.0;
-                let speed = (vx * vx + vy * vy).sqrt();
-                let mag = self.mu_kinetic(speed) * ld.normal[i] / speed;
-                let (rx, ry) = (-mag * vx, -mag * vy);
-                self.friction[i] = [rx, ry];
-                let (ax, ay) = (f_x + rx, f_y + ry);
-                let nvx = vx + k * ax;
-                let nvy = vy + k * ay;
-                if nvx * vx + nvy * vy <= 0.0 {
-                    // Velocity reversal inside the step: friction stopped the mass, at
-                    // s* = m |v|^2 / (-(F + F_f) . v) into the step. It sticks if static friction
-                    // can hold it; otherwise it breaks away along the net force for the rest of
-                    // the step (resolving s* avoids losing up to a step per reversal).
-                    let s_stop = (speed * speed / (-(ax * vx + ay * vy) * inv_m)).min(dt);
-                    // The position at the step start assumed the motion went on past the stop
-                    // (or not yet to it): correct by -a tau^2/2, tau = stop time - now.
-                    let tau = s_stop - 0.5 * dt;
-                    let c = -0.5 * inv_m * tau * tau;
-                    self.qx[i] += c * ax;
-                    self.qy[i] += c * ay;
-                    let f2 = f_x * f_x + f_y * f_y;
-                    if f2 <= ld.hold2[i] || s_stop >= dt {
-                        self.vx[i] = 0.0;
-                        self.vy[i] = 0.0;
-                        self.held_f2[i] = f2;
-                        moving = true;
-                        continue;
-                    }
-                    self.break_away(i, f_x, f_y, f2, ld, dt, dt - s_stop);
-                } else {
-                    self.vx[i] = nvx;
-                    self.vy[i] = nvy;
-                }
-            }
-            self.qx[i] += drift * self.vx[i];
-            self.qy[i] += drift * self.vy[i];
-            moving |= self.vx[i] != 0.0 || self.vy[i] != 0.0;
+        (fx, fy)
+    }
+
+    /// One leapfrog (symplectic Euler) sub-step of eq (5) with exact stick-slip: a kick of the
+    /// half-step velocities by `kick.dt` (forces at the current positions), then a drift of the
+    /// positions by `kick.drift`. Returns `CHANGED` unless the state did not change (all masses
+    /// at rest before and after), so that further sub-steps with the same loads would not change
+    /// it either; `SLIDING` if all three masses end up sliding.
+    #[inline(always)]
+    fn sub_step<const STRIBECK: bool>(&self, m: &mut Masses, kick: &Kick) -> u8 {
+        let (fx, fy) = self.forces(m, kick.loads);
+        let a = self.leg::<STRIBECK>(m, 0, fx[0], fy[0], kick);
+        let b = self.leg::<STRIBECK>(m, 1, fx[1], fy[1], kick);
+        let c = self.leg::<STRIBECK>(m, 2, fx[2], fy[2], kick);
+        ((a | b | c) & CHANGED) | (a & b & c & SLIDING)
+    }
+
+    /// `sub_step` when all three masses are in contact and moving (so the state changes).
+    /// Returns whether they all still slide.
+    #[inline(always)]
+    fn sub_step_sliding<const STRIBECK: bool>(&self, m: &mut Masses, kick: &Kick) -> bool {
+        let (fx, fy) = self.forces(m, kick.loads);
+        let a = self.slide::<STRIBECK>(m, 0, fx[0], fy[0], kick);
+        let b = self.slide::<STRIBECK>(m, 1, fx[1], fy[1], kick);
+        let c = self.slide::<STRIBECK>(m, 2, fx[2], fy[2], kick);
+        a & b & c & SLIDING != 0
+    }
+
+    /// Stick-slip of mass `i` under the net non-friction force (f_x, f_y) for one sub-step.
+    #[inline(always)]
+    fn leg<const STRIBECK: bool>(&self, m: &mut Masses, i: usize, f_x: f64, f_y: f64, kick: &Kick) -> u8 {
+        let (ld, dt, k) = (kick.loads, kick.dt, kick.gain[i]);
+        let [vx, vy] = m.v[i];
+        if ld.lifted[i] {
+            // No contact, no friction.
+            m.friction[i] = [0.0, 0.0];
+            m.held_f2[i] = -1.0;
+            let (nvx, nvy) = (vx + k * f_x, vy + k * f_y);
+            m.v[i] = [nvx, nvy];
+            m.q[i][0] += kick.drift * nvx;
+            m.q[i][1] += kick.drift * nvy;
+            let moved = vx != 0.0 || vy != 0.0 || nvx != 0.0 || nvy != 0.0;
+            return if moved { CHANGED } else { 0 };
         }
-        was_moving || moving
+        if vx == 0.0 && vy == 0.0 {
+            let f2 = f_x * f_x + f_y * f_y;
+            if f2 <= ld.hold2[i] {
+                // Stuck: static friction holds it exactly.
+                m.friction[i] = [-f_x, -f_y];
+                m.held_f2[i] = f2;
+                return 0;
+            }
+            let prev = m.held_f2[i];
+            self.break_away(m, i, f_x, f_y, f2, prev, ld, dt, dt);
+            m.q[i][0] += kick.drift * m.v[i][0];
+            m.q[i][1] += kick.drift * m.v[i][1];
+            return if m.v[i][0] != 0.0 || m.v[i][1] != 0.0 { CHANGED | SLIDING } else { 0 };
+        }
+        self.slide::<STRIBECK>(m, i, f_x, f_y, kick)
+    }
+
+    /// `leg` for a mass in contact and moving (v != 0).
+    #[inline(always)]
+    fn slide<const STRIBECK: bool>(&self, m: &mut Masses, i: usize, f_x: f64, f_y: f64, kick: &Kick) -> u8 {
+        let (ld, k) = (kick.loads, kick.gain[i]);
+        let [vx, vy] = m.v[i];
+        // held_f2[i] is already -1: every path that leaves a mass moving sets it.
+        let speed = (vx * vx + vy * vy).sqrt();
+        // -mu N / |v|; without Stribeck mu N = kinetic0, negated once per `advance`.
+        let neg_mag = if STRIBECK {
+            -(self.mu_stribeck(speed) * ld.normal[i] / speed)
+        } else {
+            kick.neg_kinetic0[i] / speed
+        };
+        let (rx, ry) = (neg_mag * vx, neg_mag * vy);
+        m.friction[i] = [rx, ry];
+        let (ax, ay) = (f_x + rx, f_y + ry);
+        let nvx = vx + k * ax;
+        let nvy = vy + k * ay;
+        if nvx * vx + nvy * vy <= 0.0 {
+            return self.reversal(m, i, f_x, f_y, speed, [ax, ay], kick);
+        }
+        // Still sliding (and so v != 0).
+        m.v[i] = [nvx, nvy];
+        m.q[i][0] += kick.drift * nvx;
+        m.q[i][1] += kick.drift * nvy;
+        CHANGED | SLIDING
+    }
+
+    /// Velocity reversal inside the step: friction stopped the sliding mass `i` (speed `speed`,
+    /// acceleration force `a` = F + F_f) at s* = m |v|^2 / (-(F + F_f) . v) into the step. It
+    /// sticks if static friction can hold it; otherwise it breaks away along the net force for
+    /// the rest of the step (resolving s* avoids losing up to a step per reversal).
+    #[allow(clippy::too_many_arguments)]
+    #[cold]
+    #[inline(never)]
+    fn reversal(&self, m: &mut Masses, i: usize, f_x: f64, f_y: f64, speed: f64, a: [f64; 2], kick: &Kick) -> u8 {
+        let (ld, dt) = (kick.loads, kick.dt);
+        let [vx, vy] = m.v[i];
+        let [ax, ay] = a;
+        let inv_m = self.inv_masses[i];
+        let s_stop = (speed * speed / (-(ax * vx + ay * vy) * inv_m)).min(dt);
+        // The position at the step start assumed the motion went on past the stop
+        // (or not yet to it): correct by -a tau^2/2, tau = stop time - now.
+        let tau = s_stop - 0.5 * dt;
+        let c = -0.5 * inv_m * tau * tau;
+        m.q[i][0] += c * ax;
+        m.q[i][1] += c * ay;
+        let f2 = f_x * f_x + f_y * f_y;
+        if f2 <= ld.hold2[i] || s_stop >= dt {
+            m.v[i] = [0.0, 0.0];
+            m.held_f2[i] = f2;
+            return CHANGED;
+        }
+        // It was not held in the previous sub-step (it was moving).
+        self.break_away(m, i, f_x, f_y, f2, -1.0, ld, dt, dt - s_stop);
+        m.q[i][0] += kick.drift * m.v[i][0];
+        m.q[i][1] += kick.drift * m.v[i][1];
+        if m.v[i][0] != 0.0 || m.v[i][1] != 0.0 {
+            CHANGED | SLIDING
+        } else {
+            CHANGED
+        }
     }
 
     /// A held mass whose holding force F (|F|^2 = f2) exceeds mu_s N breaks away along F with
-    /// kinetic friction. `avail` is the part of the sub-step after it came to rest.
+    /// kinetic friction. `avail` is the part of the sub-step after it came to rest; `prev` is
+    /// |F|^2 of the previous sub-step if the mass was held then, else negative.
     ///
     /// Symplectic Euler carries velocities at half steps. If the mass was held in the previous
     /// sub-step too, |F| is taken as linear between the two sub-steps: the crossing of mu_s N is
     /// placed at fraction u of the sub-step before now, and the half-step velocity is the exact
     /// integral of (|F(t)| - mu_k N)/M_i from that crossing. Without this, a break-away driven by a
     /// fast spring force would be late by up to one sub-step (a first-order error).
+    #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn break_away(&mut self, i: usize, f_x: f64, f_y: f64, f2: f64, ld: &StepLoads, dt: f64, avail: f64) {
+    fn break_away(&self, m: &mut Masses, i: usize, f_x: f64, f_y: f64, f2: f64, prev: f64, ld: &StepLoads, dt: f64, avail: f64) {
         let fm = f2.sqrt();
-        let prev = self.held_f2[i];
-        self.held_f2[i] = -1.0;
+        m.held_f2[i] = -1.0;
         let impulse = if prev >= 0.0 && avail == dt {
             let fp = prev.sqrt();
             let u = (fm - ld.hold[i]) / (fm - fp);
@@ -610,10 +763,9 @@ impl Platform {
             (fm - ld.kinetic0[i]) * avail
         };
         let mag = ld.kinetic0[i] / fm;
-        self.friction[i] = [-mag * f_x, -mag * f_y];
+        m.friction[i] = [-mag * f_x, -mag * f_y];
         let dv = impulse * self.inv_masses[i] / fm;
-        self.vx[i] = dv * f_x;
-        self.vy[i] = dv * f_y;
+        m.v[i] = [dv * f_x, dv * f_y];
     }
 
     /// Centred leg positions and velocities.
