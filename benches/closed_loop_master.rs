@@ -56,7 +56,16 @@ fn bench(c: &mut Criterion) {
     let mut group = c.benchmark_group("closed_loop_0.9s");
     group.sample_size(10).measurement_time(Duration::from_secs(8));
     group.bench_function("master_ffi", |b| {
-        b.iter_batched(|| System::load(&scenario).expect("loads"), |mut s| master_run(&mut s), BatchSize::PerIteration)
+        // The system is returned so that criterion drops it (freeing the instances, deleting
+        // the unpacked FMUs) outside the timed part.
+        b.iter_batched(
+            || System::load(&scenario).expect("loads"),
+            |mut s| {
+                master_run(&mut s);
+                s
+            },
+            BatchSize::PerIteration,
+        )
     });
     group.bench_function("in_process", |b| b.iter(in_process_run));
     group.finish();
