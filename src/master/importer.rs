@@ -215,8 +215,11 @@ unsafe extern "C" {
 
 /// Receives each expanded log message (from logger.c) and files it under its instance. Never
 /// unwinds into C: a panic here loses the message, nothing else.
+///
+/// # Safety
+/// The strings are NUL-terminated or null; `env` is null or an instance's `LogSink`.
 #[unsafe(no_mangle)]
-extern "C" fn microrobot_record_message(
+unsafe extern "C" fn microrobot_record_message(
     env: f::fmi2ComponentEnvironment,
     instance: *const c_char,
     status: f::fmi2Status,
@@ -225,11 +228,13 @@ extern "C" fn microrobot_record_message(
 ) {
     let _ = std::panic::catch_unwind(|| {
         let text = |p: *const c_char| if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() };
-        record(env, &text(instance), status as i32, &text(category), text(message));
+        // SAFETY: every instance's componentEnvironment is its LogSink, alive as long as it is.
+        let sink = unsafe { (env as *const LogSink).as_ref() };
+        record(sink, &text(instance), status as i32, &text(category), text(message));
     });
 }
 
-fn record(env: f::fmi2ComponentEnvironment, name: &str, status: i32, category: &str, message: String) {
+fn record(sink: Option<&LogSink>, name: &str, status: i32, category: &str, message: String) {
     let level = match status {
         0 => log::Level::Debug,
         1 => log::Level::Warn,
@@ -237,11 +242,7 @@ fn record(env: f::fmi2ComponentEnvironment, name: &str, status: i32, category: &
         _ => log::Level::Error,
     };
     log::log!(target: "fmu", level, "[{name}] {category}: {message}");
-    if env.is_null() {
-        return;
-    }
-    // SAFETY: every instance's componentEnvironment is its LogSink, alive as long as it is.
-    let sink = unsafe { &*(env as *const LogSink) };
+    let Some(sink) = sink else { return };
     if let Ok(mut log) = sink.log.lock() {
         if status == 1 {
             log.warnings += 1;

@@ -113,9 +113,9 @@ fn check_real_offsets<M: FmuModel>() -> Result<(), String> {
         if real != (offset != crate::variables::NOT_REAL) {
             return Err(format!("{}: real offset {offset} does not match its type {:?}", d.name, d.var_type));
         }
-        let in_bounds = (offset as usize).is_multiple_of(std::mem::align_of::<f64>())
-            && offset as usize + std::mem::size_of::<f64>() <= std::mem::size_of::<M::Vars>();
-        if real && !(in_bounds && crate::ffi::read_real(&vars, offset) == 1000.0 + d.value_reference as f64) {
+        let in_bounds = offset as usize + std::mem::size_of::<f64>() <= std::mem::size_of::<M::Vars>();
+        // SAFETY: only an in-bounds offset the declaration calls a Real is read.
+        if real && !(in_bounds && unsafe { crate::ffi::read_real(&vars, offset) } == 1000.0 + d.value_reference as f64) {
             return Err(format!("{}: real offset {offset} is not its field", d.name));
         }
     }

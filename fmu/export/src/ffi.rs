@@ -1,5 +1,5 @@
-//! The FMI 2.0 co-simulation C API over a safe `FmuModel`. All of the project's `unsafe` lives
-//! here. Every export checks its pointers before use, runs under `catch_unwind` (a panic becomes
+//! The FMI 2.0 co-simulation C API over a safe `FmuModel`. All of the FMUs' `unsafe` code lives
+//! here (the models only carry the `unsafe impl Variables` that `fmu_variables!` writes). Every export checks its pointers before use, runs under `catch_unwind` (a panic becomes
 //! fmi2Fatal plus a log line), and enforces the FMI 2.0 CS state machine.
 //!
 //! Error policy: a call that is rejected (illegal call sequence, null or invalid argument,
@@ -112,8 +112,6 @@ pub struct Instance<M: FmuModel> {
     states: HashSet<usize>,
     /// Real inputs some output depends on directly (ModelStructure), by value reference.
     feedthrough_inputs: Vec<u32>,
-    /// What the model says during fmi2DoStep (empty between calls).
-    messages: Messages,
 }
 
 /// The Real inputs that at least one output lists in its dependencies.
@@ -256,7 +254,7 @@ impl<M: FmuModel> Instance<M> {
 
     #[inline(always)]
     fn pass_on(&self, messages: Messages) -> fmi2Status {
-        if messages.events.is_empty() && messages.warnings.is_empty() {
+        if messages.is_empty() {
             return OK;
         }
         self.pass_on_messages(messages)
@@ -515,7 +513,6 @@ pub unsafe fn instantiate<M: FmuModel>(
             strings: Vec::new(),
             states: HashSet::new(),
             feedthrough_inputs: feedthrough_inputs::<M>(),
-            messages: Messages::default(),
         });
         for w in &warnings {
             inst.log(WARNING, Cat::Warning, w);
@@ -544,8 +541,7 @@ pub unsafe fn set_debug_logging<M: FmuModel>(
     categories: *const fmi2String,
 ) -> fmi2Status {
     with_instance::<M>(c, "fmi2SetDebugLogging", |inst| {
-        let all_but_fatal = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error];
-        if let Err(s) = inst.require("fmi2SetDebugLogging", States::of(&all_but_fatal)) {
+        if let Err(s) = inst.require("fmi2SetDebugLogging", STATEFUL) {
             return s;
         }
         let Some(names) = (unsafe { slice(categories, n) }) else {
@@ -650,8 +646,7 @@ pub unsafe fn terminate<M: FmuModel>(c: fmi2Component) -> fmi2Status {
 
 pub unsafe fn reset<M: FmuModel>(c: fmi2Component) -> fmi2Status {
     with_instance::<M>(c, "fmi2Reset", |inst| {
-        let allowed = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error];
-        if let Err(s) = inst.require("fmi2Reset", States::of(&allowed)) {
+        if let Err(s) = inst.require("fmi2Reset", STATEFUL) {
             return s;
         }
         inst.live = Snapshot {
@@ -775,17 +770,21 @@ unsafe fn set_values<M: FmuModel, T: Copy>(
     })
 }
 
-/// The Real at byte `offset` of `vars`, an entry of `V::real_offsets()`.
+/// The Real at byte `offset` of `vars`.
+///
+/// # Safety
+/// `offset` is an entry of `V::real_offsets()` other than `NOT_REAL` (by the `Variables`
+/// contract, the offset of an f64 field of V). Unaligned access: a model struct could be packed.
 #[inline(always)]
-pub(crate) fn read_real<V: Variables>(vars: &V, offset: u32) -> f64 {
-    // SAFETY: by the `Variables` contract, `offset` is that of an f64 field of V.
-    unsafe { (vars as *const V as *const u8).add(offset as usize).cast::<f64>().read() }
+pub(crate) unsafe fn read_real<V: Variables>(vars: &V, offset: u32) -> f64 {
+    unsafe { (vars as *const V as *const u8).add(offset as usize).cast::<f64>().read_unaligned() }
 }
 
+/// # Safety
+/// As for `read_real`.
 #[inline(always)]
-fn write_real<V: Variables>(vars: &mut V, offset: u32, value: f64) {
-    // SAFETY: as in `read_real`.
-    unsafe { (vars as *mut V as *mut u8).add(offset as usize).cast::<f64>().write(value) }
+unsafe fn write_real<V: Variables>(vars: &mut V, offset: u32, value: f64) {
+    unsafe { (vars as *mut V as *mut u8).add(offset as usize).cast::<f64>().write_unaligned(value) }
 }
 
 /// The Real offset of `vr`, if `vr` is a Real.
@@ -818,7 +817,8 @@ pub unsafe fn get_real<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueRefere
         let vars = inst.live.model.vars();
         for (&r, slot) in vrs.iter().zip(out.iter_mut()) {
             match real_offset::<M>(r) {
-                Some(o) => *slot = read_real(vars, o),
+                // SAFETY: `real_offset` returns only Real offsets.
+                Some(o) => *slot = unsafe { read_real(vars, o) },
                 None => return inst.bad_reference(CALL, r, VarType::Real),
             }
         }
@@ -877,6 +877,7 @@ pub unsafe fn set_real<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueRefere
         let (Some(vrs), Some(vals)) = (unsafe { slice(vr, n) }, unsafe { slice(v, n) }) else {
             return inst.null_arrays(CALL, n);
         };
+        // Everything is checked before anything is written: a refused call changes nothing.
         let machine = inst.live.machine;
         let decls = M::Vars::declarations();
         for &r in vrs {
@@ -889,7 +890,8 @@ pub unsafe fn set_real<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueRefere
         }
         let (vars, offsets) = (inst.live.model.vars_mut(), M::Vars::real_offsets());
         for (&r, &x) in vrs.iter().zip(vals) {
-            write_real(vars, offsets[r as usize], x); // checked above: a Real
+            // SAFETY: every r was checked above to be a Real.
+            unsafe { write_real(vars, offsets[r as usize], x) };
         }
         inst.live.outputs_stale = true;
         OK
@@ -927,6 +929,7 @@ pub unsafe fn set_string<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueRefe
     }
 }
 
+/// Every state but Fatal.
 const STATEFUL: States = States::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
 
 /// A state pointer this instance allocated and still owns.
@@ -1137,14 +1140,10 @@ pub unsafe fn do_step<M: FmuModel>(c: fmi2Component, t: fmi2Real, h: fmi2Real, _
         if let Some(name) = inst.live.model.vars().first_non_finite(Causality::Input) {
             return inst.step_failed(t, Ok(name));
         }
-        // One Messages per instance, reused: a step that says nothing allocates nothing.
-        let result = inst.live.model.do_step(t, h, &mut inst.messages);
-        let status = if inst.messages.is_empty() {
-            OK
-        } else {
-            let messages = std::mem::take(&mut inst.messages);
-            inst.pass_on(messages)
-        };
+        // Empty Messages allocate nothing; `pass_on` returns at once when nothing was said.
+        let mut messages = Messages::default();
+        let result = inst.live.model.do_step(t, h, &mut messages);
+        let status = inst.pass_on(messages);
         if let Err(e) = result {
             return inst.step_failed(t, Err(e));
         }

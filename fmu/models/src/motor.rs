@@ -181,7 +181,7 @@ impl Motor {
     }
 
     /// Advances the rotor by `h` seconds at constant voltage, in equal sub-steps no longer
-    /// than `solver_step`. Between stick events the motion is smooth, so each sub-step is RK4
+    /// than `solver_step` (up to rounding). Between stick events the motion is smooth, so each sub-step is RK4
     /// with the Coulomb term's sign frozen; a speed that would cross zero sticks the rotor.
     pub fn advance(&mut self, voltage: f64, h: f64) {
         if h <= self.params.solver_step {

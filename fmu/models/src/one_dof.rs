@@ -132,7 +132,7 @@ impl OneDof {
         let report = AdvanceReport { lifted_any: lifted, new_lift_off: lifted && !self.lifted };
         self.lifted = lifted;
         self.normal = raw.max(0.0);
-        if !(h > 0.0) {
+        if h.is_nan() || h <= 0.0 {
             return report;
         }
         let inv_m = 1.0 / (p.mass + p.eccentric_mass);

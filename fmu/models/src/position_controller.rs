@@ -185,7 +185,8 @@ impl FeedforwardTable {
         let s = v.abs();
         let n = self.speed.len();
         let (s_min, s_max) = (self.speed[0], self.speed[n - 1]);
-        // |v| is sorted: binary searches find the last row at s_min and the first at s_max.
+        // The speed column is sorted: binary searches find the last row at s_min and the first
+        // at s_max.
         if s <= s_min {
             let last = self.speed.partition_point(|x| *x <= s_min).saturating_sub(1);
             return self.omega[last];
@@ -375,7 +376,7 @@ impl PositionController {
 
     fn law(&self, i: &PositionControllerInputs) -> Law {
         let p = &self.params;
-        let (sin_theta, cos_theta) = sin_cos(i.theta);
+        let (sin_theta, cos_theta) = i.theta.sin_cos();
         let e_x = i.x_des - (i.x * cos_theta + i.y * sin_theta);
         let e_theta = i.theta_des - i.theta;
         let (k_d, k_e) = if e_theta >= 0.0 {
@@ -425,35 +426,9 @@ impl PositionController {
     }
 }
 
-/// (sin x, cos x); near 0 (the heading is regulated to 0) by Taylor series, which is cheaper
-/// than libm: the first omitted terms, x^11/11! and x^10/10!, are below 3e-20 for |x| <= 0.05.
-fn sin_cos(x: f64) -> (f64, f64) {
-    if x.abs() > 0.05 {
-        return x.sin_cos();
-    }
-    let x2 = x * x;
-    let sin = x + x * x2 * (-1.0 / 6.0 + x2 * (1.0 / 120.0 + x2 * (-1.0 / 5040.0 + x2 / 362_880.0)));
-    let cos = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24.0 + x2 * (-1.0 / 720.0 + x2 / 40_320.0)));
-    (sin, cos)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn sin_cos_matches_libm_to_rounding() {
-        let mut differ = 0;
-        for k in -20_000..=20_000 {
-            let x = k as f64 * 0.06 / 20_000.0 + 1e-9 * (k as f64).sin();
-            let (s, c) = sin_cos(x);
-            let (s0, c0) = x.sin_cos();
-            assert!((s - s0).abs() <= f64::EPSILON * s0.abs() && (c - c0).abs() <= f64::EPSILON, "{x}");
-            differ += usize::from(s != s0 || c != c0);
-        }
-        // Mostly bit-identical (20 of 40001 differ here).
-        assert!(differ < 400, "{differ} of 40001 differ by an ulp");
-    }
 
     const SIMPLE: &str =
         "# test map\nomega_rad_per_s,velocity_m_per_s\n0,0\n700,0\n800,1e-4\n1000,5e-4\n1200,1.3e-3\n";
