@@ -827,3 +827,31 @@ fn fmu_never_writes_to_stdout_or_stderr() {
         assert_eq!(after, "", "the FMU wrote to {name} at exit");
     }
 }
+
+/// An FMU state carries nothing of the instance that made it: a PositionController state taken
+/// before initialization, restored into an instance unpacked elsewhere after the first one's
+/// folder is gone, reads its feed-forward table from its own resources.
+#[test]
+fn a_restored_state_uses_the_restoring_instances_resources() {
+    let (bytes, old_root) = {
+        let fmu = Fmu::load("PositionController");
+        let mut a = Instance::new(&fmu, "a");
+        assert_eq!(a.setup(0.0, None), OK, "{}", a.messages());
+        let bytes = a.snapshot_bytes();
+        a.free();
+        (bytes, fmu.root.clone())
+    };
+    assert!(!old_root.exists(), "the first unpack folder is deleted");
+    let old = old_root.to_string_lossy().into_owned();
+    assert!(!bytes.windows(old.len()).any(|w| w == old.as_bytes()), "the state bytes hold no local path");
+    let fmu = Fmu::load("PositionController");
+    let mut b = Instance::new(&fmu, "b");
+    let mut state = null_mut();
+    assert_eq!(b.deserialize(&bytes, &mut state), OK, "{}", b.messages());
+    assert_eq!(b.set_fmu_state(state), OK, "{}", b.messages());
+    assert_eq!(b.enter_init(), OK, "{}", b.messages());
+    assert_eq!(b.exit_init(), OK, "{}", b.messages());
+    b.step(1e-5);
+    assert_eq!(b.free_fmu_state(&mut state), OK);
+    b.free();
+}

@@ -133,8 +133,8 @@ impl Fmu {
         Self::load_into(id, root, Some(dir))
     }
 
-    /// Unpacks into a fixed folder (emptied first): for runs whose FMU states must compare
-    /// equal across processes (a model may keep its resource path in its state).
+    /// Unpacks into a fixed folder (emptied first): for runs that must compare equal across
+    /// processes down to the paths involved.
     pub fn load_at(id: &str, root: &std::path::Path) -> Fmu {
         let _ = std::fs::remove_dir_all(root);
         std::fs::create_dir_all(root).unwrap();

@@ -980,6 +980,7 @@ pub unsafe fn set_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate) 
         match owned_state(inst, state, "fmi2SetFMUstate") {
             Ok(s) => {
                 inst.live = s.clone();
+                inst.live.model.adopt_context(&inst.context);
                 OK
             }
             Err(status) => status,

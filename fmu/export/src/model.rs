@@ -82,6 +82,11 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// the direct feedthrough of the outputs' declared dependencies.
     fn calculate_outputs(&mut self);
 
+    /// Called after fmi2SetFMUstate. The state may have been made by another instance (through
+    /// fmi2DeSerializeFMUstate), so whatever belongs to this instance, such as its resources
+    /// folder, is taken from `context` again rather than from the state.
+    fn adopt_context(&mut self, _context: &InstanceContext) {}
+
     /// Refuses a communication step the model cannot take (the call is then rejected and
     /// nothing changes), e.g. one that would need an unbounded number of internal steps.
     fn check_step(&self, _h: f64) -> Result<(), String> {

@@ -43,6 +43,8 @@ fmu_variables! {
 pub struct PositionControllerFmu {
     pub vars: PositionControllerVariables,
     pub controller: Option<PositionController>,
+    /// This instance's resources folder: not part of a (portable) FMU state.
+    #[serde(skip)]
     pub resource_dir: Option<PathBuf>,
 }
 
@@ -98,6 +100,10 @@ impl FmuModel for PositionControllerFmu {
 
     fn new(context: &InstanceContext) -> Self {
         Self { vars: PositionControllerVariables::default(), controller: None, resource_dir: context.resource_dir.clone() }
+    }
+
+    fn adopt_context(&mut self, context: &InstanceContext) {
+        self.resource_dir = context.resource_dir.clone();
     }
 
     fn vars(&self) -> &PositionControllerVariables {
