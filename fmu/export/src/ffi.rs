@@ -38,7 +38,8 @@ const FATAL: fmi2Status = f::fmi2Status_fmi2Fatal;
 
 /// Marks memory that is one of our live instances (cleared on free).
 const COOKIE: u64 = 0x6d69_6372_6f62_6f74; // "microbot"
-const STATE_MAGIC: &[u8; 8] = b"MRFMUst\x01";
+// Version 2: the PositionController state no longer holds its resources folder.
+const STATE_MAGIC: &[u8; 8] = b"MRFMUst\x02";
 
 /// The FMI 2.0 co-simulation states this implementation can be in. doStep is synchronous, so
 /// stepInProgress and stepCanceled never occur.
