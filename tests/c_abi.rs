@@ -181,7 +181,19 @@ fn fixed_parameter_after_initialization_is_refused() {
                 let mut inst = Instance::new(&fmu, "output");
                 drive(&mut inst, state);
                 assert_eq!(inst.set_real(&[o.vr], &[1.0]), ERROR, "{}: output {} in {state:?}", fmu.id, o.name);
-                assert!(inst.messages().contains(&o.name));
+                let m = inst.messages();
+                let why = if o.ty == Ty::Real { "cannot be set" } else { "not a Real" };
+                assert!(m.contains(&o.name) && m.contains(why), "{}: {}: {m}", fmu.id, o.name);
+            }
+        }
+        // fmi2SetReal on a variable of another type says so, between steps as before them.
+        for v in fmu.vars.iter().filter(|v| v.ty != Ty::Real) {
+            for state in [State::Instantiated, State::StepComplete] {
+                let mut inst = Instance::new(&fmu, "not-real");
+                drive(&mut inst, state);
+                assert_eq!(inst.set_real(&[v.vr], &[1.0]), ERROR, "{}: {} in {state:?}", fmu.id, v.name);
+                let m = inst.messages();
+                assert!(m.contains(&v.name) && m.contains("not a Real"), "{}: {} in {state:?}: {m}", fmu.id, v.name);
             }
         }
     }

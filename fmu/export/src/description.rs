@@ -101,8 +101,16 @@ pub fn check_declarations<M: FmuModel>() -> Result<(), String> {
 fn check_real_offsets<M: FmuModel>() -> Result<(), String> {
     let decls = M::Vars::declarations();
     let offsets = M::Vars::real_offsets();
-    if offsets.len() != decls.len() {
-        return Err(format!("{} real offsets for {} variables", offsets.len(), decls.len()));
+    let step_inputs = M::Vars::step_input_offsets();
+    if offsets.len() != decls.len() || step_inputs.len() != decls.len() {
+        return Err(format!("{} real offsets, {} step input offsets for {} variables", offsets.len(), step_inputs.len(), decls.len()));
+    }
+    for ((d, &offset), &step) in decls.iter().zip(offsets).zip(step_inputs) {
+        let step_settable = matches!(d.causality, Causality::Input | Causality::TunableParameter);
+        let expected = if d.var_type == VarType::Real && step_settable { offset } else { crate::variables::NOT_REAL };
+        if step != expected {
+            return Err(format!("{}: step input offset {step}, expected {expected}", d.name));
+        }
     }
     let mut vars = M::Vars::default();
     for d in decls.iter().filter(|d| d.var_type == VarType::Real) {

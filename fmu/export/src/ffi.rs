@@ -181,6 +181,16 @@ impl<M: FmuModel> Instance<M> {
         self.error(&format!("{call}: {}", not_declared::<M>(vr, ty)))
     }
 
+    /// Why fmi2SetReal refused `vr`: not a Real, or not settable in this state.
+    #[cold]
+    #[inline(never)]
+    fn set_refused(&self, call: &str, vr: u32) -> fmi2Status {
+        match M::Vars::declaration(vr) {
+            Some(d) if d.var_type == VarType::Real => self.not_settable_now(call, vr),
+            _ => self.bad_reference(call, vr, VarType::Real),
+        }
+    }
+
     #[cold]
     #[inline(never)]
     fn not_settable_now(&self, call: &str, vr: u32) -> fmi2Status {
@@ -880,6 +890,21 @@ pub unsafe fn set_real<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueRefere
         };
         // Everything is checked before anything is written: a refused call changes nothing.
         let machine = inst.live.machine;
+        if machine == StepComplete {
+            // The co-simulation hot path: one table says both "is a Real" and "settable now".
+            let step_inputs = M::Vars::step_input_offsets();
+            let settable = |r: u32| step_inputs.get(r as usize).is_some_and(|&o| o != crate::variables::NOT_REAL);
+            if let Some(&r) = vrs.iter().find(|&&r| !settable(r)) {
+                return inst.set_refused(CALL, r);
+            }
+            let vars = inst.live.model.vars_mut();
+            for (&r, &x) in vrs.iter().zip(vals) {
+                // SAFETY: every r was checked above to have a Real offset in this table.
+                unsafe { write_real(vars, step_inputs[r as usize], x) };
+            }
+            inst.live.outputs_stale = true;
+            return OK;
+        }
         let decls = M::Vars::declarations();
         for &r in vrs {
             if real_offset::<M>(r).is_none() {

@@ -156,12 +156,16 @@ pub const NOT_REAL: u32 = u32::MAX;
 ///
 /// # Safety
 /// `real_offsets()` has one entry per declaration: for a Real, the byte offset of its `f64`
-/// field in `Self` (`core::mem::offset_of!`), otherwise `NOT_REAL`. The FFI layer reads and
-/// writes Reals through these offsets. Implement it with `fmu_variables!`, never by hand.
+/// field in `Self` (`core::mem::offset_of!`), otherwise `NOT_REAL`. `step_input_offsets()` has
+/// the same entries for the Reals a host may set between steps (inputs and tunable parameters)
+/// and `NOT_REAL` for all others. The FFI layer reads and writes Reals through these offsets.
+/// Implement it with `fmu_variables!`, never by hand.
 pub unsafe trait Variables: Clone + Default + Send + 'static {
     fn declarations() -> &'static [VariableDecl];
     /// Byte offsets of the Real fields, by value reference (see the safety contract).
     fn real_offsets() -> &'static [u32];
+    /// `real_offsets`, restricted to the Reals settable in Step Mode (fmi2SetReal's hot path).
+    fn step_input_offsets() -> &'static [u32];
     /// Start values as XML text, in declaration order.
     fn start_texts(&self) -> Vec<String>;
     fn get_real(&self, vr: u32) -> Option<f64>;
@@ -221,6 +225,19 @@ macro_rules! __causality {
     };
 }
 
+/// The byte offset of field `name` if it is a Real and `keep` holds, else `NOT_REAL`.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __real_offset {
+    ($ty:ident, $name:ident, $vty:ty, $keep:expr) => {
+        if matches!(<$vty as $crate::VarValue>::TYPE, $crate::VarType::Real) && $keep {
+            ::core::mem::offset_of!($ty, $name) as u32
+        } else {
+            $crate::variables::NOT_REAL
+        }
+    };
+}
+
 /// Declares a model's variables once. Each line is
 /// `KIND name: TYPE = start, "unit", "description" [, depends(input, ...)];`
 /// with KIND one of `parameter`, `tunable`, `input`, `output`, `local`, TYPE one of
@@ -259,13 +276,14 @@ macro_rules! fmu_variables {
         unsafe impl $crate::Variables for $ty {
             #[inline]
             fn real_offsets() -> &'static [u32] {
-                const OFFSETS: &[u32] = &[$(
-                    if matches!(<$vty as $crate::VarValue>::TYPE, $crate::VarType::Real) {
-                        ::core::mem::offset_of!($ty, $name) as u32
-                    } else {
-                        $crate::variables::NOT_REAL
-                    }
-                ),*];
+                const OFFSETS: &[u32] = &[$( $crate::__real_offset!($ty, $name, $vty, true) ),*];
+                OFFSETS
+            }
+            #[inline]
+            fn step_input_offsets() -> &'static [u32] {
+                const OFFSETS: &[u32] = &[$( $crate::__real_offset!($ty, $name, $vty,
+                    matches!($crate::__causality!($kind), $crate::Causality::Input | $crate::Causality::TunableParameter)
+                ) ),*];
                 OFFSETS
             }
             #[inline]
