@@ -36,12 +36,129 @@ pub const BUNDLED_FEEDFORWARD_CSV: &str = include_str!("../data/feedforward.csv"
 ///
 /// The velocity column may be signed (the direction depends on the spin signs), but all rows
 /// must share one sign (zeros allowed) and |v| must not decrease with omega. Only |v| is used.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+///
+/// Serialized as the two columns only (the same form as before the index existed);
+/// deserialization goes through `FeedforwardColumns`, which rebuilds the index.
+#[derive(Clone, Serialize, Deserialize)]
+#[serde(from = "FeedforwardColumns")]
 pub struct FeedforwardTable {
     /// Spin-speed magnitudes, rad/s, strictly increasing, >= 0.
     omega: Vec<f64>,
     /// |v| at each omega, m/s, non-decreasing.
     speed: Vec<f64>,
+    /// Derived from `speed`, never state: rebuilt on deserialization, so not serialized.
+    #[serde(skip)]
+    index: SpeedIndex,
+}
+
+/// The serialized form of `FeedforwardTable` (same name and fields), for deserialization.
+#[derive(Deserialize)]
+#[serde(rename = "FeedforwardTable")]
+struct FeedforwardColumns {
+    omega: Vec<f64>,
+    speed: Vec<f64>,
+}
+
+impl From<FeedforwardColumns> for FeedforwardTable {
+    /// A deserialized table is not re-validated (a saved state is taken as it was); the index
+    /// declines anything unsorted and the lookup then falls back to the binary search.
+    fn from(c: FeedforwardColumns) -> Self {
+        Self::from_columns(c.omega, c.speed)
+    }
+}
+
+/// Equal columns; the index only holds values derived from them.
+impl PartialEq for FeedforwardTable {
+    fn eq(&self, other: &Self) -> bool {
+        self.omega == other.omega && self.speed == other.speed
+    }
+}
+
+/// The columns only, as the derived `Debug` printed before the index existed.
+impl std::fmt::Debug for FeedforwardTable {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("FeedforwardTable").field("omega", &self.omega).field("speed", &self.speed).finish()
+    }
+}
+
+/// Buckets up to this many rows wide are scanned linearly, wider ones binary-searched.
+const LINEAR_SCAN_MAX: usize = 8;
+
+/// A uniform bucket grid over [s_min, s_max] of a sorted speed column, so that
+/// `omega_for_velocity` finds its segment in O(1) instead of by binary search.
+///
+/// With bucket(s) = floor((s - s_min) * scale) clamped to the last bucket, which is
+/// non-decreasing in s (floating-point subtraction, multiplication by a positive constant and
+/// the saturating cast all preserve order), a row i with bucket(speed[i]) < bucket(s) has
+/// speed[i] < s, and a row with bucket(speed[i]) > bucket(s) has speed[i] > s. So the first
+/// row with speed >= s lies in `rows[bucket(s)]`, whatever rounding does near bucket edges: the
+/// search stays exact without reasoning about the edges.
+#[derive(Clone, Default)]
+struct SpeedIndex {
+    /// Per bucket b, [lo, hi]: lo = max(1, number of rows whose bucket is below b), hi = number
+    /// of rows whose bucket is at most b. Empty = no index (unsorted or degenerate columns):
+    /// use the binary search.
+    rows: Vec<[usize; 2]>,
+    /// speed[0] and speed[n - 1].
+    s_min: f64,
+    s_max: f64,
+    /// buckets / (s_max - s_min).
+    scale: f64,
+    /// The lookup's answers at and beyond the ends, which the binary search recomputed on every
+    /// call.
+    omega_low: f64,
+    omega_high: f64,
+}
+
+impl SpeedIndex {
+    fn build(omega: &[f64], speed: &[f64]) -> Self {
+        let n = speed.len();
+        // Anything parse() rejects but a deserialized state could hold (NaN, unsorted, too
+        // short, mismatched columns) keeps the binary search, whose behaviour it then keeps.
+        let usable = n >= 2
+            && omega.len() == n
+            && speed.iter().all(|s| s.is_finite())
+            && speed.windows(2).all(|w| w[0] <= w[1]);
+        if !usable {
+            return Self::default();
+        }
+        let (s_min, s_max) = (speed[0], speed[n - 1]);
+        // About 4 buckets per row: on the bundled map almost every bucket holds at most one row.
+        let buckets = (4 * n).clamp(8, 1 << 16);
+        let scale = buckets as f64 / (s_max - s_min);
+        if !(scale.is_finite() && scale > 0.0) {
+            return Self::default(); // s_min == s_max, or a span that overflows
+        }
+        let mut index = Self {
+            rows: Vec::with_capacity(buckets),
+            s_min,
+            s_max,
+            scale,
+            // The same expressions as the binary search's end branches.
+            omega_low: omega[speed.partition_point(|x| *x <= s_min).saturating_sub(1)],
+            omega_high: omega[speed.partition_point(|x| *x < s_max).min(n - 1)],
+        };
+        // The rows' buckets are non-decreasing down the column. Lookups inside the table have
+        // s > speed[0], so the answer is never row 0: lo starts at 1.
+        let (mut lo, mut hi) = (0, 0);
+        for b in 0..buckets {
+            while lo < n && index.bucket(speed[lo], buckets - 1) < b {
+                lo += 1;
+            }
+            while hi < n && index.bucket(speed[hi], buckets - 1) <= b {
+                hi += 1;
+            }
+            index.rows.push([lo.max(1), hi]);
+        }
+        index
+    }
+
+    /// The bucket of speed s >= s_min; the same function for the rows (at build) and the
+    /// lookups. The u32 cast saturates (monotone) and is cheaper than one to usize; the clamp
+    /// keeps it within `last` = buckets - 1.
+    fn bucket(&self, s: f64, last: usize) -> usize {
+        (((s - self.s_min) * self.scale) as u32 as usize).min(last)
+    }
 }
 
 impl FeedforwardTable {
@@ -146,7 +263,13 @@ impl FeedforwardTable {
                 "line {end} (end of input): the velocity is the same on every row, the map cannot be inverted"
             ));
         }
-        Ok(Self { omega, speed })
+        Ok(Self::from_columns(omega, speed))
+    }
+
+    /// The table with its lookup index.
+    fn from_columns(omega: Vec<f64>, speed: Vec<f64>) -> Self {
+        let index = SpeedIndex::build(&omega, &speed);
+        Self { omega, speed, index }
     }
 
     /// Reads and parses a CSV file; errors include the path.
@@ -178,7 +301,44 @@ impl FeedforwardTable {
     /// velocity, i.e. the edge of the dead zone (~770 rad/s), so any positive error term moves
     /// the robot at once; |v| at or above the highest velocity gives the lowest omega reaching
     /// it. Inside a flat stretch the inverse jumps from its lowest to its highest omega.
+    ///
+    /// Bit-identical to the binary search (`omega_for_velocity_by_search`): the index only finds
+    /// the same row faster.
     pub fn omega_for_velocity(&self, v: f64) -> f64 {
+        let ix = &self.index;
+        if ix.rows.is_empty() {
+            return self.omega_for_velocity_by_search(v);
+        }
+        if v.is_nan() {
+            return f64::NAN; // no speed gives it; the caller's finiteness checks report it
+        }
+        let s = v.abs();
+        if s <= ix.s_min {
+            return ix.omega_low;
+        }
+        if s >= ix.s_max {
+            return ix.omega_high;
+        }
+        // First row with speed >= s, which lies in [lo, hi] (see `SpeedIndex`); it is >= 1
+        // and <= n - 1 as speed[0] = s_min < s < s_max = speed[n - 1].
+        let [lo, hi] = ix.rows[ix.bucket(s, ix.rows.len() - 1)];
+        let j = if hi - lo <= LINEAR_SCAN_MAX {
+            let mut j = lo;
+            while self.speed[j] < s {
+                j += 1;
+            }
+            j
+        } else {
+            lo + self.speed[lo..hi].partition_point(|x| *x < s)
+        };
+        // The binary search's interpolation, operation for operation.
+        let (w0, w1, s0, s1) = (self.omega[j - 1], self.omega[j], self.speed[j - 1], self.speed[j]);
+        w0 + (s - s0) / (s1 - s0) * (w1 - w0)
+    }
+
+    /// `omega_for_velocity` by binary searches, as it was before the index: the fallback when
+    /// there is no index, and the reference the tests compare the index against.
+    fn omega_for_velocity_by_search(&self, v: f64) -> f64 {
         if v.is_nan() {
             return f64::NAN; // no speed gives it; the caller's finiteness checks report it
         }
@@ -543,6 +703,226 @@ mod tests {
         let err = FeedforwardTable::from_file(&path).unwrap_err();
         assert!(err.contains(&path.display().to_string()) && err.contains("line 3"), "{err}");
         std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// Speeds worth probing on `t`: dense sweeps over and beyond the column, every knot and
+    /// its neighbours, bucket edges and their neighbours, special values, random bit patterns;
+    /// each with both signs.
+    fn probe_speeds(t: &FeedforwardTable) -> Vec<f64> {
+        let (s_min, s_max) = (t.speed[0], *t.speed.last().unwrap());
+        let span = s_max - s_min;
+        let mut v = vec![
+            0.0,
+            f64::MIN_POSITIVE,
+            f64::from_bits(1), // the smallest subnormal
+            f64::MAX,
+            f64::INFINITY,
+            f64::NAN,
+            1.0,
+            1e-300,
+            1e300,
+        ];
+        for k in -2000..=22000 {
+            v.push(s_min + span * (k as f64 / 20000.0));
+        }
+        // A sweep fine enough to land several points in every segment of the bundled map's
+        // near-zero cluster.
+        for k in 0..=20000 {
+            v.push(s_min + span * 1e-3 * (k as f64 / 20000.0));
+        }
+        let near = |x: f64, v: &mut Vec<f64>| {
+            let (mut up, mut down) = (x, x);
+            v.push(x);
+            for _ in 0..3 {
+                up = up.next_up();
+                down = down.next_down();
+                v.extend([up, down]);
+            }
+        };
+        for &s in &t.speed {
+            near(s, &mut v);
+        }
+        let ix = &t.index;
+        for b in 0..=ix.rows.len() {
+            near(ix.s_min + b as f64 / ix.scale, &mut v);
+        }
+        // splitmix64: arbitrary bit patterns, and uniform points over the column.
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        let mut next = || {
+            state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = state;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        };
+        for _ in 0..5000 {
+            v.push(f64::from_bits(next()));
+            v.push(s_min + span * ((next() >> 11) as f64 / (1u64 << 53) as f64));
+        }
+        let negated: Vec<f64> = v.iter().map(|x| -x).collect();
+        v.extend(negated);
+        v
+    }
+
+    /// The indexed lookup against the binary search, bit for bit, on `probe_speeds`.
+    fn assert_index_matches_search(t: &FeedforwardTable, what: &str) {
+        assert!(!t.index.rows.is_empty(), "{what}: no index was built, so nothing is compared");
+        for v in probe_speeds(t) {
+            let (fast, reference) = (t.omega_for_velocity(v), t.omega_for_velocity_by_search(v));
+            assert_eq!(fast.to_bits(), reference.to_bits(), "{what}: v = {v:e} ({:#x}): {fast} vs {reference}", v.to_bits());
+        }
+    }
+
+    fn synthetic_tables() -> Vec<(&'static str, FeedforwardTable)> {
+        let h = "omega_rad_per_s,velocity_m_per_s\n";
+        let mut tables: Vec<(&'static str, String)> = vec![
+            ("two rows", format!("{h}0,0\n1,1\n")),
+            ("two rows, nonzero low end", format!("{h}5,1e-4\n10,3e-4\n")),
+            ("test map", SIMPLE.to_string()),
+            ("signed column", format!("{h}700,0\n800,-1e-4\n1000,-5e-4\n1100,-5e-4\n")),
+            (
+                "plateaus at both ends and inside",
+                format!("{h}0,0\n1,0\n2,0\n3,1\n4,1\n5,1\n6,2\n7,2.5\n8,2.5\n9,3\n10,3\n11,3\n"),
+            ),
+            // Speeds over 12 decades: nearly every row in the first bucket (binary-search path).
+            (
+                "geometric",
+                format!(
+                    "{h}{}",
+                    (0..40).map(|k| format!("{},{:e}\n", 10 * k, 10f64.powf(k as f64 * 0.3 - 12.0))).collect::<String>()
+                ),
+            ),
+            ("one outlier at the top", format!("{h}0,0\n1,1e-9\n2,2e-9\n3,3e-9\n4,1\n")),
+            ("tiny span", format!("{h}0,1\n1,1.0000000000000002\n2,1.0000000000000004\n")),
+        ];
+        // Uneven steps with repeats, many rows.
+        let mut rows = String::from(h);
+        let mut s = 0.0;
+        for k in 0..3000 {
+            s += [0.0, 1e-7, 3e-6, 0.0, 2.5e-5][k % 5] * ((k % 7) as f64 + 0.5);
+            rows += &format!("{},{s:e}\n", k);
+        }
+        tables.push(("3000 uneven rows", rows));
+        // Rows on and one ulp either side of bucket edges, where rounding decides the bucket:
+        // 60 rows give 240 buckets over [0.1, 0.7].
+        let scale = 240.0 / (0.7 - 0.1);
+        let mut speeds = vec![0.1, 0.1];
+        for b in (0..19).map(|k| 7 + 12 * k) {
+            let edge: f64 = 0.1 + b as f64 / scale;
+            speeds.extend([edge.next_down(), edge, edge.next_up()]);
+        }
+        speeds.push(0.7);
+        assert_eq!(speeds.len(), 60);
+        let rows: String = speeds.iter().enumerate().map(|(k, s)| format!("{k},{s:e}\n")).collect();
+        tables.push(("rows at bucket edges", format!("{h}{rows}")));
+        tables.into_iter().map(|(what, text)| (what, FeedforwardTable::parse(&text).unwrap())).collect()
+    }
+
+    #[test]
+    fn indexed_lookup_is_bit_identical_to_the_binary_search() {
+        assert_index_matches_search(&FeedforwardTable::bundled().unwrap(), "bundled map");
+        for (what, t) in synthetic_tables() {
+            assert_index_matches_search(&t, what);
+        }
+    }
+
+    /// A tiny `serde` data format (a tree of maps, lists and numbers) to deserialize with:
+    /// the crate has no serde format of its own (the FMU state uses postcard in fmi-export).
+    enum Tree {
+        Num(f64),
+        List(Vec<f64>),
+        Map(Vec<(&'static str, Tree)>),
+    }
+
+    impl<'de> serde::de::IntoDeserializer<'de, serde::de::value::Error> for Tree {
+        type Deserializer = TreeDeserializer;
+        fn into_deserializer(self) -> TreeDeserializer {
+            TreeDeserializer(self)
+        }
+    }
+
+    struct TreeDeserializer(Tree);
+
+    impl<'de> serde::Deserializer<'de> for TreeDeserializer {
+        type Error = serde::de::value::Error;
+        fn deserialize_any<V: serde::de::Visitor<'de>>(self, visitor: V) -> Result<V::Value, Self::Error> {
+            use serde::de::value::{MapDeserializer, SeqDeserializer};
+            match self.0 {
+                Tree::Num(x) => visitor.visit_f64(x),
+                Tree::List(xs) => visitor.visit_seq(SeqDeserializer::new(xs.into_iter())),
+                Tree::Map(entries) => visitor.visit_map(MapDeserializer::new(entries.into_iter())),
+            }
+        }
+        serde::forward_to_deserialize_any! {
+            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf option
+            unit unit_struct newtype_struct seq tuple tuple_struct map struct enum identifier ignored_any
+        }
+    }
+
+    fn columns(omega: &[f64], speed: &[f64]) -> Tree {
+        Tree::Map(vec![("omega", Tree::List(omega.to_vec())), ("speed", Tree::List(speed.to_vec()))])
+    }
+
+    #[test]
+    fn deserialized_controller_rebuilds_the_index() {
+        let p = PositionControllerParams::default();
+        let mut c = PositionController::new(p.clone(), FeedforwardTable::bundled().unwrap()).unwrap();
+        c.state.integral_e_x = 3.25e-9;
+        let num = Tree::Num;
+        let tree = Tree::Map(vec![
+            (
+                "params",
+                Tree::Map(vec![
+                    ("k_x", num(p.k_x)),
+                    ("k_ix", num(p.k_ix)),
+                    ("k_theta_d_pos", num(p.k_theta_d_pos)),
+                    ("k_theta_d_neg", num(p.k_theta_d_neg)),
+                    ("k_theta_e_pos", num(p.k_theta_e_pos)),
+                    ("k_theta_e_neg", num(p.k_theta_e_neg)),
+                    ("offset", num(p.offset)),
+                    ("omega_min", num(p.omega_min)),
+                    ("omega_max", num(p.omega_max)),
+                    ("spin_sign_d", num(p.spin_sign_d)),
+                    ("spin_sign_e", num(p.spin_sign_e)),
+                ]),
+            ),
+            ("table", columns(&c.table.omega, &c.table.speed)),
+            ("state", Tree::Map(vec![("integral_e_x", num(c.state.integral_e_x))])),
+        ]);
+        let d = PositionController::deserialize(TreeDeserializer(tree)).unwrap();
+        assert_eq!(d, c);
+        assert_eq!(d.table.index.rows, c.table.index.rows);
+        assert_index_matches_search(&d.table, "deserialized bundled map");
+        for v in probe_speeds(&c.table) {
+            let i = at(1e-6, v, 2e-4);
+            let (a, b) = (c.output(&i), d.output(&i));
+            for (x, y) in [(a.omega_ref_d, b.omega_ref_d), (a.omega_ref_e, b.omega_ref_e), (a.omega_ff, b.omega_ff)] {
+                assert_eq!(x.to_bits(), y.to_bits(), "v_des = {v:e}");
+            }
+        }
+    }
+
+    #[test]
+    fn tables_parse_rejects_fall_back_to_the_binary_search() {
+        // parse() never builds these, but a deserialized state can hold anything.
+        let cases: [(&str, Vec<f64>, Vec<f64>); 5] = [
+            ("non-monotone", vec![0.0, 1.0, 2.0, 3.0, 4.0], vec![0.0, 3e-4, 1e-4, 2e-4, 5e-4]),
+            ("flat", vec![0.0, 1.0, 2.0], vec![1e-4, 1e-4, 1e-4]),
+            ("NaN speed", vec![0.0, 1.0, 2.0], vec![0.0, f64::NAN, 1e-4]),
+            ("infinite speed", vec![0.0, 1.0, 2.0], vec![0.0, 1e-4, f64::INFINITY]),
+            ("one row", vec![5.0], vec![1e-4]),
+        ];
+        for (what, omega, speed) in cases {
+            let t = FeedforwardTable::deserialize(TreeDeserializer(columns(&omega, &speed))).unwrap();
+            assert!(t.index.rows.is_empty(), "{what}: an index was built");
+            for v in [0.0, 5e-5, 1e-4, 1.5e-4, 2.5e-4, 1e-3, -2.5e-4, f64::INFINITY, f64::NAN] {
+                let (a, b) = (t.omega_for_velocity(v), t.omega_for_velocity_by_search(v));
+                assert_eq!(a.to_bits(), b.to_bits(), "{what}: v = {v}");
+            }
+        }
+        // A sorted column deserialized without parse() gets its index.
+        let good = FeedforwardTable::deserialize(TreeDeserializer(columns(&[0.0, 1.0, 2.0], &[0.0, 1e-4, 3e-4]))).unwrap();
+        assert_index_matches_search(&good, "deserialized sorted columns");
     }
 
     #[test]
