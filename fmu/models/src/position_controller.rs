@@ -298,9 +298,9 @@ impl FeedforwardTable {
     /// Feed-forward speed w_ff(v), rad/s: the spin magnitude that gives creep speed |v|, by
     /// linear interpolation of the inverted map. Clamped at the ends: |v| at or below the
     /// table's lowest velocity (normally 0) gives the highest omega that still has that
-    /// velocity, i.e. the edge of the dead zone (~770 rad/s), so any positive error term moves
-    /// the robot at once; |v| at or above the highest velocity gives the lowest omega reaching
-    /// it. Inside a flat stretch the inverse jumps from its lowest to its highest omega.
+    /// velocity, i.e. the edge of the dead zone (660 rad/s on the bundled map), so any positive
+    /// error term moves the robot at once; |v| at or above the highest velocity gives the lowest
+    /// omega reaching it. Inside a flat stretch the inverse jumps from its lowest to its highest omega.
     ///
     /// Bit-identical to the binary search (`omega_for_velocity_by_search`): the index only finds
     /// the same row faster.
