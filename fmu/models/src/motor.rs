@@ -179,6 +179,7 @@ fn sin_of_sum(theta: f64, sin_theta: f64, cos_theta: f64, d: f64) -> f64 {
 
 /// One motor: parameters plus rotor state.
 #[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(from = "MotorData")]
 pub struct Motor {
     pub params: MotorParams,
     pub state: MotorState,
@@ -188,6 +189,21 @@ pub struct Motor {
     /// sin/cos of `params.mount_angle` (eq 2).
     #[serde(skip)]
     mount_trig: SinCos,
+}
+
+/// The serialized form of `Motor` (its caches are not state): deserializing goes through
+/// `Motor::new`, which fills them.
+#[derive(Deserialize)]
+#[serde(rename = "Motor")]
+struct MotorData {
+    params: MotorParams,
+    state: MotorState,
+}
+
+impl From<MotorData> for Motor {
+    fn from(d: MotorData) -> Self {
+        Motor::new(d.params, d.state)
+    }
 }
 
 /// Equal parameters and state; the caches only hold values derived from them.
@@ -367,6 +383,17 @@ mod tests {
         assert!((e.f_x - a * 0.3f64.sin()).abs() < 1e-15);
         assert!((d.f_z + p.eccentric_mass * p.gravity + a * 0.3f64.cos()).abs() < 1e-15);
         assert_eq!(d.n_y, -e.n_y);
+    }
+
+    #[test]
+    fn deserialized_motor_has_its_caches() {
+        let mut motor = Motor::new(MotorParams { mount_angle: 0.4, ..MotorParams::default() }, MotorState::default());
+        motor.advance(1.0, 1e-3);
+        let back: Motor = serde_json::from_str(&serde_json::to_string(&motor).unwrap()).unwrap();
+        assert_eq!(back, motor);
+        assert_eq!(back.mount_trig.angle.to_bits(), 0.4f64.to_bits());
+        assert_eq!(back.theta_trig.angle.to_bits(), motor.state.theta.to_bits());
+        assert_eq!(back.forces(), motor.forces());
     }
 
     #[test]
