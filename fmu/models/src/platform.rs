@@ -314,7 +314,8 @@ pub struct Platform {
     /// Loads and sub-step length of the previous `advance` (for the kick that straddles the
     /// communication point), `None` before the first step.
     previous: Option<(StepLoads, f64)>,
-    /// (theta, sin theta, cos theta) cache for the body-to-inertial rotation.
+    /// (theta, sin theta, cos theta) for the body-to-inertial rotation: from the Procrustes sums
+    /// when `update_theta` sets theta, else from libm; state, so a restored run repeats exactly.
     trig: (f64, f64, f64),
     /// (h, n, dt) of the last `advance` with h > 0: a cache, not state (h = 0 never matches).
     #[serde(skip)]
@@ -806,6 +807,11 @@ impl Platform {
             delta += TAU;
         }
         self.theta += delta;
+        // The rotation's sine and cosine are S/r and C/r: no libm sin_cos for the next advance.
+        let r = (s * s + cc * cc).sqrt();
+        if r > 0.0 && r.is_finite() {
+            self.trig = (self.theta, s / r, cc / r);
+        }
     }
 
     pub fn outputs(&self) -> PlatformOutputs {
@@ -1027,6 +1033,27 @@ mod tests {
                 assert!((n[i] - free[i]).abs() < 1e-12);
             }
         }
+    }
+
+    #[test]
+    fn rotation_trig_from_procrustes_matches_libm() {
+        // Unequal speeds turn the robot; the rotation's sin/cos then come from the Procrustes
+        // sums, which must agree with libm at the unwrapped theta to rounding.
+        let params = PlatformParams { cm_x: 1e-3, cm_y: 2e-3, ..PlatformParams::default() };
+        let mut p = Platform::new(params.clone()).unwrap();
+        let mut drive = PrescribedDrive::new(&params, 1250.0, -700.0, 0.0, 0.4);
+        let (mut checked, mut worst) = (0, 0.0f64);
+        for k in 0..20_000 {
+            p.advance(&drive.loads((k as f64 + 0.5) * 1e-5), 1e-5);
+            let (theta, s, c) = p.trig;
+            if theta == p.theta {
+                let (ls, lc) = p.theta.sin_cos();
+                worst = worst.max((s - ls).abs()).max((c - lc).abs());
+                checked += 1;
+            }
+        }
+        assert!(checked > 10_000 && p.theta.abs() > 1e-3, "{checked} checks, theta {}", p.theta);
+        assert!(worst <= 1e-15, "worst |trig - libm| {worst:e}");
     }
 
     #[test]
