@@ -259,7 +259,7 @@ fn draw(rec: &Recording, cols: &[usize], rgb: &mut [u8], size: (u32, u32), title
             // Enough digits that neighbouring tick labels differ.
             let span = (hi - lo).max(1e-300);
             let digits = ((hi.abs().max(lo.abs()) / span).log10().ceil().max(0.0) as usize + 2).min(9);
-            let fmt = move |v: &f64| format!("{v:.digits$e}");
+            let fmt = move |v: &f64| tick_label(*v, span, digits);
             chart.configure_mesh().x_desc("time [s]").y_label_formatter(&fmt).draw().map_err(|x| e(&x))?;
         }
         chart
@@ -268,4 +268,23 @@ fn draw(rec: &Recording, cols: &[usize], rgb: &mut [u8], size: (u32, u32), title
     }
     root.present().map_err(|x| e(&x))?;
     Ok(())
+}
+
+/// A y tick label with `digits` decimals. A tick at zero comes out of plotters' tick arithmetic
+/// as +-1e-20 or so for a span of 1e-4: it is shown as 0.
+fn tick_label(v: f64, span: f64, digits: usize) -> String {
+    let v = if v.abs() < 1e-9 * span { 0.0 } else { v };
+    format!("{v:.digits$e}")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::tick_label;
+
+    #[test]
+    fn tick_at_rounded_zero_reads_zero() {
+        assert_eq!(tick_label(-1.36e-20, 1.6e-4, 2), "0.00e0");
+        assert_eq!(tick_label(2.0e-5, 1.6e-4, 2), "2.00e-5");
+        assert_eq!(tick_label(-5.0e-12, 1e-3, 2), "-5.00e-12");
+    }
 }
