@@ -389,7 +389,7 @@ mod tests {
     fn deserialized_motor_has_its_caches() {
         let mut motor = Motor::new(MotorParams { mount_angle: 0.4, ..MotorParams::default() }, MotorState::default());
         motor.advance(1.0, 1e-3);
-        let back: Motor = serde_json::from_str(&serde_json::to_string(&motor).unwrap()).unwrap();
+        let back: Motor = postcard::from_bytes(&postcard::to_allocvec(&motor).unwrap()).unwrap();
         assert_eq!(back, motor);
         assert_eq!(back.mount_trig.angle.to_bits(), 0.4f64.to_bits());
         assert_eq!(back.theta_trig.angle.to_bits(), motor.state.theta.to_bits());

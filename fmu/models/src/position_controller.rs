@@ -826,41 +826,15 @@ mod tests {
         }
     }
 
-    /// A tiny `serde` data format (a tree of maps, lists and numbers) to deserialize with:
-    /// the crate has no serde format of its own (the FMU state uses postcard in fmi-export).
-    enum Tree {
-        Num(f64),
-        List(Vec<f64>),
-        Map(Vec<(&'static str, Tree)>),
-    }
-
-    impl<'de> serde::de::IntoDeserializer<'de, serde::de::value::Error> for Tree {
-        type Deserializer = TreeDeserializer;
-        fn into_deserializer(self) -> TreeDeserializer {
-            TreeDeserializer(self)
+    /// Two columns in `FeedforwardTable`'s serialized form, as postcard bytes (the FMU state's
+    /// format): a deserialized state may hold columns parse() would refuse.
+    fn columns(omega: &[f64], speed: &[f64]) -> Vec<u8> {
+        #[derive(Serialize)]
+        struct Columns<'a> {
+            omega: &'a [f64],
+            speed: &'a [f64],
         }
-    }
-
-    struct TreeDeserializer(Tree);
-
-    impl<'de> serde::Deserializer<'de> for TreeDeserializer {
-        type Error = serde::de::value::Error;
-        fn deserialize_any<V: serde::de::Visitor<'de>>(self, visitor: V) -> Result<V::Value, Self::Error> {
-            use serde::de::value::{MapDeserializer, SeqDeserializer};
-            match self.0 {
-                Tree::Num(x) => visitor.visit_f64(x),
-                Tree::List(xs) => visitor.visit_seq(SeqDeserializer::new(xs.into_iter())),
-                Tree::Map(entries) => visitor.visit_map(MapDeserializer::new(entries.into_iter())),
-            }
-        }
-        serde::forward_to_deserialize_any! {
-            bool i8 i16 i32 i64 i128 u8 u16 u32 u64 u128 f32 f64 char str string bytes byte_buf option
-            unit unit_struct newtype_struct seq tuple tuple_struct map struct enum identifier ignored_any
-        }
-    }
-
-    fn columns(omega: &[f64], speed: &[f64]) -> Tree {
-        Tree::Map(vec![("omega", Tree::List(omega.to_vec())), ("speed", Tree::List(speed.to_vec()))])
+        postcard::to_allocvec(&Columns { omega, speed }).unwrap()
     }
 
     #[test]
@@ -868,28 +842,7 @@ mod tests {
         let p = PositionControllerParams::default();
         let mut c = PositionController::new(p.clone(), FeedforwardTable::bundled().unwrap()).unwrap();
         c.state.integral_e_x = 3.25e-9;
-        let num = Tree::Num;
-        let tree = Tree::Map(vec![
-            (
-                "params",
-                Tree::Map(vec![
-                    ("k_x", num(p.k_x)),
-                    ("k_ix", num(p.k_ix)),
-                    ("k_theta_d_pos", num(p.k_theta_d_pos)),
-                    ("k_theta_d_neg", num(p.k_theta_d_neg)),
-                    ("k_theta_e_pos", num(p.k_theta_e_pos)),
-                    ("k_theta_e_neg", num(p.k_theta_e_neg)),
-                    ("offset", num(p.offset)),
-                    ("omega_min", num(p.omega_min)),
-                    ("omega_max", num(p.omega_max)),
-                    ("spin_sign_d", num(p.spin_sign_d)),
-                    ("spin_sign_e", num(p.spin_sign_e)),
-                ]),
-            ),
-            ("table", columns(&c.table.omega, &c.table.speed)),
-            ("state", Tree::Map(vec![("integral_e_x", num(c.state.integral_e_x))])),
-        ]);
-        let d = PositionController::deserialize(TreeDeserializer(tree)).unwrap();
+        let d: PositionController = postcard::from_bytes(&postcard::to_allocvec(&c).unwrap()).unwrap();
         assert_eq!(d, c);
         assert_eq!(d.table.index.rows, c.table.index.rows);
         assert_index_matches_search(&d.table, "deserialized bundled map");
@@ -913,7 +866,7 @@ mod tests {
             ("one row", vec![5.0], vec![1e-4]),
         ];
         for (what, omega, speed) in cases {
-            let t = FeedforwardTable::deserialize(TreeDeserializer(columns(&omega, &speed))).unwrap();
+            let t: FeedforwardTable = postcard::from_bytes(&columns(&omega, &speed)).unwrap();
             assert!(t.index.rows.is_empty(), "{what}: an index was built");
             for v in [0.0, 5e-5, 1e-4, 1.5e-4, 2.5e-4, 1e-3, -2.5e-4, f64::INFINITY, f64::NAN] {
                 let (a, b) = (t.omega_for_velocity(v), t.omega_for_velocity_by_search(v));
@@ -921,7 +874,7 @@ mod tests {
             }
         }
         // A sorted column deserialized without parse() gets its index.
-        let good = FeedforwardTable::deserialize(TreeDeserializer(columns(&[0.0, 1.0, 2.0], &[0.0, 1e-4, 3e-4]))).unwrap();
+        let good: FeedforwardTable = postcard::from_bytes(&columns(&[0.0, 1.0, 2.0], &[0.0, 1e-4, 3e-4])).unwrap();
         assert_index_matches_search(&good, "deserialized sorted columns");
     }
 
