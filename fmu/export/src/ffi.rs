@@ -19,6 +19,7 @@
 use crate::{description, Causality, FmuModel, InstanceContext, Messages, VarType, Variables};
 use fmi_sys::fmi2 as f;
 use serde::{Deserialize, Serialize};
+use std::any::TypeId;
 use std::cell::RefCell;
 use std::collections::HashSet;
 use std::ffi::{c_char, CStr, CString};
@@ -99,7 +100,9 @@ struct Snapshot<M> {
 #[repr(C)]
 pub struct Instance<M: FmuModel> {
     cookie: u64,
-    type_tag: usize,
+    /// Which model made this instance: a handle of another FMU's model is refused. `TypeId` is
+    /// one value per type in every build profile (a function's address is not, across codegen units).
+    model_type: TypeId,
     name: CString,
     logger: f::fmi2CallbackLogger,
     environment: f::fmi2ComponentEnvironment,
@@ -141,10 +144,6 @@ fn install_panic_hook() {
             let _ = LAST_PANIC.try_with(|p| *p.borrow_mut() = Some(text));
         }))
     });
-}
-
-fn type_tag<M: FmuModel>() -> usize {
-    type_tag::<M> as fn() -> usize as usize
 }
 
 impl<M: FmuModel> Instance<M> {
@@ -355,7 +354,7 @@ unsafe fn instance<'a, M: FmuModel>(c: fmi2Component) -> Option<&'a mut Instance
         return None;
     }
     let inst = unsafe { &mut *p };
-    (inst.cookie == COOKIE && inst.type_tag == type_tag::<M>()).then_some(inst)
+    (inst.cookie == COOKIE && inst.model_type == TypeId::of::<M>()).then_some(inst)
 }
 
 fn panic_message(payload: Box<dyn std::any::Any + Send>) -> String {
@@ -514,7 +513,7 @@ pub unsafe fn instantiate<M: FmuModel>(
         let on = logging_on != 0;
         let inst = Box::new(Instance::<M> {
             cookie: COOKIE,
-            type_tag: type_tag::<M>(),
+            model_type: TypeId::of::<M>(),
             name: CString::new(name).unwrap_or_default(),
             logger: functions.logger,
             environment: functions.componentEnvironment,
