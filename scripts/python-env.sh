@@ -33,4 +33,10 @@ else
     echo "python-env: $venv is up to date" >&2
 fi
 
+# ecospy's wheel: libecosc.so needs libtbb.so.12 (from the tbb wheel, in $venv/lib) and finds
+# libraries only beside itself (RUNPATH $ORIGIN), and its bundled executables (ecos, proxyfmu)
+# come without the run bit. Link tbb beside it (the same as preloading it, for every process)
+# and set the bits; checked on every run, so a reinstalled ecospy is fixed too.
+"$repo/scripts/ecospy-fixup.sh" "$venv"
+
 echo "$venv"

@@ -4,10 +4,17 @@ Run from the repository root:  $VENV/bin/python -m pytest tests/python -q
 (scripts/python-env.sh creates $VENV).  The FMUs must have been built with
 `cargo fmus` into out/fmus/; a missing build is a failure, never a skip."""
 
+import ctypes
 import sys
 from pathlib import Path
 
 import pytest
+
+# ecospy (test_engines.py) needs tbb's libtbb.so.12 loaded before it is imported: the tbb wheel
+# puts it in <venv>/lib, where ecospy's libecosc.so (no RUNPATH) does not look.
+_TBB = Path(sys.prefix) / "lib" / "libtbb.so.12"
+if _TBB.is_file():
+    ctypes.CDLL(str(_TBB), mode=ctypes.RTLD_GLOBAL)
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))

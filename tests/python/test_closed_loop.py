@@ -52,7 +52,7 @@ from fmpy.container_fmu.cli import create_container_fmu
 from fmpy.container_fmu.config import Component, Configuration, Connection
 from fmpy.model_description import CoSimulation, DefaultExperiment, ModelDescription, ModelVariable
 from fmpy.ssp import simulation as ssp_sim
-from fmpy.ssp.ssd import find_components, get_connections, read_ssd
+from fmpy.ssp.ssd import Parameter, ParameterSet, find_components, get_connections, read_ssd
 from fmpy.util import read_csv
 
 # fmu_helpers registers the session's one FMPy logger (its router also serves FMUs that
@@ -107,7 +107,15 @@ def cargo(*args, attempts=3) -> str:
 
 
 def parameter_set(ssp: Path):
-    return read_ssd(str(ssp)).system.parameterBindings[0].parameterValues[0]
+    """The ssd's component-level parameter sets as the one set simulate_ssp takes, names
+    Component.variable (scenarios/README.md, "FMPy")."""
+    params = []
+    for c in read_ssd(str(ssp)).system.elements:
+        for b in c.parameterBindings:
+            for ps in b.parameterValues:
+                params += [Parameter(name=f"{c.name}.{p.name}", type=p.type, value=p.value)
+                           for p in ps.parameters]
+    return ParameterSet(name="ssd", parameters=params)
 
 
 def simulate_ssp(ssp: Path, order=None, master_init=False, master_grid=False,
@@ -365,7 +373,7 @@ def build_container(path: Path, ssp: Path, fmus: dict, order: list, jacobi_order
     first), so that the copy phase reads only pre-copy values (module docstring).
     input_starts: start values of the connected inputs (by source name)."""
     ssd = read_ssd(str(ssp))
-    ps = ssd.system.parameterBindings[0].parameterValues[0]
+    ps = parameter_set(ssp)
     comps, mvars = {}, {}
     for name in order:
         md = read_model_description(str(fmus[name]))
