@@ -46,7 +46,9 @@ Bounds (h max|ds/dt| from the master's own run, s a compared signal; "-s" prints
 
 from __future__ import annotations
 
+import re
 import subprocess
+import sys
 import time as _time
 from dataclasses import dataclass
 from pathlib import Path
@@ -233,3 +235,40 @@ def test_ecos_applies_the_parameter_sets_only_by_name(case):
     print(f"\n[c] ecos without a parameter set: max|d x| = {d:.2e} over the first {SHORT} steps "
           f"(max|x| {np.max(np.abs(m['Platform.x'])):.2e})")
     assert d > 0.1 * float(np.max(np.abs(m["Platform.x"])))
+
+
+def readme_commands():
+    """The `python -c "..."` programs of scenarios/README.md ("How each engine is told")."""
+    text = (REPO / "scenarios" / "README.md").read_text()
+    return re.findall(r'```sh\npython -c "\n(.*?)\n"\n```', text, flags=re.S)
+
+
+FIGURES = re.compile(r"max\|e_x\| = (\S+) m, e_x\(0\.9 s\) = (\S+) m, max\|theta\| = (\S+) rad")
+
+
+@pytest.mark.parametrize("case", ["c"], indirect=True)
+def test_the_readmes_python_c_commands_give_our_summary_figures(case):
+    """The done-when as a user runs it: scenarios/README.md's two `python -c` programs (libcosim,
+    ecos) on our .ssp, their printed figures (4 digits) vs the master's Jacobi run within the
+    summary bounds plus the printed rounding."""
+    key, sc, ssp, master, runs = case
+    programs = readme_commands()
+    assert len(programs) == 2 and "libcosimpy" in programs[0] and "ecospy" in programs[1]
+    m = master["jacobi"]["full"]
+    ours = summary(m["time"], m["PositionController.e_x"], m["Platform.theta"])
+    steps = JACOBI_DELAY_STEPS + 1
+    rate_e = H * max_rate(m, "PositionController.e_x", EVERY * H)
+    rate_t = H * max_rate(m, "Platform.theta", EVERY * H)
+    bounds = [steps * rate_e, steps * rate_e, steps * rate_t]
+    for program in programs:
+        code = program.replace("out/fig10_closed_loop.ssp", str(ssp))
+        t0 = _time.perf_counter()
+        proc = subprocess.run([sys.executable, "-c", code], cwd=REPO, capture_output=True,
+                              text=True, timeout=600)
+        assert proc.returncode == 0, proc.stderr[-3000:]
+        got = FIGURES.search(proc.stdout)
+        assert got, proc.stdout
+        print(f"\n[c] README program ({'libcosim' if 'libcosimpy' in program else 'ecos'}, "
+              f"{_time.perf_counter() - t0:.1f} s): {got.group(0)}")
+        for v, want, b in zip(map(float, got.groups()), ours.values(), bounds):
+            assert abs(v - want) <= b + 5e-5 * abs(want), (got.group(0), ours)
