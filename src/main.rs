@@ -1,6 +1,8 @@
 //! `microrobot`: builds the FMUs, packages and runs the paper's scenarios with the
 //! co-simulation master.
 
+mod crosscheck;
+
 use clap::{Parser, Subcommand};
 use microrobot::master::{self, Method, RunOptions, RunReport};
 use std::path::{Path, PathBuf};
@@ -76,6 +78,15 @@ enum Cmd {
     Characterise {
         #[arg(long, default_value = "out/characterise")]
         out: PathBuf,
+    },
+    /// FMI Cross-Check files of every FMU (<Id>/<Id>_ref.csv, _in.csv, _ref.opt); see src/crosscheck.rs.
+    Crosscheck {
+        /// Folder for the <Id>/ folders (the repository keeps them in crosscheck/).
+        #[arg(long, default_value = "crosscheck")]
+        out: PathBuf,
+        /// Where the .fmu files are.
+        #[arg(long, default_value = "out/fmus")]
+        fmus: PathBuf,
     },
 }
 
@@ -191,6 +202,7 @@ fn main() -> ExitCode {
         })(),
         Cmd::Paper { out } => paper(&out),
         Cmd::Characterise { out } => microrobot::characterise::write_all(&out),
+        Cmd::Crosscheck { out, fmus } => crosscheck::write_all(&fmus, &out).map(|dirs| dirs.iter().for_each(|d| println!("{}", d.display()))),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
