@@ -37,6 +37,6 @@ fi
 # libraries only beside itself (RUNPATH $ORIGIN), and its bundled executables (ecos, proxyfmu)
 # come without the run bit. Link tbb beside it (the same as preloading it, for every process)
 # and set the bits; checked on every run, so a reinstalled ecospy is fixed too.
-"$repo/scripts/ecospy-fixup.sh" "$venv"
+bash "$repo/scripts/ecospy-fixup.sh" "$venv"
 
 echo "$venv"
