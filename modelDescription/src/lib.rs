@@ -151,23 +151,110 @@ pub struct ScalarVariable {
     #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
     pub description: Option<String>,
     #[serde(rename = "@causality", default, skip_serializing_if = "Option::is_none")]
-    pub causality: Option<String>,
+    pub causality: Option<Causality>,
     #[serde(rename = "@variability", default, skip_serializing_if = "Option::is_none")]
-    pub variability: Option<String>,
+    pub variability: Option<Variability>,
     #[serde(rename = "@initial", default, skip_serializing_if = "Option::is_none")]
-    pub initial: Option<String>,
+    pub initial: Option<Initial>,
     #[serde(rename = "$value")]
     pub kind: VariableKind,
 }
 
+/// `causality` of a `<ScalarVariable>` (FMI 2.0 section 2.2.7).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    /// The standard's default where the attribute is absent.
+    #[default]
+    Local,
+    Independent,
+}
+
+/// `variability` of a `<ScalarVariable>`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    /// The standard's default where the attribute is absent.
+    #[default]
+    Continuous,
+}
+
+/// `initial` of a `<ScalarVariable>`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// The base type of a variable: the element inside `<ScalarVariable>`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum BaseType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+    Enumeration,
+}
+
+/// The text of each enum's values in the XML.
+macro_rules! xml_names {
+    ($($ty:ident { $($variant:ident => $text:literal),* })*) => {$(
+        impl $ty {
+            /// The value as the XML writes it.
+            pub const fn as_str(self) -> &'static str {
+                match self { $( $ty::$variant => $text ),* }
+            }
+        }
+        impl std::str::FromStr for $ty {
+            type Err = String;
+            /// The value from its XML text; anything else is the error.
+            fn from_str(text: &str) -> Result<Self, String> {
+                match text {
+                    $( $text => Ok($ty::$variant), )*
+                    _ => Err(format!("{text:?} is not a {}", stringify!($ty))),
+                }
+            }
+        }
+        impl std::fmt::Display for $ty {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.as_str())
+            }
+        }
+    )*};
+}
+
+xml_names! {
+    Causality { Parameter => "parameter", CalculatedParameter => "calculatedParameter", Input => "input",
+                Output => "output", Local => "local", Independent => "independent" }
+    Variability { Constant => "constant", Fixed => "fixed", Tunable => "tunable", Discrete => "discrete",
+                  Continuous => "continuous" }
+    Initial { Exact => "exact", Approx => "approx", Calculated => "calculated" }
+    BaseType { Real => "Real", Integer => "Integer", Boolean => "Boolean", String => "String",
+               Enumeration => "Enumeration" }
+}
+
 impl ScalarVariable {
     /// The causality, with the standard's default `local` where the attribute is absent.
-    pub fn causality(&self) -> &str {
-        self.causality.as_deref().unwrap_or("local")
+    pub fn causality(&self) -> Causality {
+        self.causality.unwrap_or_default()
     }
     /// The variability, with the standard's default `continuous` where the attribute is absent.
-    pub fn variability(&self) -> &str {
-        self.variability.as_deref().unwrap_or("continuous")
+    pub fn variability(&self) -> Variability {
+        self.variability.unwrap_or_default()
+    }
+    /// The base type: which element the `<ScalarVariable>` holds.
+    pub fn base_type(&self) -> BaseType {
+        self.kind.base_type()
     }
     /// The start value as text, whatever the type.
     pub fn start(&self) -> Option<&str> {
@@ -181,13 +268,7 @@ impl ScalarVariable {
     }
     /// The type's element name: `Real`, `Integer`, `Boolean`, `String` or `Enumeration`.
     pub fn type_name(&self) -> &'static str {
-        match &self.kind {
-            VariableKind::Real(_) => "Real",
-            VariableKind::Integer(_) => "Integer",
-            VariableKind::Boolean(_) => "Boolean",
-            VariableKind::String(_) => "String",
-            VariableKind::Enumeration(_) => "Enumeration",
-        }
+        self.base_type().as_str()
     }
 }
 
@@ -200,6 +281,18 @@ pub enum VariableKind {
     Boolean(TypedStart),
     String(TypedStart),
     Enumeration(TypedStart),
+}
+
+impl VariableKind {
+    pub fn base_type(&self) -> BaseType {
+        match self {
+            VariableKind::Real(_) => BaseType::Real,
+            VariableKind::Integer(_) => BaseType::Integer,
+            VariableKind::Boolean(_) => BaseType::Boolean,
+            VariableKind::String(_) => BaseType::String,
+            VariableKind::Enumeration(_) => BaseType::Enumeration,
+        }
+    }
 }
 
 impl Default for VariableKind {
@@ -305,15 +398,15 @@ mod tests {
                     ScalarVariable {
                         name: "v".into(),
                         value_reference: 0,
-                        causality: Some("input".into()),
+                        causality: Some(Causality::Input),
                         kind: VariableKind::Real(RealType { unit: Some("m/s".into()), start: Some("0.5".into()), ..Default::default() }),
                         ..Default::default()
                     },
                     ScalarVariable {
                         name: "on".into(),
                         value_reference: 1,
-                        causality: Some("output".into()),
-                        variability: Some("discrete".into()),
+                        causality: Some(Causality::Output),
+                        variability: Some(Variability::Discrete),
                         kind: VariableKind::Boolean(TypedStart::default()),
                         ..Default::default()
                     },
@@ -338,6 +431,60 @@ mod tests {
         assert_eq!(back, md);
         assert_eq!(back.variable("on").unwrap().type_name(), "Boolean");
         assert_eq!(back.model_structure.outputs.unwrap().unknowns[0].dependency_indices(), Some(Ok(vec![])));
+    }
+
+    #[test]
+    fn every_enum_value_is_read_and_written_as_the_standard_spells_it() {
+        use Causality as C;
+        use Variability as V;
+        let causalities = [C::Parameter, C::CalculatedParameter, C::Input, C::Output, C::Local, C::Independent];
+        let variabilities = [V::Constant, V::Fixed, V::Tunable, V::Discrete, V::Continuous];
+        let initials = [Initial::Exact, Initial::Approx, Initial::Calculated];
+        let mut md = sample();
+        let template = md.model_variables.variables[0].clone();
+        md.model_variables.variables = (0..causalities.len().max(variabilities.len()))
+            .map(|i| ScalarVariable {
+                name: format!("v{i}"),
+                value_reference: i as u32,
+                causality: Some(causalities[i % causalities.len()]),
+                variability: Some(variabilities[i % variabilities.len()]),
+                initial: Some(initials[i % initials.len()]),
+                ..template.clone()
+            })
+            .collect();
+        let xml = md.to_xml().unwrap();
+        for text in ["parameter", "calculatedParameter", "input", "output", "local", "independent"] {
+            assert!(xml.contains(&format!("causality=\"{text}\"")), "{text}: {xml}");
+        }
+        for text in ["constant", "fixed", "tunable", "discrete", "continuous"] {
+            assert!(xml.contains(&format!("variability=\"{text}\"")), "{text}: {xml}");
+        }
+        for text in ["exact", "approx", "calculated"] {
+            assert!(xml.contains(&format!("initial=\"{text}\"")), "{text}: {xml}");
+        }
+        let back = ModelDescription::from_xml(&xml).unwrap();
+        assert_eq!(back, md);
+        for (v, c) in back.model_variables.variables.iter().zip(causalities.iter().cycle()) {
+            assert_eq!(v.causality(), *c);
+            assert_eq!(format!("causality=\"{}\"", c.as_str()), format!("causality=\"{c}\""));
+        }
+    }
+
+    #[test]
+    fn absent_attributes_take_the_standards_defaults_and_unknown_values_are_errors() {
+        let xml = sample().to_xml().unwrap();
+        let back = ModelDescription::from_xml(&xml).unwrap();
+        let on = back.variable("on").unwrap();
+        assert_eq!((on.causality(), on.variability(), on.base_type()), (Causality::Output, Variability::Discrete, BaseType::Boolean));
+        let v = back.variable("v").unwrap();
+        assert_eq!((v.variability(), v.initial, v.base_type()), (Variability::Continuous, None, BaseType::Real));
+        assert_eq!("calculatedParameter".parse::<Causality>(), Ok(Causality::CalculatedParameter));
+        assert_eq!("Enumeration".parse::<BaseType>(), Ok(BaseType::Enumeration));
+        assert!("inout".parse::<Causality>().is_err());
+        let bare = ScalarVariable { name: "x".into(), ..Default::default() };
+        assert_eq!(bare.causality(), Causality::Local);
+        let bad = xml.replace("causality=\"input\"", "causality=\"inputs\"");
+        assert!(ModelDescription::from_xml(&bad).is_err());
     }
 
     #[test]

@@ -8,30 +8,13 @@
 use super::importer::{FmuPackage, Instance, Library};
 use super::ssd::{Method, Scenario, SystemSpec, Value};
 use super::{config, Error, FmuError};
-use fmi_model_description::VariableKind;
+use fmi_model_description::{BaseType, Causality, Initial, Variability};
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Arc;
 
-/// A variable of one instance.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum VarType {
-    Real,
-    Integer,
-    Boolean,
-    String,
-    Enumeration,
-}
-
-fn var_type(kind: &VariableKind) -> VarType {
-    match kind {
-        VariableKind::Real(_) => VarType::Real,
-        VariableKind::Integer(_) => VarType::Integer,
-        VariableKind::Boolean(_) => VarType::Boolean,
-        VariableKind::String(_) => VarType::String,
-        VariableKind::Enumeration(_) => VarType::Enumeration,
-    }
-}
+/// The type of a variable of one instance.
+pub use fmi_model_description::BaseType as VarType;
 
 /// A signal the master can read: `Component.variable`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -221,7 +204,7 @@ impl System {
         let Some((_, v)) = package.variable(var) else {
             return config(format!("signal {name:?}: FMU {} has no variable {var:?}", package.model_identifier));
         };
-        Ok(SignalRef { node, vr: v.value_reference, ty: var_type(&v.kind), slot: None })
+        Ok(SignalRef { node, vr: v.value_reference, ty: v.base_type(), slot: None })
     }
 
     /// The current value of a signal as f64 (Booleans as 0/1). Connected outputs come from the
@@ -472,13 +455,13 @@ impl Plan {
                         c.name, k.name, p.model_identifier, c.source, k.name
                     ));
                 };
-                if v.causality() != k.kind {
+                if k.kind.parse::<Causality>() != Ok(v.causality()) {
                     return config(format!(
                         "connector {}.{} has kind {:?} but the FMU variable's causality is {:?}",
                         c.name,
                         k.name,
                         k.kind,
-                        v.causality()
+                        v.causality().as_str()
                     ));
                 }
                 if let Some(t) = k.type_name {
@@ -502,13 +485,13 @@ impl Plan {
             let (sc, sv) = (&spec.components[k.start.0], packages[k.start.0].variable(&k.start.1).unwrap().1);
             let (ec, ev) = (&spec.components[k.end.0], packages[k.end.0].variable(&k.end.1).unwrap().1);
             let text = format!("connection {}.{} -> {}.{}", sc.name, k.start.1, ec.name, k.end.1);
-            if sv.causality() != "output" {
+            if sv.causality() != Causality::Output {
                 return config(format!("{text}: the start {}.{} is not an output (causality {})", sc.name, sv.name, sv.causality()));
             }
-            if ev.causality() != "input" {
+            if ev.causality() != Causality::Input {
                 return config(format!("{text}: the end {}.{} is not an input (causality {})", ec.name, ev.name, ev.causality()));
             }
-            if sv.type_name() != ev.type_name() {
+            if sv.base_type() != ev.base_type() {
                 return config(format!(
                     "type mismatch in {text}: {} is {} but {} is {}",
                     sv.name,
@@ -517,7 +500,7 @@ impl Plan {
                     ev.type_name()
                 ));
             }
-            if sv.type_name() != "Real" {
+            if sv.base_type() != BaseType::Real {
                 return config(format!("{text}: only Real connections are supported, this one is {}", sv.type_name()));
             }
             if let Some(prev) = in_connections.insert(k.end.clone(), n) {
@@ -542,9 +525,9 @@ impl Plan {
                     ps.origin, c.name, ps.variable, p.model_identifier, ps.variable
                 ));
             };
-            let settable = matches!(v.causality(), "parameter" | "input")
-                && v.variability() != "constant"
-                && v.initial.as_deref() != Some("calculated");
+            let settable = matches!(v.causality(), Causality::Parameter | Causality::Input)
+                && v.variability() != Variability::Constant
+                && v.initial != Some(Initial::Calculated);
             if !settable {
                 return config(format!(
                     "{}: {}.{} cannot be given a value (causality {}, variability {}): only parameters and inputs can",
@@ -721,7 +704,7 @@ fn execution_order(
             .variables
             .iter()
             .enumerate()
-            .any(|(i, v)| v.causality() == "input" && feeds_through(&deps[a], out_index, i));
+            .any(|(i, v)| v.causality() == Causality::Input && feeds_through(&deps[a], out_index, i));
         if feeds {
             hard[b][a] = true;
         } else {

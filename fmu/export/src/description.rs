@@ -1,7 +1,7 @@
 //! `modelDescription.xml`, the GUID and `documentation/index.html`, all derived from a model's
 //! variable declarations.
 
-use crate::{units, Causality, FmuModel, VarType, VariableDecl, Variables, LOG_CATEGORIES};
+use crate::{units, Causality, FmuModel, VarType, Variability, VariableDecl, Variables, LOG_CATEGORIES};
 use fmi_model_description as md;
 
 /// Version of the generating crate, so a changed build gives a changed GUID.
@@ -24,7 +24,9 @@ pub fn guid<M: FmuModel>() -> String {
     for (d, start) in M::Vars::declarations().iter().zip(&starts) {
         feed(d.name.as_bytes());
         feed(&d.value_reference.to_le_bytes());
-        feed(format!("{:?}{:?}", d.causality, d.var_type).as_bytes());
+        // "TunableParameter" for a tunable parameter, as when tunable was a causality of its own.
+        let tunable = if d.variability == Variability::Tunable { "Tunable" } else { "" };
+        feed(format!("{tunable}{:?}{:?}", d.causality, d.var_type).as_bytes());
         feed(d.unit.as_bytes());
         feed(start.as_bytes());
         for dep in d.depends_on {
@@ -36,18 +38,10 @@ pub fn guid<M: FmuModel>() -> String {
 }
 
 fn causality_attrs(d: &VariableDecl) -> (&'static str, &'static str) {
-    let continuous = if d.var_type == VarType::Real { "continuous" } else { "discrete" };
-    match d.causality {
-        Causality::Parameter => ("parameter", "fixed"),
-        Causality::TunableParameter => ("parameter", "tunable"),
-        Causality::Input => ("input", continuous),
-        Causality::Output => ("output", continuous),
-        Causality::Local => ("local", continuous),
-    }
+    (d.causality.as_str(), d.variability.as_str())
 }
 
 fn scalar_variable(d: &VariableDecl, start: &str) -> md::ScalarVariable {
-    let (causality, variability) = causality_attrs(d);
     let start = d.has_exact_start().then(|| start.to_string());
     let kind = match d.var_type {
         VarType::Real => md::VariableKind::Real(md::RealType {
@@ -58,13 +52,14 @@ fn scalar_variable(d: &VariableDecl, start: &str) -> md::ScalarVariable {
         VarType::Integer => md::VariableKind::Integer(md::TypedStart { start }),
         VarType::Boolean => md::VariableKind::Boolean(md::TypedStart { start }),
         VarType::String => md::VariableKind::String(md::TypedStart { start }),
+        VarType::Enumeration => unreachable!("no VarValue is an Enumeration"),
     };
     md::ScalarVariable {
         name: d.name.to_string(),
         value_reference: d.value_reference,
         description: Some(d.description.to_string()),
-        causality: Some(causality.to_string()),
-        variability: Some(variability.to_string()),
+        causality: Some(d.causality),
+        variability: Some(d.variability),
         initial: None,
         kind,
     }
@@ -106,7 +101,7 @@ fn check_real_offsets<M: FmuModel>() -> Result<(), String> {
         return Err(format!("{} real offsets, {} step input offsets for {} variables", offsets.len(), step_inputs.len(), decls.len()));
     }
     for ((d, &offset), &step) in decls.iter().zip(offsets).zip(step_inputs) {
-        let step_settable = matches!(d.causality, Causality::Input | Causality::TunableParameter);
+        let step_settable = d.causality == Causality::Input || d.variability == Variability::Tunable;
         let expected = if d.var_type == VarType::Real && step_settable { offset } else { crate::variables::NOT_REAL };
         if step != expected {
             return Err(format!("{}: step input offset {step}, expected {expected}", d.name));
@@ -123,7 +118,7 @@ fn check_real_offsets<M: FmuModel>() -> Result<(), String> {
         }
         let in_bounds = offset as usize + std::mem::size_of::<f64>() <= std::mem::size_of::<M::Vars>();
         // SAFETY: only an in-bounds offset the declaration calls a Real is read.
-        if real && !(in_bounds && unsafe { crate::ffi::read_real(&vars, offset) } == 1000.0 + d.value_reference as f64) {
+        if real && !(in_bounds && unsafe { crate::real_fields::read_real(&vars, offset) } == 1000.0 + d.value_reference as f64) {
             return Err(format!("{}: real offset {offset} is not its field", d.name));
         }
     }
@@ -153,7 +148,7 @@ pub fn model_description<M: FmuModel>() -> md::ModelDescription {
     // unknowns list their feedthrough inputs plus all parameters (exact, conservative).
     let parameters: Vec<&VariableDecl> = decls
         .iter()
-        .filter(|d| matches!(d.causality, Causality::Parameter | Causality::TunableParameter))
+        .filter(|d| d.causality == Causality::Parameter)
         .collect();
     let initial_unknowns: Vec<md::Unknown> = decls
         .iter()

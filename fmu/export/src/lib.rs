@@ -5,10 +5,12 @@
 mod description;
 pub mod ffi;
 mod model;
+mod real_fields;
 pub mod units;
 #[doc(hidden)]
 pub mod variables;
 
 pub use description::{check_declarations, documentation_html, guid, model_description};
 pub use model::{DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo, LOG_CATEGORIES};
-pub use variables::{index_of, Causality, VarType, VarValue, VariableDecl, Variables};
+pub use ffi::ALLOWED_STATES;
+pub use variables::{index_of, Causality, VarType, VarValue, Variability, VariableDecl, Variables};

@@ -3,26 +3,8 @@
 //! FFI layer uses, and the metadata `modelDescription.xml` is written from — so the XML and
 //! the code cannot drift apart.
 
-/// FMI causality of a declared variable.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Causality {
-    /// Fixed parameter: set before initialisation only.
-    Parameter,
-    /// Tunable parameter: may also be set between steps.
-    TunableParameter,
-    Input,
-    Output,
-    Local,
-}
-
-/// FMI base type.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum VarType {
-    Real,
-    Integer,
-    Boolean,
-    String,
-}
+// The schema's types: causality, variability and base type, as the XML spells them.
+pub use fmi_model_description::{BaseType as VarType, Causality, Variability};
 
 /// One declared variable. The value reference is its position in the declaration list.
 #[derive(Clone, Copy, Debug)]
@@ -30,6 +12,8 @@ pub struct VariableDecl {
     pub name: &'static str,
     pub value_reference: u32,
     pub causality: Causality,
+    /// `fixed` or `tunable` for parameters; `continuous` for Reals, `discrete` for the others.
+    pub variability: Variability,
     pub var_type: VarType,
     /// SI unit of a Real (see `units`); empty for other types.
     pub unit: &'static str,
@@ -41,7 +25,7 @@ pub struct VariableDecl {
 impl VariableDecl {
     /// Parameters and inputs carry start values the host may override.
     pub fn has_exact_start(&self) -> bool {
-        matches!(self.causality, Causality::Parameter | Causality::TunableParameter | Causality::Input)
+        matches!(self.causality, Causality::Parameter | Causality::Input)
     }
 }
 
@@ -212,7 +196,7 @@ macro_rules! __causality {
         $crate::Causality::Parameter
     };
     (tunable) => {
-        $crate::Causality::TunableParameter
+        $crate::Causality::Parameter
     };
     (input) => {
         $crate::Causality::Input
@@ -222,6 +206,24 @@ macro_rules! __causality {
     };
     (local) => {
         $crate::Causality::Local
+    };
+}
+
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __variability {
+    (parameter, $vty:ty) => {
+        $crate::Variability::Fixed
+    };
+    (tunable, $vty:ty) => {
+        $crate::Variability::Tunable
+    };
+    ($kind:ident, $vty:ty) => {
+        if matches!(<$vty as $crate::VarValue>::TYPE, $crate::VarType::Real) {
+            $crate::Variability::Continuous
+        } else {
+            $crate::Variability::Discrete
+        }
     };
 }
 
@@ -282,7 +284,8 @@ macro_rules! fmu_variables {
             #[inline]
             fn step_input_offsets() -> &'static [u32] {
                 const OFFSETS: &[u32] = &[$( $crate::__real_offset!($ty, $name, $vty,
-                    matches!($crate::__causality!($kind), $crate::Causality::Input | $crate::Causality::TunableParameter)
+                    matches!(($crate::__causality!($kind), $crate::__variability!($kind, $vty)),
+                        ($crate::Causality::Input, _) | (_, $crate::Variability::Tunable))
                 ) ),*];
                 OFFSETS
             }
@@ -293,6 +296,7 @@ macro_rules! fmu_variables {
                         name: stringify!($name),
                         value_reference: $crate::index_of($ty::NAMES, stringify!($name)),
                         causality: $crate::__causality!($kind),
+                        variability: $crate::__variability!($kind, $vty),
                         var_type: <$vty as $crate::VarValue>::TYPE,
                         unit: $unit,
                         description: $desc,

@@ -1,0 +1,186 @@
+//! An instance and the checks every call makes before it touches one: the handle is one of
+//! ours for this model, the call is allowed in the instance's state (the table in `states`),
+//! pointers from C are turned into slices and strings, and the body runs under `catch_unwind`.
+
+use super::logging::{Cat, Logger};
+use super::states::{Machine, States};
+use super::{fmi2Component, fmi2Status, ERROR, OK, WARNING};
+use crate::{FmuModel, InstanceContext, Messages};
+use serde::{Deserialize, Serialize};
+use std::any::TypeId;
+use std::collections::HashSet;
+use std::ffi::{c_char, CStr, CString};
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+/// Marks memory that is one of our live instances (cleared on free).
+pub(super) const COOKIE: u64 = 0x6d69_6372_6f62_6f74; // "microbot"
+
+/// Everything that makes up an instance's FMU state besides the host's callbacks.
+#[derive(Clone, Serialize, Deserialize)]
+pub(super) struct Snapshot<M> {
+    pub(super) model: M,
+    pub(super) machine: Machine,
+    pub(super) time: f64,
+    pub(super) stop_time: Option<f64>,
+    pub(super) outputs_stale: bool,
+}
+
+impl<M: FmuModel> Snapshot<M> {
+    /// A fresh instance's state: the start values, in Instantiated.
+    pub(super) fn start(model: M) -> Snapshot<M> {
+        Snapshot { model, machine: Machine::Instantiated, time: 0.0, stop_time: None, outputs_stale: true }
+    }
+}
+
+#[repr(C)]
+pub struct Instance<M: FmuModel> {
+    pub(super) cookie: u64,
+    /// Which model made this instance: a handle of another FMU's model is refused. `TypeId` is
+    /// one value per type in every build profile (a function's address is not, across codegen units).
+    pub(super) model_type: TypeId,
+    pub(super) logger: Logger,
+    pub(super) context: InstanceContext,
+    pub(super) live: Snapshot<M>,
+    /// Strings handed out by the last fmi2GetString, valid until the next call.
+    pub(super) strings: Vec<CString>,
+    /// FMU states this instance allocated and has not freed.
+    pub(super) states: HashSet<usize>,
+    /// Real inputs some output depends on directly (ModelStructure), by value reference.
+    pub(super) feedthrough_inputs: Vec<u32>,
+}
+
+impl<M: FmuModel> Instance<M> {
+    pub(super) fn log(&self, status: fmi2Status, category: Cat, message: &str) {
+        self.logger.log(status, category, message)
+    }
+
+    pub(super) fn error(&self, message: &str) -> fmi2Status {
+        self.log(ERROR, Cat::Error, message);
+        ERROR
+    }
+
+    /// The model failed: log, enter the Error state.
+    pub(super) fn fail(&mut self, message: &str) -> fmi2Status {
+        self.live.machine = Machine::Error;
+        self.error(message)
+    }
+
+    #[inline(always)]
+    pub(super) fn trace(&self, call: &str) {
+        if self.logger.tracing() {
+            self.trace_call(call);
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn trace_call(&self, call: &str) {
+        self.log(OK, Cat::All, &format!("{call} in state {:?}", self.live.machine));
+    }
+
+    /// Traces the call and checks the instance's state against the call's row of the table.
+    #[inline(always)]
+    pub(super) fn require(&self, call: &str, allowed: States) -> Result<(), fmi2Status> {
+        self.trace(call);
+        if allowed.contains(self.live.machine) {
+            Ok(())
+        } else {
+            Err(self.illegal(call))
+        }
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn illegal(&self, call: &str) -> fmi2Status {
+        self.error(&format!("{call}: illegal call sequence: not allowed in state {:?}", self.live.machine))
+    }
+
+    /// What the model said during a call, to the logger; fmi2Warning if it warned.
+    #[inline(always)]
+    pub(super) fn pass_on(&self, messages: Messages) -> fmi2Status {
+        if messages.is_empty() {
+            return OK;
+        }
+        self.pass_on_messages(messages)
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn pass_on_messages(&self, messages: Messages) -> fmi2Status {
+        for e in &messages.events {
+            self.log(OK, Cat::Events, e);
+        }
+        for w in &messages.warnings {
+            self.log(WARNING, Cat::Warning, w);
+        }
+        if messages.warnings.is_empty() {
+            OK
+        } else {
+            WARNING
+        }
+    }
+}
+
+/// The instance behind `c`, if `c` is one of ours for this model.
+#[inline(always)]
+pub(super) unsafe fn instance<'a, M: FmuModel>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
+    let p = c as *mut Instance<M>;
+    if p.is_null() || !(p as usize).is_multiple_of(std::mem::align_of::<Instance<M>>()) {
+        return None;
+    }
+    let inst = unsafe { &mut *p };
+    (inst.cookie == COOKIE && inst.model_type == TypeId::of::<M>()).then_some(inst)
+}
+
+/// Runs `body` on the instance behind `c` under catch_unwind.
+#[inline(always)]
+pub(super) fn with_instance<M: FmuModel>(
+    c: fmi2Component,
+    call: &str,
+    body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
+) -> fmi2Status {
+    let Some(inst) = (unsafe { instance::<M>(c) }) else { return ERROR };
+    let raw: *mut Instance<M> = inst;
+    match catch_unwind(AssertUnwindSafe(|| body(unsafe { &mut *raw }))) {
+        Ok(status) => status,
+        Err(payload) => unsafe { panicked(&mut *raw, call, payload) },
+    }
+}
+
+#[cold]
+#[inline(never)]
+fn panicked<M: FmuModel>(inst: &mut Instance<M>, call: &str, payload: Box<dyn std::any::Any + Send>) -> fmi2Status {
+    inst.live.machine = Machine::Fatal;
+    inst.logger.panicked(call, payload)
+}
+
+pub(super) unsafe fn c_str<'a>(p: *const c_char) -> Option<&'a str> {
+    if p.is_null() {
+        None
+    } else {
+        unsafe { CStr::from_ptr(p) }.to_str().ok()
+    }
+}
+
+/// A slice from a C array; `n == 0` needs no pointer, otherwise a null pointer is refused.
+#[inline(always)]
+pub(super) unsafe fn slice<'a, T>(p: *const T, n: usize) -> Option<&'a [T]> {
+    if n == 0 {
+        Some(&[])
+    } else if p.is_null() {
+        None
+    } else {
+        Some(unsafe { std::slice::from_raw_parts(p, n) })
+    }
+}
+
+#[inline(always)]
+pub(super) unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
+    if n == 0 {
+        Some(&mut [])
+    } else if p.is_null() {
+        None
+    } else {
+        Some(unsafe { std::slice::from_raw_parts_mut(p, n) })
+    }
+}
