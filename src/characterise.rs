@@ -120,15 +120,10 @@ pub fn write_all(out_dir: &Path) -> Result<(), String> {
     Ok(())
 }
 
-/// Writes `bytes` to `dir/.name.tmp` and renames it to `dir/name`.
+/// Writes `bytes` to `dir/name` atomically (`crate::atomic`).
 fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), String> {
-    let tmp = dir.join(format!(".{name}.tmp"));
     let dest = dir.join(name);
-    std::fs::write(&tmp, bytes).map_err(|e| format!("cannot write {}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, &dest).map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("cannot rename {} to {}: {e}", tmp.display(), dest.display())
-    })
+    crate::atomic::write(&dest, bytes).map(|_| ()).map_err(|e| format!("cannot write {}: {e}", dest.display()))
 }
 
 fn creep_map_csv(rows: &[CreepRow]) -> String {
@@ -332,11 +327,15 @@ mod tests {
     fn write_all_writes_every_file_and_the_shipped_feedforward_map() {
         let dir = tempfile::tempdir().unwrap();
         write_all(dir.path()).unwrap();
-        for name in ["creep_map.csv", "creep_map.png", "speed_range.csv", "feedforward.csv"] {
+        let names = ["creep_map.csv", "creep_map.png", "feedforward.csv", "speed_range.csv"];
+        for name in names {
             let meta = std::fs::metadata(dir.path().join(name)).unwrap();
             assert!(meta.len() > 100, "{name}");
-            assert!(!dir.path().join(format!(".{name}.tmp")).exists());
         }
+        let mut present: Vec<String> =
+            std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        present.sort();
+        assert_eq!(present, names, "no temporary file is left");
         let shipped = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/fmu/models/data/feedforward.csv")).unwrap();
         let written = std::fs::read_to_string(dir.path().join("feedforward.csv")).unwrap();
         assert_eq!(written, shipped, "regenerate: microrobot characterise --out DIR, copy DIR/feedforward.csv");

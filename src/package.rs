@@ -48,7 +48,7 @@ pub fn package(entry: &FmuEntry, library: &Path, out_dir: &Path) -> Result<PathB
     let so = std::fs::read(library).map_err(|e| format!("{}: {e} (build it first)", library.display()))?;
     std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
     let target = out_dir.join(format!("{id}.fmu"));
-    let tmp = tempfile::NamedTempFile::new_in(out_dir).map_err(zip_error)?;
+    let tmp = crate::atomic::AtomicFile::create(&target).map_err(zip_error)?;
     let mut zip = zip::ZipWriter::new(tmp.reopen().map_err(zip_error)?);
     let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
     let mut add = |name: &str, bytes: &[u8]| -> Result<(), String> {
@@ -69,8 +69,7 @@ pub fn package(entry: &FmuEntry, library: &Path, out_dir: &Path) -> Result<PathB
         }
     }
     zip.finish().map_err(zip_error)?;
-    crate::master::output::publishable(tmp.as_file());
-    tmp.persist(&target).map_err(zip_error)?;
+    tmp.commit().map_err(zip_error)?;
     Ok(target)
 }
 

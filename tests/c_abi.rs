@@ -164,7 +164,7 @@ fn illegal_call_orders_are_refused_and_change_nothing() {
 #[test]
 fn fixed_parameter_after_initialization_is_refused() {
     for fmu in Fmu::all() {
-        let fixed: Vec<&Var> = fmu.vars_of(Causality::FixedParameter).into_iter().filter(|v| v.ty == Ty::Real).collect();
+        let fixed: Vec<&Var> = fmu.vars.iter().filter(|v| v.is_fixed_parameter() && v.ty == Ty::Real).collect();
         for p in fixed {
             let mut inst = Instance::new(&fmu, "fixed");
             drive(&mut inst, State::StepComplete);
@@ -642,7 +642,7 @@ fn reset_returns_to_start_values() {
             if from == State::StepComplete {
                 run_steps(&mut inst, 0, 50, h, 0.5);
                 // Change every parameter, too.
-                for p in fmu.parameters().into_iter().filter(|v| v.causality == Causality::TunableParameter && v.ty == Ty::Real) {
+                for p in fmu.parameters().into_iter().filter(|v| v.is_tunable_parameter() && v.ty == Ty::Real) {
                     assert_eq!(inst.set_real(&[p.vr], &[p.start_real().unwrap() * 1.01]), OK);
                 }
             }

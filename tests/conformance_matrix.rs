@@ -1,7 +1,7 @@
 //! Conformance 1: state x function matrix. Every FMU of the registry is driven into each
 //! reachable FMI 2.0 co-simulation state and every exported function is called there with
 //! valid, NULL and garbage arguments. The returned status must be the one the standard's state
-//! table prescribes, with the choices of the policy in `fmu/export/src/ffi.rs`:
+//! table prescribes, with the choices of the policy in `fmu/export/src/ffi.rs` (the table: `fmu/export/src/ffi/states.rs`):
 //! - not allowed in the state: fmi2Error ("illegal call sequence"), nothing changes;
 //! - allowed, but a NULL or invalid argument: fmi2Error, nothing changes;
 //! - allowed and valid: fmi2OK (fmi2Discard for a status kind that is not available) and the
@@ -10,6 +10,8 @@
 mod common;
 
 use common::*;
+use fmi_export::ffi::Machine;
+use fmi_export::ALLOWED_STATES;
 use std::ffi::c_char;
 use std::ptr::{null, null_mut};
 use State::*;
@@ -52,57 +54,39 @@ enum Func {
 }
 use Func::*;
 
-const ALL_BUT_FATAL: &[State] = &[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error];
-const READ: &[State] = &[InitializationMode, StepComplete, StepFailed, Terminated, Error];
-const WRITE: &[State] = &[Instantiated, InitializationMode, StepComplete];
-
-/// FMI 2.0.x, section 4.2.4 "State Machine of Calling Sequence from Master to Slave", the table
-/// of the functions each co-simulation state allows (the columns stepInProgress and
-/// stepCanceled are left out: this FMU's doStep is synchronous; start/end has only
-/// fmi2Instantiate and the two string functions). A function not allowed in a state must not be
-/// called there; our policy answers such a call with fmi2Error and changes nothing.
-const TABLE: &[(Func, &[State])] = &[
-    (GetTypesPlatform, &[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error, Fatal]),
-    (GetVersion, &[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error, Fatal]),
-    (SetDebugLogging, ALL_BUT_FATAL),
-    (FreeInstance, ALL_BUT_FATAL),
-    (SetupExperiment, &[Instantiated]),
-    (EnterInitializationMode, &[Instantiated]),
-    (ExitInitializationMode, &[InitializationMode]),
-    (Terminate, &[StepComplete, StepFailed]),
-    (Reset, ALL_BUT_FATAL),
-    (GetReal, READ),
-    (GetInteger, READ),
-    (GetBoolean, READ),
-    (GetString, READ),
-    // Footnotes of the table: in instantiated and initializationMode variables with a start
-    // value (initial exact/approx) and inputs; in stepComplete only inputs and tunable
-    // parameters. The cases below narrow these per variable.
-    (SetReal, WRITE),
-    (SetInteger, WRITE),
-    (SetBoolean, WRITE),
-    (SetString, WRITE),
-    (GetFMUstate, ALL_BUT_FATAL),
-    (SetFMUstate, ALL_BUT_FATAL),
-    (FreeFMUstate, ALL_BUT_FATAL),
-    (SerializedFMUstateSize, ALL_BUT_FATAL),
-    (SerializeFMUstate, ALL_BUT_FATAL),
-    (DeSerializeFMUstate, ALL_BUT_FATAL),
-    (GetDirectionalDerivative, READ),
-    (SetRealInputDerivatives, WRITE),
-    (GetRealOutputDerivatives, &[StepComplete, StepFailed, Terminated, Error]),
-    (DoStep, &[StepComplete]),
-    // Only in stepInProgress, which a synchronous doStep never leaves the FMU in.
-    (CancelStep, &[]),
-    (GetStatus, &[StepComplete, StepFailed, Terminated]),
-    (GetRealStatus, &[StepComplete, StepFailed, Terminated]),
-    (GetIntegerStatus, &[StepComplete, StepFailed, Terminated]),
-    (GetBooleanStatus, &[StepComplete, StepFailed, Terminated]),
-    (GetStringStatus, &[StepComplete, StepFailed, Terminated]),
+/// Every exported function but fmi2Instantiate, in the order of `fmi_export::ALLOWED_STATES`.
+const FUNCS: [Func; 33] = [
+    GetTypesPlatform, GetVersion, SetDebugLogging, FreeInstance, SetupExperiment, EnterInitializationMode,
+    ExitInitializationMode, Terminate, Reset, GetReal, GetInteger, GetBoolean, GetString, SetReal, SetInteger,
+    SetBoolean, SetString, GetFMUstate, SetFMUstate, FreeFMUstate, SerializedFMUstateSize, SerializeFMUstate,
+    DeSerializeFMUstate, GetDirectionalDerivative, SetRealInputDerivatives, GetRealOutputDerivatives, DoStep,
+    CancelStep, GetStatus, GetRealStatus, GetIntegerStatus, GetBooleanStatus, GetStringStatus,
 ];
 
-fn allowed(f: Func) -> &'static [State] {
-    TABLE.iter().find(|(g, _)| *g == f).map(|(_, s)| *s).expect("every function is in the table")
+fn state_of(m: Machine) -> State {
+    match m {
+        Machine::Instantiated => Instantiated,
+        Machine::InitializationMode => InitializationMode,
+        Machine::StepComplete => StepComplete,
+        Machine::StepFailed => StepFailed,
+        Machine::Terminated => Terminated,
+        Machine::Error => Error,
+        Machine::Fatal => Fatal,
+    }
+}
+
+/// The states in which `f` may be called: the FFI layer's own table (FMI 2.0 section 4.2.4,
+/// "State Machine of Calling Sequence from Master to Slave", quoted in
+/// `fmu/export/src/ffi/states.rs`), the one every call site of the FMUs checks. A function not
+/// allowed in a state must not be called there; our policy answers such a call with fmi2Error
+/// and changes nothing.
+fn allowed(f: Func) -> Vec<State> {
+    let name = format!("fmi2{f:?}");
+    let (_, states) = ALLOWED_STATES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .unwrap_or_else(|| panic!("{name} is not in fmi_export::ALLOWED_STATES"));
+    states.iter().map(state_of).collect()
 }
 
 #[derive(Clone, Copy)]
@@ -159,8 +143,9 @@ fn dangling<T>() -> *mut T {
     DANGLING as *mut T
 }
 
-fn first(fmu: &Fmu, c: Causality) -> Option<u32> {
-    fmu.vars_of(c).into_iter().find(|v| v.ty == Ty::Real).map(|v| v.vr)
+/// The first Real variable `which` picks.
+fn first(fmu: &Fmu, which: fn(&Var) -> bool) -> Option<u32> {
+    fmu.vars.iter().find(|v| which(v) && v.ty == Ty::Real).map(|v| v.vr)
 }
 fn start_of(fmu: &Fmu, vr: u32) -> f64 {
     fmu.by_vr(vr, Ty::Real).unwrap().start_real().unwrap_or(0.0)
@@ -256,25 +241,25 @@ fn cases() -> Vec<Case> {
         case!(GetString, "value NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetString(i.c, [0].as_ptr(), 1, null_mut()) }),
         // fmi2SetReal, per causality (table footnotes)
         case!(SetReal, "input = start", VALID, |i, _| {
-            let vr = first(i.fmu, Causality::Input).unwrap();
+            let vr = first(i.fmu, Var::is_input).unwrap();
             i.set_real(&[vr], &[start_of(i.fmu, vr)])
-        }, |f| first(f, Causality::Input).is_some()),
+        }, |f| first(f, Var::is_input).is_some()),
         case!(SetReal, "input = NaN (refused at the next doStep)", VALID, |i, _| {
-            let vr = first(i.fmu, Causality::Input).unwrap();
+            let vr = first(i.fmu, Var::is_input).unwrap();
             i.set_real(&[vr], &[f64::NAN])
-        }, |f| first(f, Causality::Input).is_some()),
+        }, |f| first(f, Var::is_input).is_some()),
         case!(SetReal, "input = +Inf", VALID, |i, _| {
-            let vr = first(i.fmu, Causality::Input).unwrap();
+            let vr = first(i.fmu, Var::is_input).unwrap();
             i.set_real(&[vr], &[f64::INFINITY])
-        }, |f| first(f, Causality::Input).is_some()),
+        }, |f| first(f, Var::is_input).is_some()),
         case!(SetReal, "fixed parameter = start", valid_in(&[Instantiated, InitializationMode]), |i, _| {
-            let vr = first(i.fmu, Causality::FixedParameter).unwrap();
+            let vr = first(i.fmu, Var::is_fixed_parameter).unwrap();
             i.set_real(&[vr], &[start_of(i.fmu, vr)])
-        }, |f| first(f, Causality::FixedParameter).is_some()),
+        }, |f| first(f, Var::is_fixed_parameter).is_some()),
         case!(SetReal, "tunable parameter = start", VALID, |i, _| {
-            let vr = first(i.fmu, Causality::TunableParameter).unwrap();
+            let vr = first(i.fmu, Var::is_tunable_parameter).unwrap();
             i.set_real(&[vr], &[start_of(i.fmu, vr)])
-        }, |f| first(f, Causality::TunableParameter).is_some()),
+        }, |f| first(f, Var::is_tunable_parameter).is_some()),
         case!(SetReal, "output", REFUSED, |i, _| i.set_real(&[i.fmu.output_vrs()[0]], &[0.0])),
         case!(SetReal, "n = 0, dangling arrays", VALID, |i, _| unsafe { i.fmu.lib.fmi2SetReal(i.c, dangling(), 0, dangling()) }),
         case!(SetReal, "unknown vr", REFUSED, |i, _| i.set_real(&[i.fmu.unknown_vr()], &[1.0])),
@@ -519,8 +504,11 @@ fn state_function_matrix() {
     let _t = Timer::start("state x function matrix");
     let fmus = Fmu::all();
     let cases = cases();
-    // Every exported function has a case (FreeInstance, the string functions: below).
-    for (f, _) in TABLE {
+    // The table has one row per exported function, and every function has a case
+    // (FreeInstance, the string functions: below).
+    let names: Vec<String> = FUNCS.iter().map(|f| format!("fmi2{f:?}")).collect();
+    assert_eq!(ALLOWED_STATES.iter().map(|(n, _)| n.to_string()).collect::<Vec<_>>(), names, "the table's rows");
+    for f in &FUNCS {
         assert!(
             cases.iter().any(|c| c.func == *f) || matches!(f, FreeInstance | GetTypesPlatform | GetVersion),
             "no case for fmi2{f:?}"

@@ -63,7 +63,6 @@ fn memory_cycle_driver() {
             cycle(fmu, k);
         }
     }
-    GLOBAL_LOG.lock().unwrap().clear();
     raw_write(1, &format!("<<CYCLES {} x {cycles}>>", fmus.len()));
     drop(fmus);
     std::process::exit(0);

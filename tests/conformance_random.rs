@@ -190,14 +190,14 @@ impl<'a> Driver<'a> {
             }
             // SetReal of a parameter: its start value, or NaN/Inf before initialisation.
             180..=239 => {
-                let Some(v) = self.pick_real_var(&[Causality::FixedParameter, Causality::TunableParameter]) else { return };
+                let Some(v) = self.pick_real_var(&[Causality::Parameter]) else { return };
                 let in_setup = m.is(&[State::Instantiated, State::InitializationMode]);
                 let x = match self.rng.gen_range(0..12) {
                     0 if in_setup => f64::NAN,
                     1 if in_setup => f64::INFINITY,
                     _ => v.start_real().unwrap(),
                 };
-                let allowed: &[State] = if v.causality == Causality::FixedParameter {
+                let allowed: &[State] = if v.is_fixed_parameter() {
                     &[State::Instantiated, State::InitializationMode]
                 } else {
                     WRITE

@@ -1,7 +1,7 @@
 //! Bad system descriptions: each gets a clear error before any FMU is instantiated, and no
 //! output is written.
 
-#[path = "master_common.rs"]
+#[path = "common/master.rs"]
 mod common;
 use common::*;
 use microrobot::master::{self, Error, RunOptions};

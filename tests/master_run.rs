@@ -1,7 +1,7 @@
 //! The co-simulation master end to end: several instances of one FMU, the step loop, the CSV,
 //! failure handling, Gauss-Seidel versus Jacobi, the repository's scenarios.
 
-#[path = "master_common.rs"]
+#[path = "common/master.rs"]
 mod common;
 use common::*;
 use microrobot::master::{self, run::Perturbation, Error, Method, RunOptions, Scenario, System};

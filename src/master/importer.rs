@@ -183,8 +183,37 @@ pub struct MessageLog {
 
 const MAX_KEPT: usize = 64;
 
+/// An instance's componentEnvironment: first the receiver logger.c hands each message to.
+#[repr(C)]
 struct LogSink {
+    receive: LogReceiver,
     log: Mutex<MessageLog>,
+}
+
+impl LogSink {
+    fn new() -> LogSink {
+        LogSink { receive: microrobot_record_message, log: Mutex::new(MessageLog::default()) }
+    }
+}
+
+/// What logger.c calls with each expanded message: the componentEnvironment, the instance
+/// name, the status, the category, the format the FMU passed (NULL if none) and the text.
+/// An environment given with [`fmu_logger`] must be a `#[repr(C)]` struct that starts with
+/// its receiver.
+pub type LogReceiver = unsafe extern "C" fn(
+    env: f::fmi2ComponentEnvironment,
+    instance: *const c_char,
+    status: f::fmi2Status,
+    category: *const c_char,
+    format: *const c_char,
+    message: *const c_char,
+);
+
+/// The variadic fmi2CallbackLogger of logger.c, for every importer of this crate (the master
+/// and the test harness): it expands the printf message and passes it to the receiver that
+/// the environment starts with.
+pub fn fmu_logger() -> f::fmi2CallbackLogger {
+    Some(microrobot_fmu_logger)
 }
 
 unsafe extern "C" {
@@ -224,6 +253,7 @@ unsafe extern "C" fn microrobot_record_message(
     instance: *const c_char,
     status: f::fmi2Status,
     category: *const c_char,
+    _format: *const c_char,
     message: *const c_char,
 ) {
     let _ = std::panic::catch_unwind(|| {
@@ -287,9 +317,9 @@ pub struct Instance {
 impl Instance {
     pub fn instantiate(library: Arc<Library>, name: &str) -> Result<Instance, Error> {
         let package = &library.package;
-        let sink = Box::new(LogSink { log: Mutex::new(MessageLog::default()) });
+        let sink = Box::new(LogSink::new());
         let callbacks = Box::new(f::fmi2CallbackFunctions {
-            logger: Some(microrobot_fmu_logger),
+            logger: fmu_logger(),
             allocateMemory: Some(allocate),
             freeMemory: Some(release),
             stepFinished: None,
@@ -501,7 +531,7 @@ mod tests {
 
     #[test]
     fn the_logger_expands_any_printf_format_and_files_it_under_its_instance() {
-        let sink = LogSink { log: Mutex::new(MessageLog::default()) };
+        let sink = LogSink::new();
         let env = &sink as *const LogSink as f::fmi2ComponentEnvironment;
         let long = "x".repeat(2000);
         let long = CString::new(long).unwrap();

@@ -110,33 +110,17 @@ pub fn format_number(out: &mut String, v: f64) {
     }
 }
 
-/// Gives a finished temp file the usual permissions (rw-r--r--; temp files are created
-/// rw-------) before it is renamed into place.
-pub(crate) fn publishable(file: &std::fs::File) {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        let _ = file.set_permissions(std::fs::Permissions::from_mode(0o644));
-    }
-    #[cfg(not(unix))]
-    let _ = file;
-}
-
 /// A CSV file being written: a temp file beside the target, renamed on `finish`.
 pub struct CsvWriter {
     target: PathBuf,
-    file: std::io::BufWriter<tempfile::NamedTempFile>,
+    file: std::io::BufWriter<crate::atomic::AtomicFile>,
     line: String,
 }
 
 impl CsvWriter {
     pub fn create(target: &Path, columns: &[String]) -> Result<CsvWriter, Error> {
         let dir = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let tmp = tempfile::Builder::new()
-            .prefix(".results-")
-            .suffix(".csv.part")
-            .tempfile_in(dir)
-            .map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
+        let tmp = crate::atomic::AtomicFile::create(target).map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
         let mut w = CsvWriter { target: target.to_path_buf(), file: std::io::BufWriter::new(tmp), line: String::new() };
         let mut header = csv::WriterBuilder::new().from_writer(Vec::new());
         header.write_record(columns).map_err(|e| Error::Io(e.to_string()))?;
@@ -160,9 +144,7 @@ impl CsvWriter {
     /// Flushes and renames the file into place.
     pub fn finish(self) -> Result<PathBuf, Error> {
         let tmp = self.file.into_inner().map_err(|e| Error::Io(format!("{}: {e}", self.target.display())))?;
-        tmp.as_file().sync_all().ok();
-        publishable(tmp.as_file());
-        tmp.persist(&self.target).map_err(|e| Error::Io(format!("{}: {e}", self.target.display())))?;
+        tmp.commit().map_err(|e| Error::Io(format!("{}: {e}", self.target.display())))?;
         Ok(self.target)
     }
 }
@@ -175,12 +157,6 @@ pub fn plot(rec: &Recording, signals: &[String], target: &Path, title: &str) -> 
     if cols.is_empty() || rec.rows() < 2 {
         return Err(Error::Io(format!("{}: nothing to plot", target.display())));
     }
-    let dir = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let tmp = tempfile::Builder::new()
-        .prefix(".plot-")
-        .suffix(".png")
-        .tempfile_in(dir)
-        .map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
     let (w, h) = (1200u32, 60 + 260 * cols.len() as u32);
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     if let Err(e) = draw(rec, &cols, &mut rgb, (w, h), title, true) {
@@ -189,9 +165,7 @@ pub fn plot(rec: &Recording, signals: &[String], target: &Path, title: &str) -> 
         draw(rec, &cols, &mut rgb, (w, h), title, false).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
     }
     let png = encode_png(&rgb, w, h).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
-    std::fs::write(tmp.path(), png).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
-    publishable(tmp.as_file());
-    tmp.persist(target).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
+    crate::atomic::write(target, &png).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
     Ok(target.to_path_buf())
 }
 

@@ -228,10 +228,7 @@ pub fn package_ssp(scenario_dir: &Path, fmu_dir: &Path, out: &Path) -> Result<Pa
     System::check(&scenario.spec)?;
     let dir = out.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     std::fs::create_dir_all(dir).map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
-    let tmp = tempfile::Builder::new()
-        .prefix(".ssp-")
-        .tempfile_in(dir)
-        .map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
+    let tmp = crate::atomic::AtomicFile::create(out).map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
     let zerr = |e: &dyn std::fmt::Display| Error::Io(format!("{}: {e}", out.display()));
     let mut zip = zip::ZipWriter::new(tmp.reopen().map_err(|e| zerr(&e))?);
     let options = zip::write::SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated);
@@ -263,7 +260,6 @@ pub fn package_ssp(scenario_dir: &Path, fmu_dir: &Path, out: &Path) -> Result<Pa
         done.push(c.source.clone());
     }
     zip.finish().map_err(|e| zerr(&e))?;
-    super::output::publishable(tmp.as_file());
-    tmp.persist(out).map_err(|e| zerr(&e))?;
+    tmp.commit().map_err(|e| zerr(&e))?;
     Ok(out.to_path_buf())
 }

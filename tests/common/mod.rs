@@ -5,6 +5,8 @@
 #![allow(dead_code)]
 
 use fmi_model_description::{ModelDescription, VariableKind};
+/// The schema's types (`Ty`: a variable's base type).
+pub use fmi_model_description::{BaseType as Ty, Causality, Variability};
 use fmi_sys::fmi2 as f;
 use std::collections::HashSet;
 use std::ffi::{c_char, c_void, CStr, CString};
@@ -12,6 +14,8 @@ use std::io::Write;
 use std::path::PathBuf;
 use std::process::{Command, Output};
 use std::sync::Mutex;
+
+use microrobot::master::importer::{fmu_logger, LogReceiver};
 
 pub use f::{fmi2Component, fmi2FMUstate, fmi2Status, fmi2StatusKind, fmi2String};
 
@@ -65,31 +69,12 @@ pub fn model_ids() -> Vec<&'static str> {
     ids
 }
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Causality {
-    FixedParameter,
-    TunableParameter,
-    CalculatedParameter,
-    Input,
-    Output,
-    Local,
-    Independent,
-}
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Ty {
-    Real,
-    Integer,
-    Boolean,
-    String,
-    Enumeration,
-}
-
 #[derive(Clone, Debug)]
 pub struct Var {
     pub name: String,
     pub vr: u32,
     pub causality: Causality,
+    pub variability: Variability,
     pub ty: Ty,
     pub start: Option<String>,
     pub unit: String,
@@ -100,7 +85,16 @@ impl Var {
         self.start.as_deref().map(|s| s.parse::<f64>().unwrap_or_else(|e| panic!("{}: start {s:?}: {e}", self.name)))
     }
     pub fn is_parameter(&self) -> bool {
-        matches!(self.causality, Causality::FixedParameter | Causality::TunableParameter)
+        self.causality == Causality::Parameter
+    }
+    pub fn is_fixed_parameter(&self) -> bool {
+        self.is_parameter() && self.variability != Variability::Tunable
+    }
+    pub fn is_tunable_parameter(&self) -> bool {
+        self.is_parameter() && self.variability == Variability::Tunable
+    }
+    pub fn is_input(&self) -> bool {
+        self.causality == Causality::Input
     }
 }
 
@@ -170,27 +164,19 @@ impl Fmu {
             .variables
             .iter()
             .map(|v| {
-                let causality = match (v.causality(), v.variability()) {
-                    ("parameter", "tunable") => Causality::TunableParameter,
-                    ("parameter", _) => Causality::FixedParameter,
-                    ("calculatedParameter", _) => Causality::CalculatedParameter,
-                    ("input", _) => Causality::Input,
-                    ("output", _) => Causality::Output,
-                    ("independent", _) => Causality::Independent,
-                    _ => Causality::Local,
-                };
-                let ty = match &v.kind {
-                    VariableKind::Real(_) => Ty::Real,
-                    VariableKind::Integer(_) => Ty::Integer,
-                    VariableKind::Boolean(_) => Ty::Boolean,
-                    VariableKind::String(_) => Ty::String,
-                    VariableKind::Enumeration(_) => Ty::Enumeration,
-                };
                 let unit = match &v.kind {
                     VariableKind::Real(t) => t.unit.clone().unwrap_or_default(),
                     _ => String::new(),
                 };
-                Var { name: v.name.clone(), vr: v.value_reference, causality, ty, start: v.start().map(str::to_string), unit }
+                Var {
+                    name: v.name.clone(),
+                    vr: v.value_reference,
+                    causality: v.causality(),
+                    variability: v.variability(),
+                    ty: v.base_type(),
+                    start: v.start().map(str::to_string),
+                    unit,
+                }
             })
             .collect();
         let mut feedthrough_inputs = HashSet::new();
@@ -284,9 +270,18 @@ pub struct LogEntry {
     pub format_is_percent_s: bool,
 }
 
-#[derive(Default)]
+/// An instance's componentEnvironment: the receiver the master's logger shim
+/// (src/master/logger.c) hands each expanded message to, then the entries.
+#[repr(C)]
 pub struct LogSink {
+    receive: LogReceiver,
     pub entries: Mutex<Vec<LogEntry>>,
+}
+
+impl Default for LogSink {
+    fn default() -> Self {
+        LogSink { receive: record_log, entries: Mutex::new(Vec::new()) }
+    }
 }
 
 unsafe fn text(p: *const c_char) -> String {
@@ -297,49 +292,34 @@ unsafe fn text(p: *const c_char) -> String {
     }
 }
 
-/// The logger: FMI's is variadic; ours read exactly one vararg, the "%s" argument, which is how
-/// every FMU of the project calls it (on x86-64 SysV a non-variadic callee reads the same
-/// registers). Any other format is recorded as the message itself, its arguments untouched.
+/// Receives each message the shim expanded, with the format the FMU passed (every FMU of the
+/// project passes "%s" and the message as its one argument).
 unsafe extern "C" fn record_log(
     env: *mut c_void,
-    name: *const c_char,
+    name: fmi2String,
     status: fmi2Status,
-    category: *const c_char,
-    format: *const c_char,
-    arg: *const c_char,
+    category: fmi2String,
+    format: fmi2String,
+    message: fmi2String,
 ) {
-    let format_text = unsafe { text(format) };
-    let percent_s = format_text == "%s";
-    let message = if percent_s { unsafe { text(arg) } } else { format_text };
-    let entry = LogEntry {
-        instance: unsafe { text(name) },
-        status,
-        category: unsafe { text(category) },
-        message,
-        format_is_percent_s: percent_s,
-    };
-    if env.is_null() {
-        GLOBAL_LOG.lock().unwrap().push(entry);
-    } else {
+    let _ = std::panic::catch_unwind(|| {
+        let entry = LogEntry {
+            instance: unsafe { text(name) },
+            status,
+            category: unsafe { text(category) },
+            message: unsafe { text(message) },
+            format_is_percent_s: unsafe { text(format) } == "%s",
+        };
+        // SAFETY: record_log is only ever the receiver of a LogSink (see LogSink::default).
         let sink = unsafe { &*(env as *const LogSink) };
         sink.entries.lock().unwrap().push(entry);
-    }
+    });
 }
 
-/// Messages logged with a NULL componentEnvironment.
-pub static GLOBAL_LOG: Mutex<Vec<LogEntry>> = Mutex::new(Vec::new());
-
-type Logger6 = unsafe extern "C" fn(*mut c_void, *const c_char, fmi2Status, *const c_char, *const c_char, *const c_char);
-
+/// The master's logger (src/master/logger.c). With a NULL componentEnvironment the messages go
+/// to the master's own log.
 pub fn logger() -> f::fmi2CallbackLogger {
-    let six: Logger6 = record_log;
-    // SAFETY: see record_log: same calling convention for the arguments our FMUs pass.
-    Some(unsafe {
-        std::mem::transmute::<
-            Logger6,
-            unsafe extern "C" fn(f::fmi2ComponentEnvironment, fmi2String, fmi2Status, fmi2String, fmi2String, ...),
-        >(six)
-    })
+    fmu_logger()
 }
 
 pub fn callbacks(env: *const LogSink) -> Box<f::fmi2CallbackFunctions> {

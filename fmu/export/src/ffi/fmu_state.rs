@@ -11,7 +11,11 @@ use crate::{description, FmuModel};
 const STATE_MAGIC: &[u8; 8] = b"MRFMUst\x02";
 
 /// A state pointer this instance allocated and still owns.
-fn owned_state<'a, M: FmuModel>(inst: &Instance<M>, state: fmi2FMUstate, call: &str) -> Result<&'a mut Snapshot<M>, fmi2Status> {
+fn owned_state<'a, M: FmuModel>(
+    inst: &Instance<M>,
+    state: fmi2FMUstate,
+    call: &str,
+) -> Result<&'a mut Snapshot<M>, fmi2Status> {
     if state.is_null() {
         return Err(inst.error(&format!("{call}: FMUstate is NULL")));
     }
@@ -22,7 +26,12 @@ fn owned_state<'a, M: FmuModel>(inst: &Instance<M>, state: fmi2FMUstate, call: &
 }
 
 /// Stores `snapshot` into `*slot`, reusing the state already there if it is one of ours.
-fn store_state<M: FmuModel>(inst: &mut Instance<M>, slot: *mut fmi2FMUstate, snapshot: Snapshot<M>, call: &str) -> fmi2Status {
+fn store_state<M: FmuModel>(
+    inst: &mut Instance<M>,
+    slot: *mut fmi2FMUstate,
+    snapshot: Snapshot<M>,
+    call: &str,
+) -> fmi2Status {
     if slot.is_null() {
         return inst.error(&format!("{call}: FMUstate pointer is NULL"));
     }
@@ -118,14 +127,19 @@ fn decode<M: FmuModel>(bytes: &[u8]) -> Result<Snapshot<M>, String> {
             String::from_utf8_lossy(their_guid)
         ));
     }
-    let (snapshot, tail) = postcard::take_from_bytes::<Snapshot<M>>(payload).map_err(|e| format!("corrupt FMU state: {e}"))?;
+    let (snapshot, tail) =
+        postcard::take_from_bytes::<Snapshot<M>>(payload).map_err(|e| format!("corrupt FMU state: {e}"))?;
     if !tail.is_empty() {
         return Err(format!("corrupt FMU state: {} trailing bytes", tail.len()));
     }
     Ok(snapshot)
 }
 
-pub unsafe fn serialized_fmu_state_size<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate, size: *mut usize) -> fmi2Status {
+pub unsafe fn serialized_fmu_state_size<M: FmuModel>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    size: *mut usize,
+) -> fmi2Status {
     with_instance::<M>(c, "fmi2SerializedFMUstateSize", |inst| {
         if let Err(s) = inst.require("fmi2SerializedFMUstateSize", allowed::fmi2SerializedFMUstateSize) {
             return s;
@@ -147,7 +161,12 @@ pub unsafe fn serialized_fmu_state_size<M: FmuModel>(c: fmi2Component, state: fm
     })
 }
 
-pub unsafe fn serialize_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate, out: *mut fmi2Byte, size: usize) -> fmi2Status {
+pub unsafe fn serialize_fmu_state<M: FmuModel>(
+    c: fmi2Component,
+    state: fmi2FMUstate,
+    out: *mut fmi2Byte,
+    size: usize,
+) -> fmi2Status {
     with_instance::<M>(c, "fmi2SerializeFMUstate", |inst| {
         if let Err(s) = inst.require("fmi2SerializeFMUstate", allowed::fmi2SerializeFMUstate) {
             return s;
@@ -161,10 +180,8 @@ pub unsafe fn serialize_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUs
             Err(e) => return inst.error(&e),
         };
         if bytes.len() > size {
-            return inst.error(&format!(
-                "fmi2SerializeFMUstate: buffer of {size} bytes is too small, {} needed",
-                bytes.len()
-            ));
+            return inst
+                .error(&format!("fmi2SerializeFMUstate: buffer of {size} bytes is too small, {} needed", bytes.len()));
         }
         let Some(buffer) = (unsafe { slice_mut(out as *mut u8, bytes.len()) }) else {
             return inst.error("fmi2SerializeFMUstate: serializedState is NULL");

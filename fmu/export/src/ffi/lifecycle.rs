@@ -9,7 +9,8 @@ use super::resource_uri::resource_dir;
 use super::states::{allowed, Machine};
 use super::values::feedthrough_inputs;
 use super::{
-    f, fmi2Boolean, fmi2CallbackFunctions, fmi2Component, fmi2Real, fmi2Status, fmi2String, fmi2Type, ERROR, OK, WARNING,
+    f, fmi2Boolean, fmi2CallbackFunctions, fmi2Component, fmi2Real, fmi2Status, fmi2String, fmi2Type, ERROR, OK,
+    WARNING,
 };
 use crate::{Causality, FmuModel, InstanceContext, Messages, Variables};
 use std::any::TypeId;
@@ -252,7 +253,8 @@ impl<M: FmuModel> Instance<M> {
         }
         let on_time = (t - time).abs() <= step_tolerance(time, h); // false for NaN
         if !on_time {
-            return self.error(&format!("fmi2DoStep: currentCommunicationPoint {t} does not match the FMU's time {time}"));
+            return self
+                .error(&format!("fmi2DoStep: currentCommunicationPoint {t} does not match the FMU's time {time}"));
         }
         let stop = self.live.stop_time.unwrap_or(f64::NAN);
         self.error(&format!("fmi2DoStep: step to {} goes past stopTime {stop}", t + h))
@@ -274,7 +276,12 @@ impl<M: FmuModel> Instance<M> {
     }
 }
 
-pub unsafe fn do_step<M: FmuModel>(c: fmi2Component, t: fmi2Real, h: fmi2Real, _no_set_prior: fmi2Boolean) -> fmi2Status {
+pub unsafe fn do_step<M: FmuModel>(
+    c: fmi2Component,
+    t: fmi2Real,
+    h: fmi2Real,
+    _no_set_prior: fmi2Boolean,
+) -> fmi2Status {
     with_instance::<M>(c, "fmi2DoStep", |inst| {
         if let Err(s) = inst.require("fmi2DoStep", allowed::fmi2DoStep) {
             return s;

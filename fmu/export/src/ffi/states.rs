@@ -22,7 +22,8 @@ use Machine::*;
 
 impl Machine {
     /// Every state, in declaration order.
-    pub const ALL: [Machine; 7] = [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error, Fatal];
+    pub const ALL: [Machine; 7] =
+        [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error, Fatal];
 }
 
 /// A set of machine states, one bit each: the hot calls test membership with one AND.
@@ -52,7 +53,8 @@ impl States {
 }
 
 /// Every state but Fatal.
-const ALL_BUT_FATAL: States = States::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+const ALL_BUT_FATAL: States =
+    States::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
 /// Where values can be read.
 const READABLE: States = States::of(&[InitializationMode, StepComplete, StepFailed, Terminated, Error]);
 /// Where values can be written (which variables, the footnotes say: see `SETTABLE_*`).

@@ -3,7 +3,9 @@
 
 use super::instance::{with_instance, Instance};
 use super::states::{allowed, States};
-use super::{f, fmi2Boolean, fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2StatusKind, fmi2String, DISCARD, OK};
+use super::{
+    f, fmi2Boolean, fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2StatusKind, fmi2String, DISCARD, OK,
+};
 use crate::FmuModel;
 
 /// The common body of the status queries: `answer` is None where the kind is not available.
@@ -44,11 +46,19 @@ pub unsafe fn get_real_status<M: FmuModel>(c: fmi2Component, kind: fmi2StatusKin
     }
 }
 
-pub unsafe fn get_integer_status<M: FmuModel>(c: fmi2Component, _kind: fmi2StatusKind, value: *mut fmi2Integer) -> fmi2Status {
+pub unsafe fn get_integer_status<M: FmuModel>(
+    c: fmi2Component,
+    _kind: fmi2StatusKind,
+    value: *mut fmi2Integer,
+) -> fmi2Status {
     unsafe { status_query::<M, fmi2Integer>(c, "fmi2GetIntegerStatus", allowed::fmi2GetIntegerStatus, value, |_| None) }
 }
 
-pub unsafe fn get_boolean_status<M: FmuModel>(c: fmi2Component, kind: fmi2StatusKind, value: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe fn get_boolean_status<M: FmuModel>(
+    c: fmi2Component,
+    kind: fmi2StatusKind,
+    value: *mut fmi2Boolean,
+) -> fmi2Status {
     unsafe {
         status_query::<M, fmi2Boolean>(c, "fmi2GetBooleanStatus", allowed::fmi2GetBooleanStatus, value, |_| {
             // The slave never asks to end the simulation early.
@@ -57,6 +67,10 @@ pub unsafe fn get_boolean_status<M: FmuModel>(c: fmi2Component, kind: fmi2Status
     }
 }
 
-pub unsafe fn get_string_status<M: FmuModel>(c: fmi2Component, _kind: fmi2StatusKind, value: *mut fmi2String) -> fmi2Status {
+pub unsafe fn get_string_status<M: FmuModel>(
+    c: fmi2Component,
+    _kind: fmi2StatusKind,
+    value: *mut fmi2String,
+) -> fmi2Status {
     unsafe { status_query::<M, fmi2String>(c, "fmi2GetStringStatus", allowed::fmi2GetStringStatus, value, |_| None) }
 }

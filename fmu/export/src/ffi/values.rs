@@ -121,7 +121,8 @@ impl<M: FmuModel> Instance<M> {
     /// or infinite input refuses the read (its outputs cannot be computed); the state is kept.
     #[inline(always)]
     fn refresh_outputs(&mut self, call: &str) -> Result<(), fmi2Status> {
-        if !self.live.outputs_stale || !matches!(self.live.machine, Machine::InitializationMode | Machine::StepComplete) {
+        if !self.live.outputs_stale || !matches!(self.live.machine, Machine::InitializationMode | Machine::StepComplete)
+        {
             return Ok(());
         }
         self.recompute_outputs(call)
@@ -130,9 +131,9 @@ impl<M: FmuModel> Instance<M> {
     #[inline(never)]
     fn recompute_outputs(&mut self, call: &str) -> Result<(), fmi2Status> {
         if let Some((kind, name)) = self.non_finite_known() {
-            return Err(self.error(&format!(
-                "{call}: {kind} {name} is NaN or infinite, so the outputs cannot be computed"
-            )));
+            return Err(
+                self.error(&format!("{call}: {kind} {name} is NaN or infinite, so the outputs cannot be computed"))
+            );
         }
         if self.live.machine == Machine::InitializationMode {
             let mut messages = Messages::default();
@@ -234,7 +235,12 @@ unsafe fn set_values<M: FmuModel, T: Copy>(
 
 // The hot path of a co-simulation (every connection, every step): Reals go through the field
 // offsets, without a per-variable dispatch, and every error path is out of line.
-pub unsafe fn get_real<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status {
+pub unsafe fn get_real<M: FmuModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    v: *mut fmi2Real,
+) -> fmi2Status {
     const CALL: &str = "fmi2GetReal";
     with_instance::<M>(c, CALL, |inst| {
         if let Err(s) = inst.require(CALL, allowed::fmi2GetReal) {
@@ -265,23 +271,52 @@ pub unsafe fn get_real<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueRefere
     })
 }
 
-pub unsafe fn get_integer<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status {
+pub unsafe fn get_integer<M: FmuModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    v: *mut fmi2Integer,
+) -> fmi2Status {
     unsafe {
-        get_values::<M, fmi2Integer>(c, "fmi2GetInteger", allowed::fmi2GetInteger, VarType::Integer, vr, n, v, |i, r, slot| {
-            *slot = i.live.model.vars().get_integer(r).unwrap_or(0)
-        })
+        get_values::<M, fmi2Integer>(
+            c,
+            "fmi2GetInteger",
+            allowed::fmi2GetInteger,
+            VarType::Integer,
+            vr,
+            n,
+            v,
+            |i, r, slot| *slot = i.live.model.vars().get_integer(r).unwrap_or(0),
+        )
     }
 }
 
-pub unsafe fn get_boolean<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status {
+pub unsafe fn get_boolean<M: FmuModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    v: *mut fmi2Boolean,
+) -> fmi2Status {
     unsafe {
-        get_values::<M, fmi2Boolean>(c, "fmi2GetBoolean", allowed::fmi2GetBoolean, VarType::Boolean, vr, n, v, |i, r, slot| {
-            *slot = i.live.model.vars().get_boolean(r).unwrap_or(false) as fmi2Boolean
-        })
+        get_values::<M, fmi2Boolean>(
+            c,
+            "fmi2GetBoolean",
+            allowed::fmi2GetBoolean,
+            VarType::Boolean,
+            vr,
+            n,
+            v,
+            |i, r, slot| *slot = i.live.model.vars().get_boolean(r).unwrap_or(false) as fmi2Boolean,
+        )
     }
 }
 
-pub unsafe fn get_string<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status {
+pub unsafe fn get_string<M: FmuModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    v: *mut fmi2String,
+) -> fmi2Status {
     const CALL: &str = "fmi2GetString";
     with_instance::<M>(c, CALL, |inst| {
         if let Err(s) = inst.require(CALL, allowed::fmi2GetString) {
@@ -306,7 +341,12 @@ pub unsafe fn get_string<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueRefe
     })
 }
 
-pub unsafe fn set_real<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status {
+pub unsafe fn set_real<M: FmuModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    v: *const fmi2Real,
+) -> fmi2Status {
     // NaN is accepted here and refused at the next doStep, where its effect would begin.
     const CALL: &str = "fmi2SetReal";
     with_instance::<M>(c, CALL, |inst| {
@@ -352,23 +392,54 @@ pub unsafe fn set_real<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueRefere
     })
 }
 
-pub unsafe fn set_integer<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status {
+pub unsafe fn set_integer<M: FmuModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    v: *const fmi2Integer,
+) -> fmi2Status {
     unsafe {
-        set_values::<M, fmi2Integer>(c, "fmi2SetInteger", allowed::fmi2SetInteger, VarType::Integer, vr, n, v, |_| Ok(()), |vars, r, x| {
-            vars.set_integer(r, x)
-        })
+        set_values::<M, fmi2Integer>(
+            c,
+            "fmi2SetInteger",
+            allowed::fmi2SetInteger,
+            VarType::Integer,
+            vr,
+            n,
+            v,
+            |_| Ok(()),
+            |vars, r, x| vars.set_integer(r, x),
+        )
     }
 }
 
-pub unsafe fn set_boolean<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status {
+pub unsafe fn set_boolean<M: FmuModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    v: *const fmi2Boolean,
+) -> fmi2Status {
     unsafe {
-        set_values::<M, fmi2Boolean>(c, "fmi2SetBoolean", allowed::fmi2SetBoolean, VarType::Boolean, vr, n, v, |_| Ok(()), |vars, r, x| {
-            vars.set_boolean(r, x != 0)
-        })
+        set_values::<M, fmi2Boolean>(
+            c,
+            "fmi2SetBoolean",
+            allowed::fmi2SetBoolean,
+            VarType::Boolean,
+            vr,
+            n,
+            v,
+            |_| Ok(()),
+            |vars, r, x| vars.set_boolean(r, x != 0),
+        )
     }
 }
 
-pub unsafe fn set_string<M: FmuModel>(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status {
+pub unsafe fn set_string<M: FmuModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    v: *const fmi2String,
+) -> fmi2Status {
     unsafe {
         set_values::<M, fmi2String>(
             c,

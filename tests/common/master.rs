@@ -1,4 +1,4 @@
-//! Shared helpers of the master's integration tests (included with `#[path]`/`mod`).
+//! Shared helpers of the master's integration tests (`#[path = "common/master.rs"] mod common;`).
 #![allow(dead_code)]
 
 use std::path::{Path, PathBuf};
