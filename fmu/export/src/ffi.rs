@@ -11,6 +11,7 @@
 //! lead on, as the standard says.
 //!
 //! One file per concern; each uses only the ones listed before it:
+//! * `types`: the C types of the API and the status codes;
 //! * `states`: the state machine's states and the table of the states each call is allowed in;
 //! * `resource_uri`: fmuResourceLocation as a folder;
 //! * `logging`: the logger callback, log categories, the panic hook;
@@ -35,14 +36,9 @@ mod logging;
 mod resource_uri;
 mod states;
 mod status;
+mod types;
 mod values;
 
-use fmi_sys::fmi2 as f;
-
-pub use f::{
-    fmi2Boolean, fmi2Byte, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate, fmi2Integer, fmi2Real, fmi2Status,
-    fmi2StatusKind, fmi2String, fmi2Type, fmi2ValueReference,
-};
 pub use fmu_state::{
     deserialize_fmu_state, free_fmu_state, get_fmu_state, serialize_fmu_state, serialized_fmu_state_size, set_fmu_state,
 };
@@ -54,10 +50,8 @@ pub use lifecycle::{
 pub use resource_uri::resource_dir;
 pub use states::{allowed, Machine, States, ALLOWED_STATES};
 pub use status::{get_boolean_status, get_integer_status, get_real_status, get_status, get_string_status};
+pub use types::{
+    fmi2Boolean, fmi2Byte, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate, fmi2Integer, fmi2Real, fmi2Status,
+    fmi2StatusKind, fmi2String, fmi2Type, fmi2ValueReference,
+};
 pub use values::{get_boolean, get_integer, get_real, get_string, set_boolean, set_integer, set_real, set_string};
-
-const OK: fmi2Status = f::fmi2Status_fmi2OK;
-const WARNING: fmi2Status = f::fmi2Status_fmi2Warning;
-const DISCARD: fmi2Status = f::fmi2Status_fmi2Discard;
-const ERROR: fmi2Status = f::fmi2Status_fmi2Error;
-const FATAL: fmi2Status = f::fmi2Status_fmi2Fatal;

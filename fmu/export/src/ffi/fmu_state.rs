@@ -4,7 +4,7 @@
 
 use super::instance::{slice, slice_mut, with_instance, Instance, Snapshot};
 use super::states::allowed;
-use super::{fmi2Byte, fmi2Component, fmi2FMUstate, fmi2Status, OK};
+use super::types::{fmi2Byte, fmi2Component, fmi2FMUstate, fmi2Status, OK};
 use crate::{description, FmuModel};
 
 // Version 2: the PositionController state no longer holds its resources folder.

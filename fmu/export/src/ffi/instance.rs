@@ -4,7 +4,7 @@
 
 use super::logging::{Cat, Logger};
 use super::states::{Machine, States};
-use super::{fmi2Component, fmi2Status, ERROR, OK, WARNING};
+use super::types::{fmi2Component, fmi2Status, ERROR, OK, WARNING};
 use crate::{FmuModel, InstanceContext, Messages};
 use serde::{Deserialize, Serialize};
 use std::any::TypeId;

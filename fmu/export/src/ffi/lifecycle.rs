@@ -7,11 +7,11 @@ use super::instance::{c_str, instance, slice, with_instance, Instance, Snapshot,
 use super::logging::{install_panic_hook, Cat, Logger};
 use super::resource_uri::resource_dir;
 use super::states::{allowed, Machine};
-use super::values::feedthrough_inputs;
-use super::{
+use super::types::{
     f, fmi2Boolean, fmi2CallbackFunctions, fmi2Component, fmi2Real, fmi2Status, fmi2String, fmi2Type, ERROR, OK,
     WARNING,
 };
+use super::values::feedthrough_inputs;
 use crate::{Causality, FmuModel, InstanceContext, Messages, Variables};
 use std::any::TypeId;
 use std::collections::HashSet;

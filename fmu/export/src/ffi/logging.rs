@@ -1,8 +1,7 @@
 //! Messages to the host's logger callback, the log categories fmi2SetDebugLogging switches, and
 //! the panic hook that keeps panic messages off stdout and stderr.
 
-use super::{fmi2Status, FATAL};
-use fmi_sys::fmi2 as f;
+use super::types::{f, fmi2Status, FATAL};
 use std::cell::RefCell;
 use std::ffi::CString;
 

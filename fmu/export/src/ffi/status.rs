@@ -3,7 +3,7 @@
 
 use super::instance::{with_instance, Instance};
 use super::states::{allowed, States};
-use super::{
+use super::types::{
     f, fmi2Boolean, fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2StatusKind, fmi2String, DISCARD, OK,
 };
 use crate::FmuModel;

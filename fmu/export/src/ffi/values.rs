@@ -4,7 +4,7 @@
 
 use super::instance::{c_str, slice, slice_mut, with_instance, Instance};
 use super::states::{allowed, Machine, States, SETTABLE_FIXED, SETTABLE_TUNABLE_OR_INPUT};
-use super::{fmi2Boolean, fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2String, fmi2ValueReference, OK};
+use super::types::{fmi2Boolean, fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2String, fmi2ValueReference, OK};
 use crate::real_fields::{read_real, write_real};
 use crate::variables::NOT_REAL;
 use crate::{Causality, FmuModel, Messages, VarType, Variability, VariableDecl, Variables};
