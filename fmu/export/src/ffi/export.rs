@@ -3,273 +3,52 @@
 
 /// Exports the complete FMI 2.0 co-simulation C API for one model type. Use once, in the
 /// model's cdylib crate: `fmi_export::export_fmu!(path::to::Model);`
+// One line per function, as a table: kept out of rustfmt.
+#[rustfmt::skip]
 #[macro_export]
 macro_rules! export_fmu {
     ($model:ty) => {
         mod __fmi2_exports {
             #![allow(non_snake_case, clippy::missing_safety_doc)]
             use super::*;
-            use std::ffi::c_void;
             use $crate::ffi::{self, *};
+            use std::ffi::c_void;
             type M = $model;
 
-            #[no_mangle]
-            pub extern "C" fn fmi2GetTypesPlatform() -> fmi2String {
-                ffi::get_types_platform()
-            }
-            #[no_mangle]
-            pub extern "C" fn fmi2GetVersion() -> fmi2String {
-                ffi::get_version()
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetDebugLogging(
-                c: fmi2Component,
-                on: fmi2Boolean,
-                n: usize,
-                cats: *const fmi2String,
-            ) -> fmi2Status {
-                unsafe { ffi::set_debug_logging::<M>(c, on, n, cats) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2Instantiate(
-                name: fmi2String,
-                ty: fmi2Type,
-                guid: fmi2String,
-                res: fmi2String,
-                functions: *const fmi2CallbackFunctions,
-                visible: fmi2Boolean,
-                logging: fmi2Boolean,
-            ) -> fmi2Component {
-                unsafe { ffi::instantiate::<M>(name, ty, guid, res, functions, visible, logging) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) {
-                unsafe { ffi::free_instance::<M>(c) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetupExperiment(
-                c: fmi2Component,
-                tol_def: fmi2Boolean,
-                tol: fmi2Real,
-                start: fmi2Real,
-                stop_def: fmi2Boolean,
-                stop: fmi2Real,
-            ) -> fmi2Status {
-                unsafe { ffi::setup_experiment::<M>(c, tol_def, tol, start, stop_def, stop) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { ffi::enter_initialization_mode::<M>(c) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status {
-                unsafe { ffi::exit_initialization_mode::<M>(c) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status {
-                unsafe { ffi::terminate::<M>(c) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status {
-                unsafe { ffi::reset::<M>(c) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { ffi::get_real::<M>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { ffi::get_integer::<M>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { ffi::get_boolean::<M>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *mut fmi2String,
-            ) -> fmi2Status {
-                unsafe { ffi::get_string::<M>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetReal(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Real,
-            ) -> fmi2Status {
-                unsafe { ffi::set_real::<M>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetInteger(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { ffi::set_integer::<M>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetBoolean(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { ffi::set_boolean::<M>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetString(
-                c: fmi2Component,
-                vr: *const fmi2ValueReference,
-                n: usize,
-                v: *const fmi2String,
-            ) -> fmi2Status {
-                unsafe { ffi::set_string::<M>(c, vr, n, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
-                unsafe { ffi::get_fmu_state::<M>(c, s) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status {
-                unsafe { ffi::set_fmu_state::<M>(c, s) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status {
-                unsafe { ffi::free_fmu_state::<M>(c, s) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializedFMUstateSize(
-                c: fmi2Component,
-                s: fmi2FMUstate,
-                size: *mut usize,
-            ) -> fmi2Status {
-                unsafe { ffi::serialized_fmu_state_size::<M>(c, s, size) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SerializeFMUstate(
-                c: fmi2Component,
-                s: fmi2FMUstate,
-                bytes: *mut fmi2Byte,
-                size: usize,
-            ) -> fmi2Status {
-                unsafe { ffi::serialize_fmu_state::<M>(c, s, bytes, size) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2DeSerializeFMUstate(
-                c: fmi2Component,
-                bytes: *const fmi2Byte,
-                size: usize,
-                s: *mut fmi2FMUstate,
-            ) -> fmi2Status {
-                unsafe { ffi::deserialize_fmu_state::<M>(c, bytes, size, s) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetDirectionalDerivative(
-                c: fmi2Component,
-                _u: *const fmi2ValueReference,
-                _nu: usize,
-                _z: *const fmi2ValueReference,
-                _nz: usize,
-                _dv: *const fmi2Real,
-                _dz: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe {
-                    ffi::unsupported::<M>(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative=false")
-                }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2SetRealInputDerivatives(
-                c: fmi2Component,
-                _vr: *const fmi2ValueReference,
-                _n: usize,
-                _order: *const fmi2Integer,
-                _v: *const fmi2Real,
-            ) -> fmi2Status {
-                unsafe { ffi::unsupported::<M>(c, "fmi2SetRealInputDerivatives", "canInterpolateInputs=false") }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(
-                c: fmi2Component,
-                _vr: *const fmi2ValueReference,
-                _n: usize,
-                _order: *const fmi2Integer,
-                _v: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { ffi::unsupported::<M>(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder=0") }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2DoStep(
-                c: fmi2Component,
-                t: fmi2Real,
-                h: fmi2Real,
-                no_prior: fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { ffi::do_step::<M>(c, t, h, no_prior) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status {
-                unsafe { ffi::cancel_step::<M>(c) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetStatus(
-                c: fmi2Component,
-                k: fmi2StatusKind,
-                v: *mut fmi2Status,
-            ) -> fmi2Status {
-                unsafe { ffi::get_status::<M>(c, k, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetRealStatus(
-                c: fmi2Component,
-                k: fmi2StatusKind,
-                v: *mut fmi2Real,
-            ) -> fmi2Status {
-                unsafe { ffi::get_real_status::<M>(c, k, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetIntegerStatus(
-                c: fmi2Component,
-                k: fmi2StatusKind,
-                v: *mut fmi2Integer,
-            ) -> fmi2Status {
-                unsafe { ffi::get_integer_status::<M>(c, k, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetBooleanStatus(
-                c: fmi2Component,
-                k: fmi2StatusKind,
-                v: *mut fmi2Boolean,
-            ) -> fmi2Status {
-                unsafe { ffi::get_boolean_status::<M>(c, k, v) }
-            }
-            #[no_mangle]
-            pub unsafe extern "C" fn fmi2GetStringStatus(
-                c: fmi2Component,
-                k: fmi2StatusKind,
-                v: *mut fmi2String,
-            ) -> fmi2Status {
-                unsafe { ffi::get_string_status::<M>(c, k, v) }
-            }
+            #[no_mangle] pub extern "C" fn fmi2GetTypesPlatform() -> fmi2String { ffi::get_types_platform() }
+            #[no_mangle] pub extern "C" fn fmi2GetVersion() -> fmi2String { ffi::get_version() }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status { unsafe { ffi::set_debug_logging::<M>(c, on, n, cats) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2Instantiate(name: fmi2String, ty: fmi2Type, guid: fmi2String, res: fmi2String, functions: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging: fmi2Boolean) -> fmi2Component { unsafe { ffi::instantiate::<M>(name, ty, guid, res, functions, visible, logging) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) { unsafe { ffi::free_instance::<M>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, tol_def: fmi2Boolean, tol: fmi2Real, start: fmi2Real, stop_def: fmi2Boolean, stop: fmi2Real) -> fmi2Status { unsafe { ffi::setup_experiment::<M>(c, tol_def, tol, start, stop_def, stop) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status { unsafe { ffi::enter_initialization_mode::<M>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status { unsafe { ffi::exit_initialization_mode::<M>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status { unsafe { ffi::terminate::<M>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2Reset(c: fmi2Component) -> fmi2Status { unsafe { ffi::reset::<M>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Real) -> fmi2Status { unsafe { ffi::get_real::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Integer) -> fmi2Status { unsafe { ffi::get_integer::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2Boolean) -> fmi2Status { unsafe { ffi::get_boolean::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *mut fmi2String) -> fmi2Status { unsafe { ffi::get_string::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetReal(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Real) -> fmi2Status { unsafe { ffi::set_real::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetInteger(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Integer) -> fmi2Status { unsafe { ffi::set_integer::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetBoolean(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2Boolean) -> fmi2Status { unsafe { ffi::set_boolean::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetString(c: fmi2Component, vr: *const fmi2ValueReference, n: usize, v: *const fmi2String) -> fmi2Status { unsafe { ffi::set_string::<M>(c, vr, n, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { ffi::get_fmu_state::<M>(c, s) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetFMUstate(c: fmi2Component, s: fmi2FMUstate) -> fmi2Status { unsafe { ffi::set_fmu_state::<M>(c, s) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2FreeFMUstate(c: fmi2Component, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { ffi::free_fmu_state::<M>(c, s) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SerializedFMUstateSize(c: fmi2Component, s: fmi2FMUstate, size: *mut usize) -> fmi2Status { unsafe { ffi::serialized_fmu_state_size::<M>(c, s, size) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SerializeFMUstate(c: fmi2Component, s: fmi2FMUstate, bytes: *mut fmi2Byte, size: usize) -> fmi2Status { unsafe { ffi::serialize_fmu_state::<M>(c, s, bytes, size) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2DeSerializeFMUstate(c: fmi2Component, bytes: *const fmi2Byte, size: usize, s: *mut fmi2FMUstate) -> fmi2Status { unsafe { ffi::deserialize_fmu_state::<M>(c, bytes, size, s) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetDirectionalDerivative(c: fmi2Component, _u: *const fmi2ValueReference, _nu: usize, _z: *const fmi2ValueReference, _nz: usize, _dv: *const fmi2Real, _dz: *mut fmi2Real) -> fmi2Status { unsafe { ffi::unsupported::<M>(c, "fmi2GetDirectionalDerivative", "providesDirectionalDerivative=false") } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetRealInputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _order: *const fmi2Integer, _v: *const fmi2Real) -> fmi2Status { unsafe { ffi::unsupported::<M>(c, "fmi2SetRealInputDerivatives", "canInterpolateInputs=false") } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetRealOutputDerivatives(c: fmi2Component, _vr: *const fmi2ValueReference, _n: usize, _order: *const fmi2Integer, _v: *mut fmi2Real) -> fmi2Status { unsafe { ffi::unsupported::<M>(c, "fmi2GetRealOutputDerivatives", "maxOutputDerivativeOrder=0") } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2DoStep(c: fmi2Component, t: fmi2Real, h: fmi2Real, no_prior: fmi2Boolean) -> fmi2Status { unsafe { ffi::do_step::<M>(c, t, h, no_prior) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2CancelStep(c: fmi2Component) -> fmi2Status { unsafe { ffi::cancel_step::<M>(c) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Status) -> fmi2Status { unsafe { ffi::get_status::<M>(c, k, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetRealStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Real) -> fmi2Status { unsafe { ffi::get_real_status::<M>(c, k, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Integer) -> fmi2Status { unsafe { ffi::get_integer_status::<M>(c, k, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status { unsafe { ffi::get_boolean_status::<M>(c, k, v) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2String) -> fmi2Status { unsafe { ffi::get_string_status::<M>(c, k, v) } }
 
             #[allow(dead_code)]
             fn _unused(_: *mut c_void) {}
