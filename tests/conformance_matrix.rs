@@ -10,7 +10,6 @@
 mod common;
 
 use common::*;
-use fmi_export::ffi::Machine;
 use fmi_export::ALLOWED_STATES;
 use std::ffi::c_char;
 use std::ptr::{null, null_mut};
@@ -63,18 +62,6 @@ const FUNCS: [Func; 33] = [
     CancelStep, GetStatus, GetRealStatus, GetIntegerStatus, GetBooleanStatus, GetStringStatus,
 ];
 
-fn state_of(m: Machine) -> State {
-    match m {
-        Machine::Instantiated => Instantiated,
-        Machine::InitializationMode => InitializationMode,
-        Machine::StepComplete => StepComplete,
-        Machine::StepFailed => StepFailed,
-        Machine::Terminated => Terminated,
-        Machine::Error => Error,
-        Machine::Fatal => Fatal,
-    }
-}
-
 /// The states in which `f` may be called: the FFI layer's own table (FMI 2.0 section 4.2.4,
 /// "State Machine of Calling Sequence from Master to Slave", quoted in
 /// `fmu/export/src/ffi/states.rs`), the one every call site of the FMUs checks. A function not
@@ -86,7 +73,7 @@ fn allowed(f: Func) -> Vec<State> {
         .iter()
         .find(|(n, _)| *n == name)
         .unwrap_or_else(|| panic!("{name} is not in fmi_export::ALLOWED_STATES"));
-    states.iter().map(state_of).collect()
+    states.iter().collect()
 }
 
 #[derive(Clone, Copy)]

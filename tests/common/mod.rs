@@ -581,17 +581,8 @@ pub fn env_usize(name: &str, default: usize) -> usize {
     std::env::var(name).ok().map(|v| v.parse().unwrap_or_else(|e| panic!("{name}={v:?}: {e}"))).unwrap_or(default)
 }
 
-/// The FMI 2.0 co-simulation states (section 4.2.4) an instance can be in.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub enum State {
-    Instantiated,
-    InitializationMode,
-    StepComplete,
-    StepFailed,
-    Terminated,
-    Error,
-    Fatal,
-}
+/// The FMI 2.0 co-simulation states (section 4.2.4) an instance can be in: the FFI layer's own.
+pub use fmi_export::ffi::Machine as State;
 
 /// The states the FFI layer can be driven into from outside. StepFailed is never entered (a
 /// failing doStep returns fmi2Error and leads to Error, never fmi2Discard) and Fatal only by a

@@ -7,7 +7,7 @@ use serde::{Deserialize, Serialize};
 
 /// The FMI 2.0 co-simulation states this implementation can be in. doStep is synchronous, so
 /// stepInProgress and stepCanceled never occur.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[repr(u8)]
 pub enum Machine {
     Instantiated,
