@@ -17,6 +17,7 @@
 //! model identifier ([`profile`]); an FMU with an input no profile covers is refused, so a new
 //! FMU cannot go without one silently.
 
+use fmi_model_description::Causality;
 use microrobot::master::importer::FmuPackage;
 use microrobot::master::ssd::{ComponentSpec, ExperimentSpec, ParameterSpec, SystemSpec, Value};
 use microrobot::master::System;
@@ -136,10 +137,10 @@ pub fn write_fmu(fmu: &Path, dir: &Path) -> Result<PathBuf, String> {
     let every = ((OUTPUT_INTERVAL / h).round() as u64).max(1);
     let n = (stop / h).round() as u64;
     let vars = &md.model_variables.variables;
-    let inputs: Vec<&str> = vars.iter().filter(|v| v.causality() == "input").map(|v| v.name.as_str()).collect();
+    let inputs: Vec<&str> = vars.iter().filter(|v| v.causality() == Causality::Input).map(|v| v.name.as_str()).collect();
     let outputs: Vec<String> = vars
         .iter()
-        .filter(|v| v.causality() == "output" && matches!(v.type_name(), "Real" | "Boolean"))
+        .filter(|v| v.causality() == Causality::Output && matches!(v.type_name(), "Real" | "Boolean"))
         .take(MAX_VARIABLES)
         .map(|v| v.name.clone())
         .collect();
@@ -153,7 +154,7 @@ pub fn write_fmu(fmu: &Path, dir: &Path) -> Result<PathBuf, String> {
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
     let write = |name: String, text: String| -> Result<(), String> {
         let p = out.join(name);
-        std::fs::write(&p, text).map_err(|e| format!("{}: {e}", p.display()))
+        microrobot::atomic::write(&p, text.as_bytes()).map(|_| ()).map_err(|e| format!("{}: {e}", p.display()))
     };
 
     // _ref.opt
