@@ -38,6 +38,7 @@
 
 use crate::characterise::{run_prescribed, PrescribedDrive};
 use crate::motor::{Motor, MotorParams, MotorState};
+use crate::phase_control::{MotorAngles, BUNDLED_PHASE_FEEDFORWARD_CSV, LAW_PHASE};
 use crate::platform::{ActuatorLoads, Platform, PlatformParams};
 use crate::position_controller::{
     FeedforwardTable, PositionController, PositionControllerInputs, PositionControllerParams,
@@ -71,6 +72,10 @@ pub struct ClosedLoopConfig {
     pub h: f64,
     /// Stop time, s.
     pub stop_time: f64,
+    /// Signed motor speeds (D, E) at t = 0, rad/s; `None` = the position controller's
+    /// references at t = 0 (the asynchronous start of eq (11)).
+    #[serde(default)]
+    pub start_omega: Option<[f64; 2]>,
 }
 
 /// The scenario (c) platform: NOTES.md defaults with the CM at `SCENARIO_C_CM`.
@@ -104,6 +109,29 @@ impl Default for ClosedLoopConfig {
             feedforward: FeedforwardTable::bundled().expect("the bundled feed-forward map parses"),
             trajectory,
             h: 1e-5,
+            start_omega: None,
+        }
+    }
+}
+
+impl ClosedLoopConfig {
+    /// Scenario (c)'s task, robot and start under the phase law (`phase_control`, beyond the
+    /// paper): the motors start at eq (11)'s asynchronous speeds (-775, +545 rad/s, eccentrics
+    /// hanging down), the feed-forward is the phase law's bundled map.
+    pub fn phase_law() -> Self {
+        let base = Self::default();
+        let eq11 = PositionController::new(base.position.clone(), base.feedforward.clone())
+            .expect("the default position controller is valid");
+        let start = eq11.output(&inputs_from(
+            &Platform::new(base.platform.clone()).expect("the default platform is valid"),
+            &Trajectory::new(base.trajectory.clone()).expect("the default trajectory is valid").output(0.0),
+        ));
+        Self {
+            position: PositionControllerParams { law: LAW_PHASE, ..base.position.clone() },
+            feedforward: FeedforwardTable::parse(BUNDLED_PHASE_FEEDFORWARD_CSV)
+                .expect("the bundled phase-law map parses"),
+            start_omega: Some([start.omega_ref_d, start.omega_ref_e]),
+            ..base
         }
     }
 }
@@ -186,9 +214,12 @@ impl ClosedLoop {
             SpeedController::new(config.speed_e.clone()).map_err(|e| format!("speed controller E: {e}"))?;
         speed_d.state.integral = speed_d.equilibrium_integral();
         speed_e.state.integral = speed_e.equilibrium_integral();
-        let refs = position.output(&position_inputs(&platform, &trajectory, 0.0));
-        let motor_d = Motor::new(config.motor_d.clone(), MotorState { theta: 0.0, omega: refs.omega_ref_d });
-        let motor_e = Motor::new(config.motor_e.clone(), MotorState { theta: 0.0, omega: refs.omega_ref_e });
+        let [w_d, w_e] = config.start_omega.unwrap_or_else(|| {
+            let refs = position.output_with_angles(&position_inputs(&platform, &trajectory, 0.0), &MotorAngles::default());
+            [refs.omega_ref_d, refs.omega_ref_e]
+        });
+        let motor_d = Motor::new(config.motor_d.clone(), MotorState { theta: 0.0, omega: w_d });
+        let motor_e = Motor::new(config.motor_e.clone(), MotorState { theta: 0.0, omega: w_e });
         Ok(Self { config, trajectory, position, speed_d, speed_e, motor_d, motor_e, platform, steps: 0 })
     }
 
@@ -207,12 +238,12 @@ impl ClosedLoop {
     /// by letting x_des follow the robot.
     pub fn step_with_reference(&mut self, reference: TrajectoryOutputs) -> Sample {
         let h = self.config.h;
-        let Observation { mut sample, pin, sin_d, sin_e } = self.observe(&reference);
+        let Observation { mut sample, pin, sin_d, sin_e, angles } = self.observe(&reference);
         let (v_d, v_e) = (sample.v_d, sample.v_e);
         // 4: loads from the motors at t.
         let loads = ActuatorLoads { d: self.motor_d.forces(), e: self.motor_e.forces() };
         // 5: advance everything over [t, t+h] with the held inputs.
-        self.position.advance(&pin, h);
+        self.position.advance_with_angles(&pin, &angles, h);
         self.speed_d.advance(&sin_d, h);
         self.speed_e.advance(&sin_e, h);
         self.motor_d.advance(v_d, h);
@@ -256,7 +287,8 @@ impl ClosedLoop {
     /// Steps 1-3 at the current time: trajectory, position controller, speed controllers.
     fn observe(&self, reference: &TrajectoryOutputs) -> Observation {
         let pin = inputs_from(&self.platform, reference);
-        let pout = self.position.output(&pin);
+        let angles = MotorAngles { theta_d: self.motor_d.state.theta, theta_e: self.motor_e.state.theta };
+        let pout = self.position.output_with_angles(&pin, &angles);
         let sin = |m: &Motor, r: f64| SpeedControllerInputs { omega_ref: r, omega: m.state.omega, theta: m.state.theta };
         let (sin_d, sin_e) = (sin(&self.motor_d, pout.omega_ref_d), sin(&self.motor_e, pout.omega_ref_e));
         let sample = Sample {
@@ -275,7 +307,7 @@ impl ClosedLoop {
             v_e: self.speed_e.output(&sin_e).voltage,
             lifted: false, // known only once the platform advances (or, for `peek`, from its state)
         };
-        Observation { sample, pin, sin_d, sin_e }
+        Observation { sample, pin, sin_d, sin_e, angles }
     }
 }
 
@@ -285,6 +317,7 @@ struct Observation {
     pin: PositionControllerInputs,
     sin_d: SpeedControllerInputs,
     sin_e: SpeedControllerInputs,
+    angles: MotorAngles,
 }
 
 fn position_inputs(platform: &Platform, trajectory: &Trajectory, t: f64) -> PositionControllerInputs {

@@ -12,6 +12,7 @@ pub mod closed_loop;
 pub mod fmus;
 pub mod motor;
 pub mod one_dof;
+pub mod phase_control;
 pub mod platform;
 pub mod position_controller;
 pub mod speed_controller;

@@ -401,6 +401,10 @@ pub struct PositionControllerParams {
     pub spin_sign_d: f64,
     /// s_e: spin sign of motor E, +1 or -1.
     pub spin_sign_e: f64,
+    /// Which law: `phase_control::LAW_EQ11` (0, eq 11, default) or `LAW_PHASE` (1, beyond the paper).
+    pub law: i32,
+    /// The phase law's gains (used when law = LAW_PHASE).
+    pub phase: crate::phase_control::PhaseLawParams,
 }
 
 impl Default for PositionControllerParams {
@@ -433,6 +437,8 @@ impl Default for PositionControllerParams {
             // moves in -x, so +x (the default task) needs w_d < 0 < w_e.
             spin_sign_d: -1.0,
             spin_sign_e: 1.0,
+            law: crate::phase_control::LAW_EQ11,
+            phase: Default::default(),
         }
     }
 }
@@ -467,7 +473,10 @@ impl PositionControllerParams {
                 return Err(format!("parameter {name} = {value} must be +1 or -1"));
             }
         }
-        Ok(())
+        if ![crate::phase_control::LAW_EQ11, crate::phase_control::LAW_PHASE].contains(&self.law) {
+            return Err(format!("parameter law = {} must be 0 (eq 11) or 1 (phase law)", self.law));
+        }
+        self.phase.validate()
     }
 }
 
@@ -508,6 +517,8 @@ pub struct PositionControllerOutputs {
 pub struct PositionControllerState {
     /// int(e_x) dt, m s.
     pub integral_e_x: f64,
+    /// The phase law's state (stays at its default under eq 11).
+    pub phase: crate::phase_control::PhaseLawState,
 }
 
 /// Eq (11) as P/PI on the speed references, with feed-forward and speed limits.
@@ -557,6 +568,18 @@ impl PositionController {
 
     /// Speed references from the held inputs and the current integral. No state change.
     pub fn output(&self, inputs: &PositionControllerInputs) -> PositionControllerOutputs {
+        self.output_with_angles(inputs, &Default::default())
+    }
+
+    /// `output` with the eccentrics' angles, which only the phase law uses (dispatch on `law`).
+    pub fn output_with_angles(
+        &self,
+        inputs: &PositionControllerInputs,
+        angles: &crate::phase_control::MotorAngles,
+    ) -> PositionControllerOutputs {
+        if self.params.law == crate::phase_control::LAW_PHASE {
+            return crate::phase_control::output(self, inputs, angles);
+        }
         let p = &self.params;
         let l = self.law(inputs);
         PositionControllerOutputs {
@@ -572,6 +595,19 @@ impl PositionController {
     /// is active in the direction the integral would push (conditional integration). Does
     /// nothing when k_ix = 0.
     pub fn advance(&mut self, inputs: &PositionControllerInputs, h: f64) {
+        self.advance_with_angles(inputs, &Default::default(), h)
+    }
+
+    /// `advance` with the eccentrics' angles, which only the phase law uses (dispatch on `law`).
+    pub fn advance_with_angles(
+        &mut self,
+        inputs: &PositionControllerInputs,
+        angles: &crate::phase_control::MotorAngles,
+        h: f64,
+    ) {
+        if self.params.law == crate::phase_control::LAW_PHASE {
+            return crate::phase_control::advance(self, inputs, angles, h);
+        }
         let p = &self.params;
         if p.k_ix == 0.0 {
             return;

@@ -1,6 +1,7 @@
 //! The PositionController FMU: eq (11) as a P/PI law on the two speed references, plus the
 //! feed-forward speed read from the plant's open-loop map in the FMU's `resources/` folder.
 
+use crate::phase_control::{MotorAngles, PhaseLawParams};
 use crate::position_controller::{FeedforwardTable, PositionController, PositionControllerInputs, PositionControllerParams};
 use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
 use serde::{Deserialize, Serialize};
@@ -24,6 +25,17 @@ fmu_variables! {
         parameter omega_max: f64 = defaults().omega_max, "rad/s", "Upper limit of each speed magnitude";
         parameter spin_sign_d: f64 = defaults().spin_sign_d, "1", "Spin sign of motor D (+1 or -1)";
         parameter spin_sign_e: f64 = defaults().spin_sign_e, "1", "Spin sign of motor E (+1 or -1)";
+        parameter law: i32 = defaults().law, "", "Position law: 0 = eq (11) (default), 1 = phase-locked law (beyond the paper; needs theta_d, theta_e)";
+        parameter k_psi: f64 = defaults().phase.k_psi, "1/s", "Phase law: speed difference per rad of relative-phase error (beyond the paper)";
+        parameter psi_0: f64 = defaults().phase.psi_0, "rad", "Phase law: nominal relative phase theta_d + theta_e (beyond the paper)";
+        parameter k_theta_psi: f64 = defaults().phase.k_theta_psi, "1", "Phase law: phase offset per rad of e_theta (beyond the paper)";
+        parameter k_itheta_psi: f64 = defaults().phase.k_itheta_psi, "1/s", "Phase law: phase offset per rad s of int(e_theta) (beyond the paper)";
+        parameter psi_max: f64 = defaults().phase.psi_max, "rad", "Phase law: limit of the phase offset (beyond the paper)";
+        parameter delta_max: f64 = defaults().phase.delta_max, "rad/s", "Phase law: limit of the speed difference (beyond the paper)";
+        parameter phase_k_x: f64 = defaults().phase.k_x, "rad/(s.m)", "Phase law: gain of e_x on the common speed (beyond the paper)";
+        parameter phase_k_ix: f64 = defaults().phase.k_ix, "rad/(s2.m)", "Phase law: integral gain on e_x (beyond the paper)";
+        parameter omega_hold: f64 = defaults().phase.omega_hold, "rad/s", "Phase law: cap of the common speed until the phase has locked (beyond the paper)";
+        parameter lock_tol: f64 = defaults().phase.lock_tol, "rad", "Phase law: phase error within which the phase counts as locked (beyond the paper)";
         parameter feedforward_table: String = "feedforward.csv", "", "Feed-forward map (CSV omega_rad_per_s,velocity_m_per_s): a file in the FMU's resources folder, or an absolute path";
         input x: f64 = 0.0, "m", "Platform x in the inertial frame";
         input y: f64 = 0.0, "m", "Platform y in the inertial frame";
@@ -31,8 +43,10 @@ fmu_variables! {
         input x_des: f64 = 0.0, "m", "Desired position along body x";
         input v_des: f64 = 0.0, "m/s", "Desired velocity along body x (selects the feed-forward speed)";
         input theta_des: f64 = 0.0, "rad", "Desired angle";
-        output omega_ref_d: f64 = 0.0, "rad/s", "Speed reference of motor D", depends(x, y, theta, x_des, v_des, theta_des);
-        output omega_ref_e: f64 = 0.0, "rad/s", "Speed reference of motor E", depends(x, y, theta, x_des, v_des, theta_des);
+        input theta_d: f64 = 0.0, "rad", "Angle of eccentric D (only the phase law uses it)";
+        input theta_e: f64 = 0.0, "rad", "Angle of eccentric E (only the phase law uses it)";
+        output omega_ref_d: f64 = 0.0, "rad/s", "Speed reference of motor D", depends(x, y, theta, x_des, v_des, theta_des, theta_d, theta_e);
+        output omega_ref_e: f64 = 0.0, "rad/s", "Speed reference of motor E", depends(x, y, theta, x_des, v_des, theta_des, theta_d, theta_e);
         output e_x: f64 = 0.0, "m", "e_x = x_des - (x cos(theta) + y sin(theta)): error along the body x axis", depends(x, y, theta, x_des);
         output e_theta: f64 = 0.0, "rad", "e_theta = theta_des - theta", depends(theta, theta_des);
         output omega_ff: f64 = 0.0, "rad/s", "Feed-forward speed magnitude for v_des from the map", depends(v_des);
@@ -63,12 +77,29 @@ impl PositionControllerFmu {
             omega_max: v.omega_max,
             spin_sign_d: v.spin_sign_d,
             spin_sign_e: v.spin_sign_e,
+            law: v.law,
+            phase: PhaseLawParams {
+                k_psi: v.k_psi,
+                psi_0: v.psi_0,
+                k_theta_psi: v.k_theta_psi,
+                k_itheta_psi: v.k_itheta_psi,
+                psi_max: v.psi_max,
+                delta_max: v.delta_max,
+                k_x: v.phase_k_x,
+                k_ix: v.phase_k_ix,
+                omega_hold: v.omega_hold,
+                lock_tol: v.lock_tol,
+            },
         }
     }
 
     fn inputs(&self) -> PositionControllerInputs {
         let v = &self.vars;
         PositionControllerInputs { x: v.x, y: v.y, theta: v.theta, x_des: v.x_des, v_des: v.v_des, theta_des: v.theta_des }
+    }
+
+    fn angles(&self) -> MotorAngles {
+        MotorAngles { theta_d: self.vars.theta_d, theta_e: self.vars.theta_e }
     }
 
     /// The table's path: absolute as given, else inside the resources folder.
@@ -123,7 +154,7 @@ impl FmuModel for PositionControllerFmu {
 
     fn calculate_outputs(&mut self) {
         let Some(controller) = &self.controller else { return };
-        let out = controller.output(&self.inputs());
+        let out = controller.output_with_angles(&self.inputs(), &self.angles());
         let v = &mut self.vars;
         v.omega_ref_d = out.omega_ref_d;
         v.omega_ref_e = out.omega_ref_e;
@@ -134,8 +165,9 @@ impl FmuModel for PositionControllerFmu {
 
     fn do_step(&mut self, _time: f64, h: f64, _messages: &mut Messages) -> Result<(), String> {
         let inputs = self.inputs();
+        let angles = self.angles();
         let controller = self.controller.as_mut().ok_or("the controller was not initialized")?;
-        controller.advance(&inputs, h);
+        controller.advance_with_angles(&inputs, &angles, h);
         self.calculate_outputs();
         Ok(())
     }
@@ -163,5 +195,10 @@ garbled table is refused with fmi2Error and a message naming the path. Only |v_d
 <li>Sign convention: eq (2) as printed, under which the paper's spins (+, -) move the robot in -x; the defaults spin_sign_d = -1,
 spin_sign_e = +1 move it in +x.</li>
 <li>Anti-windup of the optional integral by conditional integration at the speed limits.</li>
+<li>Optional law beyond the paper (parameter law = 1): both motors at one speed magnitude w_c = omega_ff + k_x e_x + k_ix int(e_x),
+locked at the relative phase psi = theta_d + theta_e = psi_ref = psi_0 + clamp(k_theta_psi e_theta + k_itheta_psi int(e_theta), +-psi_max)
+by a speed difference Delta = clamp(k_psi wrap(psi_ref - psi), +-delta_max): omega_ref_i = spin_sign_i w_c + Delta/2; its x gains are
+phase_k_x, phase_k_ix, and w_c is capped at omega_hold while |wrap(psi_ref - psi)| &gt; lock_tol. It needs the inputs
+theta_d, theta_e (the motors' angles) and its own map (feedforward_table = feedforward_phase.csv in resources/).</li>
 </ul>
 "#;
