@@ -148,9 +148,25 @@ fn paper(out: &Path) -> Result<(), String> {
     let e_x = col("PositionController.e_x")?;
     let theta = col("Platform.theta")?;
     let at = time.iter().position(|&t| t >= 0.9 - 1e-9).unwrap_or(time.len() - 1);
-    println!("max |e_x|     = {:.4e} m", max_abs(e_x));
-    println!("e_x(0.9 s)    = {:.4e} m (at t = {} s)", e_x[at], time[at]);
-    println!("max |theta|   = {:.4e} rad", max_abs(theta));
+    let x_end = col("Trajectory.x_des")?[at] - e_x[at];
+    let hops = col("Platform.hopping")?.iter().filter(|&&h| h != 0.0).count();
+    // Fig. 10 as the paper draws it (replaces the master's generic plot); zoom on a few beats.
+    if report.failure.is_none() {
+        let png = out.join("plot.png");
+        master::output::plot_fig10(rec, &png, "Fig. 10: closed loop, eq (11) (scenarios/fig10_closed_loop)", (0.40, 0.50))
+            .map_err(|e| e.to_string())?;
+        println!("Fig. 10 plot -> {}", png.display());
+    }
+    // Ours beside the paper's claims (section VI).
+    println!("x(0.9 s)      = {:.2} um (paper: \"approximately 100 um\")", x_end * 1e6);
+    println!("max |e_x|     = {:.2} um (paper: \"sub-micrometer positioning accuracy\", no figure for the transient)", max_abs(e_x) * 1e6);
+    println!("e_x(0.9 s)    = {:+.2} um at t = {} s (paper: sub-micrometre, |e_x| < 1 um)", e_x[at] * 1e6, time[at]);
+    println!(
+        "max |theta|   = {:.1} urad (paper: +-{:.0} urad); docs/angle-bound.md says what limits it",
+        max_abs(theta) * 1e6,
+        master::output::PAPER_THETA_BOUND * 1e6
+    );
+    println!("hopping       = {hops} of {} recorded rows (paper: none reported)", time.len());
     println!("wall time     = {:.3} s (initialization + steps; loading {:.3} s)", report.wall.as_secs_f64(), report.load.as_secs_f64());
     report.into_result().map(|_| ()).map_err(|e| e.to_string())
 }

@@ -270,6 +270,184 @@ fn draw(rec: &Recording, cols: &[usize], rgb: &mut [u8], size: (u32, u32), title
     Ok(())
 }
 
+/// The signals `plot_fig10` draws (recorded by scenarios/fig10_closed_loop and fig10_phase_law).
+pub const FIG10_SIGNALS: [&str; 5] =
+    ["Trajectory.x_des", "PositionController.e_x", "Platform.theta", "MotorD.omega", "MotorE.omega"];
+
+/// The paper's angle bound, rad (section VI: "the bounded angle error (+-1e-5 rad)").
+pub const PAPER_THETA_BOUND: f64 = 1e-5;
+
+/// The closed loop drawn as the paper draws Fig. 10: (a) x_des and the body-x displacement
+/// x = x_des - e_x in um, beside a zoom-in on a few motion steps (`zoom`, s); (b) e_x in um;
+/// (c) theta in urad with the paper's +-10 urad band; (d) both motor speeds in rad/s. PNG, written
+/// to a temp file and renamed; drawn without text if no font loads (as `plot`).
+pub fn plot_fig10(rec: &Recording, target: &Path, title: &str, zoom: (f64, f64)) -> Result<PathBuf, Error> {
+    let cols: Vec<&[f64]> = FIG10_SIGNALS
+        .iter()
+        .map(|s| rec.column(s).ok_or_else(|| Error::Io(format!("{}: {s} is not recorded", target.display()))))
+        .collect::<Result<_, _>>()?;
+    if rec.rows() < 2 {
+        return Err(Error::Io(format!("{}: nothing to plot", target.display())));
+    }
+    let time = &rec.data[0];
+    let um = |v: &[f64]| v.iter().map(|x| x * 1e6).collect::<Vec<f64>>();
+    let x_des = um(cols[0]);
+    let e_x = um(cols[1]);
+    let x: Vec<f64> = x_des.iter().zip(&e_x).map(|(d, e)| d - e).collect();
+    let theta: Vec<f64> = cols[2].iter().map(|t| t * 1e6).collect();
+    let fig = Fig10 { time, x_des: &x_des, x: &x, e_x: &e_x, theta: &theta, w_d: cols[3], w_e: cols[4], zoom };
+    let dir = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let tmp = tempfile::Builder::new()
+        .prefix(".plot-")
+        .suffix(".png")
+        .tempfile_in(dir)
+        .map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
+    let (w, h) = (1400u32, 1300u32);
+    let mut rgb = vec![0u8; (w * h * 3) as usize];
+    if let Err(e) = fig.draw(&mut rgb, (w, h), title, true) {
+        log::warn!("plot with text failed ({e}); drawing without text");
+        rgb.iter_mut().for_each(|b| *b = 0);
+        fig.draw(&mut rgb, (w, h), title, false).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
+    }
+    let png = encode_png(&rgb, w, h).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
+    std::fs::write(tmp.path(), png).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
+    publishable(tmp.as_file());
+    tmp.persist(target).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
+    Ok(target.to_path_buf())
+}
+
+/// Fig. 10's series in plot units (um, urad, rad/s).
+struct Fig10<'a> {
+    time: &'a [f64],
+    x_des: &'a [f64],
+    x: &'a [f64],
+    e_x: &'a [f64],
+    theta: &'a [f64],
+    w_d: &'a [f64],
+    w_e: &'a [f64],
+    zoom: (f64, f64),
+}
+
+/// One line of a panel: values, colour, legend label.
+type Line<'a> = (&'a [f64], plotters::style::RGBColor, &'a str);
+
+impl Fig10<'_> {
+    fn draw(&self, rgb: &mut [u8], size: (u32, u32), title: &str, text: bool) -> Result<(), String> {
+        use plotters::prelude::*;
+        let e = |e: &dyn std::fmt::Display| e.to_string();
+        let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|x| e(&x))?;
+        let root = if text { root.titled(title, ("sans-serif", 26)).map_err(|x| e(&x))? } else { root.margin(30, 0, 0, 0) };
+        let rows = root.split_evenly((4, 1));
+        let (a, zoom) = rows[0].split_horizontally((62).percent_width());
+        let (t0, t1) = (self.time[0], *self.time.last().unwrap_or(&1.0));
+        let red = RGBColor(200, 30, 30);
+        let blue = RGBColor(30, 60, 200);
+        let grey = RGBColor(90, 90, 90);
+        let full = (t0, t1);
+        let zoom_t = (self.zoom.0.max(t0), self.zoom.1.min(t1));
+        panel(&a, "(a) x_des and x [um]", full, &[(self.x_des, red, "x_des"), (self.x, blue, "x")], None, self.time, text)?;
+        panel(
+            &zoom,
+            &format!("(a) zoom-in {:.2}-{:.2} s: motion steps [um]", zoom_t.0, zoom_t.1),
+            zoom_t,
+            &[(self.x_des, red, "x_des"), (self.x, blue, "x")],
+            None,
+            self.time,
+            text,
+        )?;
+        panel(&rows[1], "(b) e_x = x_des - x [um]", full, &[(self.e_x, blue, "e_x")], None, self.time, text)?;
+        let band = PAPER_THETA_BOUND * 1e6;
+        panel(
+            &rows[2],
+            "(c) theta [urad]; dashed: the paper's bound +-10 urad",
+            full,
+            &[(self.theta, blue, "theta")],
+            Some((band, grey)),
+            self.time,
+            text,
+        )?;
+        panel(&rows[3], "(d) motor speeds [rad/s]", full, &[(self.w_d, red, "omega_d"), (self.w_e, blue, "omega_e")], None, self.time, text)?;
+        root.present().map_err(|x| e(&x))?;
+        Ok(())
+    }
+}
+
+/// One time-series panel over `t_range`, y range from the visible values (and the band), with
+/// an optional +-band drawn dashed.
+fn panel<DB: plotters::prelude::DrawingBackend>(
+    area: &plotters::prelude::DrawingArea<DB, plotters::coord::Shift>,
+    caption: &str,
+    t_range: (f64, f64),
+    lines: &[Line],
+    band: Option<(f64, plotters::style::RGBColor)>,
+    time: &[f64],
+    text: bool,
+) -> Result<(), String> {
+    use plotters::prelude::*;
+    let e = |e: &dyn std::fmt::Display| e.to_string();
+    let visible = |k: usize| time[k] >= t_range.0 && time[k] <= t_range.1;
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (ys, _, _) in lines {
+        for (k, &y) in ys.iter().enumerate() {
+            if visible(k) && y.is_finite() {
+                lo = lo.min(y);
+                hi = hi.max(y);
+            }
+        }
+    }
+    if let Some((b, _)) = band {
+        (lo, hi) = (lo.min(-b), hi.max(b));
+    }
+    if !lo.is_finite() {
+        (lo, hi) = (-1.0, 1.0);
+    }
+    if hi - lo <= 1e-300 + 1e-12 * hi.abs() {
+        let pad = if hi == 0.0 { 1.0 } else { 0.05 * hi.abs() };
+        (lo, hi) = (lo - pad, hi + pad);
+    }
+    let pad = 0.06 * (hi - lo);
+    let mut builder = ChartBuilder::on(area);
+    builder.margin(10);
+    if text {
+        builder.caption(caption, ("sans-serif", 19)).x_label_area_size(28).y_label_area_size(70);
+    }
+    let mut chart = builder.build_cartesian_2d(t_range.0..t_range.1, (lo - pad)..(hi + pad)).map_err(|x| e(&x))?;
+    if text {
+        let span = hi - lo;
+        let fmt = move |v: &f64| {
+            let v = if v.abs() < 1e-9 * span { 0.0 } else { *v };
+            if span >= 20.0 { format!("{v:.0}") } else if span >= 2.0 { format!("{v:.1}") } else { format!("{v:.2}") }
+        };
+        chart.configure_mesh().x_desc("time [s]").y_label_formatter(&fmt).draw().map_err(|x| e(&x))?;
+    }
+    if let Some((b, colour)) = band {
+        for y in [-b, b] {
+            chart
+                .draw_series(DashedLineSeries::new([(t_range.0, y), (t_range.1, y)], 8, 6, colour.stroke_width(2)))
+                .map_err(|x| e(&x))?;
+        }
+    }
+    for &(ys, colour, label) in lines {
+        let pts = time.iter().zip(ys).enumerate().filter(|(k, (_, y))| visible(*k) && y.is_finite()).map(|(_, (&t, &y))| (t, y));
+        let s = chart.draw_series(LineSeries::new(pts, colour.stroke_width(2))).map_err(|x| e(&x))?;
+        if text {
+            s.label(label).legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
+        }
+    }
+    if text && lines.len() > 1 {
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 16))
+            .draw()
+            .map_err(|x| e(&x))?;
+    }
+    Ok(())
+}
+
 /// A y tick label with `digits` decimals. A tick at zero comes out of plotters' tick arithmetic
 /// as +-1e-20 or so for a span of 1e-4: it is shown as 0.
 fn tick_label(v: f64, span: f64, digits: usize) -> String {
