@@ -6,7 +6,7 @@
 //! not reached on this plant by either law (docs/angle-bound.md: the stick-slip steps rock the
 //! CM-offset robot by 33-41 urad and 4-5 um per revolution even when locked). The bounds
 //! checked here are what the phase law achieves, with a margin, and that it beats eq (11)'s
-//! angle by more than a factor 2.
+//! angle by more than a factor 3.
 
 #[path = "master_common.rs"]
 mod common;
@@ -14,9 +14,9 @@ use common::*;
 use microrobot::master::{self, RunOptions};
 use microrobot_models::closed_loop::{run_config, ClosedLoopConfig, Summary};
 
-/// The phase law's figures on scenario (c) (docs/angle-bound.md: 33.8 urad, 4.68 um, -1.54 um).
-const MAX_THETA: f64 = 40e-6;
-const MAX_E_X: f64 = 5.5e-6;
+/// The phase law's figures on scenario (c) (docs/angle-bound.md: 25.0 urad, 4.54 um, -1.64 um).
+const MAX_THETA: f64 = 30e-6;
+const MAX_E_X: f64 = 5.0e-6;
 const E_X_TF: f64 = 2.5e-6;
 
 fn check(label: &str, s: &Summary) {
@@ -39,7 +39,7 @@ fn phase_law_holds_theta_tighter_than_eq_11_in_process() {
     let (samples, phase) = run_config(ClosedLoopConfig::phase_law()).unwrap();
     let (_, eq11) = run_config(ClosedLoopConfig::default()).unwrap();
     check("phase law, in-process", &phase);
-    assert!(phase.max_abs_theta * 2.0 < eq11.max_abs_theta, "phase {phase:?} vs eq (11) {eq11:?}");
+    assert!(phase.max_abs_theta * 3.0 < eq11.max_abs_theta, "phase {phase:?} vs eq (11) {eq11:?}");
     // Same asynchronous start as eq (11): the motors start at its references.
     let first = samples[0];
     assert_eq!((first.w_d, first.w_e), (-775.0, 545.0));

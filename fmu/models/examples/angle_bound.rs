@@ -275,13 +275,19 @@ fn main() {
     }
 
     if args.first().map(String::as_str) == Some("tune") {
-        // tune k_x,k_ix,k_theta_psi,k_itheta_psi,k_psi,psi_0 ...: one phase-law row per tuple.
-        header("Phase law tuning", "k_x, k_ix, k_theta_psi, k_itheta_psi, k_psi, psi_0");
+        // tune k_x,k_ix,k_theta_psi,k_itheta_psi,k_psi,psi_0[,filter_tau] ...: one phase-law row per tuple.
+        header("Phase law tuning", "k_x, k_ix, k_theta_psi, k_itheta_psi, k_psi, psi_0, filter_tau");
         for tuple in &args[1..] {
             let v: Vec<f64> = tuple.split(',').map(|x| x.parse().unwrap()).collect();
             let mut c = ClosedLoopConfig::phase_law();
             let g = &mut c.position.phase;
             (g.k_x, g.k_ix, g.k_theta_psi, g.k_itheta_psi, g.k_psi, g.psi_0) = (v[0], v[1], v[2], v[3], v[4], v[5]);
+            if let Some(&tau) = v.get(6) {
+                g.filter_tau = tau;
+            }
+            if let Some(&slope) = v.get(7) {
+                g.psi_slope = slope;
+            }
             print(&run(tuple.clone(), c));
         }
         return;
@@ -298,5 +304,11 @@ fn main() {
             }
             print(&run(format!("phase law, K_P {kp}, K_I {ki}"), c));
         }
+        let mut c = ClosedLoopConfig::phase_law();
+        c.position.phase.filter_tau = 0.0065;
+        print(&run("phase law, filter_tau 6.5 ms", c));
+        let mut c = ClosedLoopConfig::phase_law();
+        c.position.phase.psi_slope = 0.0;
+        print(&run("phase law, no psi schedule (psi_slope 0)", c));
     }
 }

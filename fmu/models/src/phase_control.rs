@@ -17,13 +17,17 @@
 //! e_x, e_theta            as in eq (11) (position_controller.rs)
 //! w_c      = w_ff(v_des) + k_x e_x + k_ix int(e_x)                    (common magnitude, as eq 11)
 //!            capped at omega_hold while |wrap(psi_ref - psi)| > lock_tol (not locked yet)
-//! psi_ref  = psi_0 + clamp(k_theta_psi e_theta + k_itheta_psi int(e_theta), -psi_max, psi_max)
+//! psi_ref  = psi_0 + clamp(psi_slope (w_c - omega_psi_0), -0.1, 0.1)
+//!                  + clamp(k_theta_psi e_theta + k_itheta_psi int(e_theta), -psi_max, psi_max)
 //! Delta    = clamp(k_psi wrap(psi_ref - psi), -delta_max, delta_max)  (phase loop, rad/s)
 //! w_ref_d  = s_d w_c + Delta/2,   w_ref_e = s_e w_c + Delta/2         (so psi' -> Delta)
 //!
 //! each magnitude clamped to [omega_min, omega_max]. psi_0 is the phase at which this robot
-//! does not turn on average in translation (about 0.6 rad for the (2, 2) mm CM, nearly the same
-//! from 1000 to 1200 rad/s); the theta integral removes the rest. The feed-forward map for
+//! does not turn on average in translation at omega_psi_0 = 980 rad/s (0.55 rad for the (2, 2) mm
+//! CM); that phase grows with the speed (0.50 rad at 960, 0.58 at 1000 rad/s), hence the
+//! schedule psi_slope = 0.002 rad per rad/s; the theta integral removes the rest. Optionally
+//! (filter_tau > 0) the proportional terms see e_x and e_theta through a first-order low-pass,
+//! against the once-per-revolution ripple of both. The feed-forward map for
 //! this law is measured with both motors at w, locked at psi_0 (`phase_feedforward_csv`).
 //!
 //! The cap keeps the robot in the dead zone (below ~955 rad/s locked, 660 rad/s at the start's
@@ -76,6 +80,14 @@ pub struct PhaseLawParams {
     pub omega_hold: f64,
     /// lock_tol, rad: the phase counts as locked within this error.
     pub lock_tol: f64,
+    /// filter_tau, s: time constant of the first-order low-pass on e_x and e_theta in the
+    /// proportional terms (0 = none).
+    pub filter_tau: f64,
+    /// psi_slope, rad per rad/s: psi_0 is scheduled as psi_0 + psi_slope (w_c - omega_psi_0),
+    /// limited to +-0.1 rad (the no-turn phase grows with speed).
+    pub psi_slope: f64,
+    /// omega_psi_0, rad/s: the speed at which the no-turn phase is psi_0.
+    pub omega_psi_0: f64,
 }
 
 impl Default for PhaseLawParams {
@@ -92,6 +104,9 @@ impl Default for PhaseLawParams {
             k_ix: 3e7,
             omega_hold: 850.0,
             lock_tol: 0.1,
+            filter_tau: 0.0,
+            psi_slope: 0.002,
+            omega_psi_0: 980.0,
         }
     }
 }
@@ -110,6 +125,9 @@ impl PhaseLawParams {
             ("phase_k_ix", self.k_ix),
             ("omega_hold", self.omega_hold),
             ("lock_tol", self.lock_tol),
+            ("filter_tau", self.filter_tau),
+            ("psi_slope", self.psi_slope),
+            ("omega_psi_0", self.omega_psi_0),
         ])?;
         crate::checks::non_negative(&[
             ("k_psi", self.k_psi),
@@ -119,6 +137,7 @@ impl PhaseLawParams {
             ("phase_k_ix", self.k_ix),
             ("omega_hold", self.omega_hold),
             ("lock_tol", self.lock_tol),
+            ("filter_tau", self.filter_tau),
         ])
     }
 }
@@ -128,6 +147,9 @@ impl PhaseLawParams {
 pub struct PhaseLawState {
     /// int(e_theta) dt, rad s.
     pub integral_e_theta: f64,
+    /// Low-passed e_x (m) and e_theta (rad), when filter_tau > 0.
+    pub e_x_filtered: f64,
+    pub e_theta_filtered: f64,
 }
 
 /// The eccentrics' angles (the motors' outputs theta), rad: the phase law's extra inputs.
@@ -168,9 +190,13 @@ fn law(c: &PositionController, i: &PositionControllerInputs, a: &MotorAngles) ->
     let e_x = i.x_des - (i.x * cos_theta + i.y * sin_theta);
     let e_theta = i.theta_des - i.theta;
     let omega_ff = c.table.omega_for_velocity(i.v_des);
-    let w_c = omega_ff + g.k_x * e_x + g.k_ix * c.state.integral_e_x;
-    let offset = g.k_theta_psi * e_theta + g.k_itheta_psi * c.state.phase.integral_e_theta;
-    let psi_ref = g.psi_0 + offset.clamp(-g.psi_max, g.psi_max);
+    // The proportional terms see the low-passed errors (state at t) when filter_tau > 0.
+    let st = &c.state.phase;
+    let (p_x, p_theta) = if g.filter_tau > 0.0 { (st.e_x_filtered, st.e_theta_filtered) } else { (e_x, e_theta) };
+    let w_c = omega_ff + g.k_x * p_x + g.k_ix * c.state.integral_e_x;
+    let offset = g.k_theta_psi * p_theta + g.k_itheta_psi * st.integral_e_theta;
+    let schedule = (g.psi_slope * (w_c - g.omega_psi_0)).clamp(-0.1, 0.1);
+    let psi_ref = g.psi_0 + schedule + offset.clamp(-g.psi_max, g.psi_max);
     let error = wrap(psi_ref - (a.theta_d + a.theta_e));
     let holding = error.abs() > g.lock_tol && w_c > g.omega_hold;
     let w_c = if holding { g.omega_hold } else { w_c };
@@ -220,6 +246,13 @@ pub fn advance(c: &mut PositionController, i: &PositionControllerInputs, a: &Mot
         if !winding_up {
             c.state.phase.integral_e_theta += l.e_theta * h;
         }
+    }
+    if g.filter_tau > 0.0 {
+        // Exact for inputs held over the step.
+        let a = -(-h / g.filter_tau).exp_m1();
+        let st = &mut c.state.phase;
+        st.e_x_filtered += a * (l.e_x - st.e_x_filtered);
+        st.e_theta_filtered += a * (l.e_theta - st.e_theta_filtered);
     }
 }
 
@@ -334,8 +367,10 @@ mod tests {
     use super::*;
     use crate::position_controller::FeedforwardTable;
 
+    /// The phase law without the psi schedule (psi_ref = psi_0 at e_theta = 0 at any speed).
     fn controller() -> PositionController {
-        let params = PositionControllerParams { law: LAW_PHASE, ..Default::default() };
+        let phase = PhaseLawParams { psi_slope: 0.0, ..Default::default() };
+        let params = PositionControllerParams { law: LAW_PHASE, phase, ..Default::default() };
         PositionController::new(params, FeedforwardTable::parse(BUNDLED_PHASE_FEEDFORWARD_CSV).unwrap()).unwrap()
     }
 
@@ -393,6 +428,36 @@ mod tests {
         assert_eq!(a, eq11.output(&i));
         eq11.advance_with_angles(&i, &angles, 1e-3);
         assert_eq!(eq11.state.phase, PhaseLawState::default());
+    }
+
+    #[test]
+    fn schedule_and_filter() {
+        // The scheduled phase grows with the common speed (within +-0.1 rad).
+        let mut c = controller();
+        c.params.phase.psi_slope = PhaseLawParams::default().psi_slope;
+        let g = c.params.phase.clone();
+        let slow = PositionControllerInputs { v_des: 0.0, ..Default::default() };
+        let fast = PositionControllerInputs { v_des: 1e-3, ..Default::default() };
+        let angles = MotorAngles { theta_d: 0.0, theta_e: g.psi_0 };
+        let delta = |c: &PositionController, i: &PositionControllerInputs| {
+            let o = c.output_with_angles(i, &angles);
+            o.omega_ref_d + o.omega_ref_e
+        };
+        let w_slow = c.table.omega_for_velocity(0.0);
+        let expected = g.k_psi * (g.psi_slope * (w_slow - g.omega_psi_0)).clamp(-0.1, 0.1);
+        assert!((delta(&c, &slow) - expected).abs() < 1e-9, "{} vs {expected}", delta(&c, &slow));
+        assert!(delta(&c, &fast) > delta(&c, &slow));
+        // The low-pass moves by 1 - exp(-h/tau) of the error per step, and only the P terms see it.
+        c.params.phase.filter_tau = 0.01;
+        let i = PositionControllerInputs { x_des: 1e-6, v_des: 1.5e-4, ..Default::default() };
+        assert_eq!(c.output_with_angles(&i, &angles).omega_ref_d, {
+            let mut unfiltered = c.clone();
+            unfiltered.params.phase.k_x = 0.0;
+            unfiltered.output_with_angles(&i, &angles).omega_ref_d
+        });
+        c.advance_with_angles(&i, &angles, 1e-3);
+        let a = 1.0 - (-0.1f64).exp();
+        assert!((c.state.phase.e_x_filtered - a * 1e-6).abs() < 1e-18, "{}", c.state.phase.e_x_filtered);
     }
 
     #[test]

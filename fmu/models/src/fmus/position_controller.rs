@@ -36,6 +36,9 @@ fmu_variables! {
         parameter phase_k_ix: f64 = defaults().phase.k_ix, "rad/(s2.m)", "Phase law: integral gain on e_x (beyond the paper)";
         parameter omega_hold: f64 = defaults().phase.omega_hold, "rad/s", "Phase law: cap of the common speed until the phase has locked (beyond the paper)";
         parameter lock_tol: f64 = defaults().phase.lock_tol, "rad", "Phase law: phase error within which the phase counts as locked (beyond the paper)";
+        parameter filter_tau: f64 = defaults().phase.filter_tau, "s", "Phase law: time constant of the low-pass on e_x and e_theta in its proportional terms, 0 = none (beyond the paper)";
+        parameter psi_slope: f64 = defaults().phase.psi_slope, "s", "Phase law (rad per rad/s): psi_0 scheduled as psi_0 + psi_slope (w_c - omega_psi_0), within +-0.1 rad (beyond the paper)";
+        parameter omega_psi_0: f64 = defaults().phase.omega_psi_0, "rad/s", "Phase law: speed at which the scheduled phase is psi_0 (beyond the paper)";
         parameter feedforward_table: String = "feedforward.csv", "", "Feed-forward map (CSV omega_rad_per_s,velocity_m_per_s): a file in the FMU's resources folder, or an absolute path";
         input x: f64 = 0.0, "m", "Platform x in the inertial frame";
         input y: f64 = 0.0, "m", "Platform y in the inertial frame";
@@ -89,6 +92,9 @@ impl PositionControllerFmu {
                 k_ix: v.phase_k_ix,
                 omega_hold: v.omega_hold,
                 lock_tol: v.lock_tol,
+                filter_tau: v.filter_tau,
+                psi_slope: v.psi_slope,
+                omega_psi_0: v.omega_psi_0,
             },
         }
     }
@@ -196,9 +202,11 @@ garbled table is refused with fmi2Error and a message naming the path. Only |v_d
 spin_sign_e = +1 move it in +x.</li>
 <li>Anti-windup of the optional integral by conditional integration at the speed limits.</li>
 <li>Optional law beyond the paper (parameter law = 1): both motors at one speed magnitude w_c = omega_ff + k_x e_x + k_ix int(e_x),
-locked at the relative phase psi = theta_d + theta_e = psi_ref = psi_0 + clamp(k_theta_psi e_theta + k_itheta_psi int(e_theta), +-psi_max)
+locked at the relative phase psi = theta_d + theta_e = psi_ref = psi_0 + clamp(psi_slope (w_c - omega_psi_0), +-0.1)
++ clamp(k_theta_psi e_theta + k_itheta_psi int(e_theta), +-psi_max)
 by a speed difference Delta = clamp(k_psi wrap(psi_ref - psi), +-delta_max): omega_ref_i = spin_sign_i w_c + Delta/2; its x gains are
-phase_k_x, phase_k_ix, and w_c is capped at omega_hold while |wrap(psi_ref - psi)| &gt; lock_tol. It needs the inputs
+phase_k_x, phase_k_ix, w_c is capped at omega_hold while |wrap(psi_ref - psi)| &gt; lock_tol, and filter_tau &gt; 0 low-passes the
+errors of its proportional terms. It needs the inputs
 theta_d, theta_e (the motors' angles) and its own map (feedforward_table = feedforward_phase.csv in resources/).</li>
 </ul>
 "#;
