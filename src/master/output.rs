@@ -296,12 +296,6 @@ pub fn plot_fig10(rec: &Recording, target: &Path, title: &str, zoom: (f64, f64))
     let x: Vec<f64> = x_des.iter().zip(&e_x).map(|(d, e)| d - e).collect();
     let theta: Vec<f64> = cols[2].iter().map(|t| t * 1e6).collect();
     let fig = Fig10 { time, x_des: &x_des, x: &x, e_x: &e_x, theta: &theta, w_d: cols[3], w_e: cols[4], zoom };
-    let dir = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let tmp = tempfile::Builder::new()
-        .prefix(".plot-")
-        .suffix(".png")
-        .tempfile_in(dir)
-        .map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
     let (w, h) = (1400u32, 1300u32);
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     if let Err(e) = fig.draw(&mut rgb, (w, h), title, true) {
@@ -310,10 +304,22 @@ pub fn plot_fig10(rec: &Recording, target: &Path, title: &str, zoom: (f64, f64))
         fig.draw(&mut rgb, (w, h), title, false).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
     }
     let png = encode_png(&rgb, w, h).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
+    persist_png(target, &png)?;
+    Ok(target.to_path_buf())
+}
+
+/// Writes `png` to a temp file beside `target` and renames it into place.
+fn persist_png(target: &Path, png: &[u8]) -> Result<(), Error> {
+    let dir = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let tmp = tempfile::Builder::new()
+        .prefix(".plot-")
+        .suffix(".png")
+        .tempfile_in(dir)
+        .map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
     std::fs::write(tmp.path(), png).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
     publishable(tmp.as_file());
     tmp.persist(target).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
-    Ok(target.to_path_buf())
+    Ok(())
 }
 
 /// Fig. 10's series in plot units (um, urad, rad/s).
@@ -458,6 +464,40 @@ fn tick_label(v: f64, span: f64, digits: usize) -> String {
 #[cfg(test)]
 mod tests {
     use super::tick_label;
+
+    #[test]
+    fn fig10_plot_draws_the_recorded_signals_and_names_a_missing_one() {
+        use super::{plot_fig10, Recording, FIG10_SIGNALS};
+        let n = 200;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.9 / (n - 1) as f64).collect();
+        let mut columns = vec!["time".to_string()];
+        columns.extend(FIG10_SIGNALS.iter().map(|s| s.to_string()));
+        let data = vec![
+            t.clone(),
+            t.iter().map(|t| 100e-6 * t / 0.9).collect(),
+            t.iter().map(|t| 2e-6 * (50.0 * t).sin()).collect(),
+            t.iter().map(|t| 4e-5 * (230.0 * t).sin()).collect(),
+            vec![-1100.0; n],
+            vec![870.0; n],
+        ];
+        let rec = |columns: Vec<String>, data: Vec<Vec<f64>>| Recording {
+            row: vec![0.0; columns.len()],
+            columns,
+            groups: Vec::new(),
+            real_buf: Vec::new(),
+            int_buf: Vec::new(),
+            data,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let png = dir.path().join("fig10.png");
+        let full = rec(columns.clone(), data.clone());
+        plot_fig10(&full, &png, "test", (0.4, 0.5)).unwrap();
+        assert!(std::fs::read(&png).unwrap().starts_with(b"\x89PNG"));
+        let mut short = columns;
+        short[3] = "Platform.phi".into();
+        let e = plot_fig10(&rec(short, data), &dir.path().join("x.png"), "test", (0.4, 0.5)).unwrap_err();
+        assert!(e.to_string().contains("Platform.theta is not recorded"), "{e}");
+    }
 
     #[test]
     fn tick_at_rounded_zero_reads_zero() {
