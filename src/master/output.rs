@@ -240,14 +240,7 @@ fn draw(rec: &Recording, cols: &[usize], rgb: &mut [u8], size: (u32, u32), title
     let (t0, t1) = (time[0], *time.last().unwrap());
     for (panel, &c) in panels.iter().zip(cols) {
         let ys = &rec.data[c];
-        let (mut lo, mut hi): (f64, f64) = ys.iter().filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v)));
-        if !lo.is_finite() {
-            (lo, hi) = (-1.0, 1.0);
-        }
-        if hi - lo <= 1e-300 + 1e-12 * hi.abs() {
-            let pad = if hi == 0.0 { 1.0 } else { 0.05 * hi.abs() };
-            (lo, hi) = (lo - pad, hi + pad);
-        }
+        let (lo, hi) = y_span(ys.iter().copied());
         let pad = 0.05 * (hi - lo);
         let mut builder = ChartBuilder::on(panel);
         builder.margin(12);
@@ -393,25 +386,8 @@ fn panel<DB: plotters::prelude::DrawingBackend>(
     use plotters::prelude::*;
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let visible = |k: usize| time[k] >= t_range.0 && time[k] <= t_range.1;
-    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-    for (ys, _, _) in lines {
-        for (k, &y) in ys.iter().enumerate() {
-            if visible(k) && y.is_finite() {
-                lo = lo.min(y);
-                hi = hi.max(y);
-            }
-        }
-    }
-    if let Some((b, _)) = band {
-        (lo, hi) = (lo.min(-b), hi.max(b));
-    }
-    if !lo.is_finite() {
-        (lo, hi) = (-1.0, 1.0);
-    }
-    if hi - lo <= 1e-300 + 1e-12 * hi.abs() {
-        let pad = if hi == 0.0 { 1.0 } else { 0.05 * hi.abs() };
-        (lo, hi) = (lo - pad, hi + pad);
-    }
+    let shown = lines.iter().flat_map(|(ys, _, _)| ys.iter().enumerate().filter(|(k, _)| visible(*k)).map(|(_, &y)| y));
+    let (lo, hi) = y_span(shown.chain(band.into_iter().flat_map(|(b, _)| [-b, b])));
     let pad = 0.06 * (hi - lo);
     let mut builder = ChartBuilder::on(area);
     builder.margin(10);
@@ -452,6 +428,19 @@ fn panel<DB: plotters::prelude::DrawingBackend>(
             .map_err(|x| e(&x))?;
     }
     Ok(())
+}
+
+/// The range of the finite `values`, widened when empty ([-1, 1]) or degenerate (+-5 %).
+fn y_span(values: impl Iterator<Item = f64>) -> (f64, f64) {
+    let (mut lo, mut hi) = values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    if !lo.is_finite() {
+        (lo, hi) = (-1.0, 1.0);
+    }
+    if hi - lo <= 1e-300 + 1e-12 * hi.abs() {
+        let pad = if hi == 0.0 { 1.0 } else { 0.05 * hi.abs() };
+        (lo, hi) = (lo - pad, hi + pad);
+    }
+    (lo, hi)
 }
 
 /// A y tick label with `digits` decimals. A tick at zero comes out of plotters' tick arithmetic

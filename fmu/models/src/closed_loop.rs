@@ -405,25 +405,44 @@ pub fn feedforward_velocity(platform: &PlatformParams, position: &PositionContro
     let h = crate::characterise::CHARACTERISE_STEP;
     let n_skip = (FF_SKIP_REVS as f64 * rev / h).round() as usize;
     let n_avg = (span / h).round() as usize;
+    let drive = [position.spin_sign_d * mag_d, position.spin_sign_e * mag_e];
+    dir * mean_creep_along_x(platform, drive, 0.0, FF_PHASES, [n_skip, n_avg])
+}
+
+/// Mean creep speed (m/s) along the body x axis at the start, with the motors held at the
+/// signed speeds `omega` = [w_d, w_e] and relative phase `psi`: the mean over `phases` runs
+/// with theta_d(0) = k 2 pi / phases, theta_e(0) = psi - theta_d(0), each discarding
+/// `steps[0]` steps of `CHARACTERISE_STEP` and averaging the displacement over `steps[1]`.
+pub fn mean_creep_along_x(platform: &PlatformParams, omega: [f64; 2], psi: f64, phases: usize, steps: [usize; 2]) -> f64 {
+    let h = crate::characterise::CHARACTERISE_STEP;
+    let [n_skip, n_avg] = steps;
     let (c, s) = (platform.theta0.cos(), platform.theta0.sin());
     let mut along = 0.0;
-    for k in 0..FF_PHASES {
-        let phase = k as f64 * TAU / FF_PHASES as f64;
+    for k in 0..phases {
+        let phase = k as f64 * TAU / phases as f64;
         let mut p = Platform::new(platform.clone()).expect("valid platform parameters");
-        let mut drive = PrescribedDrive::new(
-            platform,
-            position.spin_sign_d * mag_d,
-            position.spin_sign_e * mag_e,
-            phase,
-            -phase,
-        );
+        let mut drive = PrescribedDrive::new(platform, omega[0], omega[1], phase, psi - phase);
         run_prescribed(&mut p, &mut drive, 0.0, h, n_skip, |_, _, _| {});
         let a = p.outputs();
         run_prescribed(&mut p, &mut drive, n_skip as f64 * h, h, n_avg, |_, _, _| {});
         let b = p.outputs();
         along += (b.x - a.x) * c + (b.y - a.y) * s;
     }
-    dir * along / (FF_PHASES as f64 * n_avg as f64 * h)
+    along / (phases as f64 * n_avg as f64 * h)
+}
+
+/// Map rows (w, speed) from raw speeds: running maximum (monotone non-decreasing), speeds below
+/// `dead_zone_speed` (and negative ones) counted as 0.
+pub fn monotone_rows(omegas: &[f64], raw: &[f64], dead_zone_speed: f64) -> Vec<(f64, f64)> {
+    let mut best = 0.0f64;
+    omegas
+        .iter()
+        .zip(raw)
+        .map(|(&w, &v)| {
+            best = best.max(if v < dead_zone_speed { 0.0 } else { v });
+            (w, best)
+        })
+        .collect()
 }
 
 /// The feed-forward map over `omegas`: (w, creep speed) rows with the raw speeds made monotone
@@ -434,16 +453,7 @@ pub fn feedforward_map(
     omegas: &[f64],
 ) -> (Vec<(f64, f64)>, Vec<f64>) {
     let raw: Vec<f64> = omegas.iter().map(|&w| feedforward_velocity(platform, position, w)).collect();
-    let mut best = 0.0f64;
-    let rows = omegas
-        .iter()
-        .zip(&raw)
-        .map(|(&w, &v)| {
-            best = best.max(v);
-            (w, best)
-        })
-        .collect();
-    (rows, raw)
+    (monotone_rows(omegas, &raw, 0.0), raw)
 }
 
 /// The speeds of the shipped map: 0, then 600..=1300 rad/s in steps of 10.
@@ -507,6 +517,12 @@ pub fn format_feedforward_csv(
             out.push_str(&format!("#   {}\n", chunk.join(", ")));
         }
     }
+    push_rows(&mut out, rows);
+    out
+}
+
+/// The header line and the rows of a map CSV (5 significant digits, exact zeros).
+pub fn push_rows(out: &mut String, rows: &[(f64, f64)]) {
     out.push_str(crate::position_controller::FEEDFORWARD_HEADER);
     out.push('\n');
     for (w, v) in rows {
@@ -516,7 +532,6 @@ pub fn format_feedforward_csv(
             out.push_str(&format!("{w},{v:.4e}\n"));
         }
     }
-    out
 }
 
 #[cfg(test)]

@@ -39,8 +39,9 @@
 //! the e_theta integral is frozen while the phase offset is at +-psi_max in the direction
 //! e_theta would push it.
 
-use crate::characterise::{run_prescribed, PrescribedDrive, CHARACTERISE_STEP};
-use crate::platform::{Platform, PlatformParams};
+use crate::characterise::CHARACTERISE_STEP;
+use crate::closed_loop::{mean_creep_along_x, monotone_rows, push_rows};
+use crate::platform::PlatformParams;
 use crate::position_controller::{
     PositionController, PositionControllerInputs, PositionControllerOutputs, PositionControllerParams,
 };
@@ -114,31 +115,24 @@ impl Default for PhaseLawParams {
 impl PhaseLawParams {
     /// Rejects gains the law cannot use; the message names the parameter and why.
     pub fn validate(&self) -> Result<(), String> {
-        crate::checks::finite(&[
+        let all = [
             ("k_psi", self.k_psi),
+            ("psi_max", self.psi_max),
+            ("delta_max", self.delta_max),
+            ("phase_k_x", self.k_x),
+            ("phase_k_ix", self.k_ix),
+            ("omega_hold", self.omega_hold),
+            ("lock_tol", self.lock_tol),
+            ("filter_tau", self.filter_tau),
+            // Any sign from here on.
             ("psi_0", self.psi_0),
             ("k_theta_psi", self.k_theta_psi),
             ("k_itheta_psi", self.k_itheta_psi),
-            ("psi_max", self.psi_max),
-            ("delta_max", self.delta_max),
-            ("phase_k_x", self.k_x),
-            ("phase_k_ix", self.k_ix),
-            ("omega_hold", self.omega_hold),
-            ("lock_tol", self.lock_tol),
-            ("filter_tau", self.filter_tau),
             ("psi_slope", self.psi_slope),
             ("omega_psi_0", self.omega_psi_0),
-        ])?;
-        crate::checks::non_negative(&[
-            ("k_psi", self.k_psi),
-            ("psi_max", self.psi_max),
-            ("delta_max", self.delta_max),
-            ("phase_k_x", self.k_x),
-            ("phase_k_ix", self.k_ix),
-            ("omega_hold", self.omega_hold),
-            ("lock_tol", self.lock_tol),
-            ("filter_tau", self.filter_tau),
-        ])
+        ];
+        crate::checks::finite(&all)?;
+        crate::checks::non_negative(&all[..8])
     }
 }
 
@@ -276,28 +270,10 @@ pub fn phase_feedforward_velocity(platform: &PlatformParams, position: &Position
     }
     let h = CHARACTERISE_STEP;
     let rev = TAU / w;
-    let n_skip = (SKIP_REVS as f64 * rev / h).round() as usize;
-    let n_avg = (AVG_REVS as f64 * rev / h).round() as usize;
-    let (c, s) = (platform.theta0.cos(), platform.theta0.sin());
-    let mut along = 0.0;
-    for k in 0..PHASES {
-        let phase = k as f64 * TAU / PHASES as f64;
-        let mut p = Platform::new(platform.clone()).expect("valid platform parameters");
-        let mut drive = PrescribedDrive::new(
-            platform,
-            position.spin_sign_d * w,
-            position.spin_sign_e * w,
-            phase,
-            position.phase.psi_0 - phase,
-        );
-        run_prescribed(&mut p, &mut drive, 0.0, h, n_skip, |_, _, _| {});
-        let a = p.outputs();
-        run_prescribed(&mut p, &mut drive, n_skip as f64 * h, h, n_avg, |_, _, _| {});
-        let b = p.outputs();
-        along += (b.x - a.x) * c + (b.y - a.y) * s;
-    }
+    let steps = [(SKIP_REVS as f64 * rev / h).round() as usize, (AVG_REVS as f64 * rev / h).round() as usize];
+    let drive = [position.spin_sign_d * w, position.spin_sign_e * w];
     // s_d = -1 moves +x (NOTES.md section 2).
-    -position.spin_sign_d * along / (PHASES as f64 * n_avg as f64 * h)
+    -position.spin_sign_d * mean_creep_along_x(platform, drive, position.phase.psi_0, PHASES, steps)
 }
 
 /// Creep below this speed, m/s, counts as none: the dead zone's numerical creep (~1e-10 m/s)
@@ -312,16 +288,7 @@ pub fn phase_feedforward_map(
     omegas: &[f64],
 ) -> (Vec<(f64, f64)>, Vec<f64>) {
     let raw: Vec<f64> = omegas.iter().map(|&w| phase_feedforward_velocity(platform, position, w)).collect();
-    let mut best = 0.0f64;
-    let rows = omegas
-        .iter()
-        .zip(&raw)
-        .map(|(&w, &v)| {
-            best = best.max(if v < DEAD_ZONE_SPEED { 0.0 } else { v });
-            (w, best)
-        })
-        .collect();
-    (rows, raw)
+    (monotone_rows(omegas, &raw, DEAD_ZONE_SPEED), raw)
 }
 
 /// The shipped `data/feedforward_phase.csv`: `phase_feedforward_map` of scenario (c)'s platform
@@ -350,15 +317,7 @@ pub fn phase_feedforward_csv() -> String {
     out.push_str(&format!("# speeds below {DEAD_ZONE_SPEED:e} m/s (the dead zone's numerical creep) set to 0.\n"));
     let clipped = rows.iter().zip(&raw).filter(|((_, v), r)| *v != **r).count();
     out.push_str(&format!("# {clipped} row(s) clipped.\n"));
-    out.push_str(crate::position_controller::FEEDFORWARD_HEADER);
-    out.push('\n');
-    for (w, v) in rows {
-        if v == 0.0 {
-            out.push_str(&format!("{w},0\n"));
-        } else {
-            out.push_str(&format!("{w},{v:.4e}\n"));
-        }
-    }
+    push_rows(&mut out, &rows);
     out
 }
 
