@@ -7,6 +7,9 @@ use microrobot::master::output::{encode_png, PAPER_THETA_BOUND};
 use microrobot_models::closed_loop::{run_config, ClosedLoopConfig, Sample, Summary};
 use plotters::prelude::*;
 
+/// A panel: caption, the plotted value of a sample, an optional +-band.
+type Panel = (&'static str, fn(&Sample) -> f64, Option<f64>);
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let target = std::env::args().nth(1).unwrap_or_else(|| "docs/angle-bound.png".into());
     let (eq11, s11) = run_config(ClosedLoopConfig::default())?;
@@ -22,7 +25,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         let root = root.titled("Scenario (c): eq (11) (red) vs the phase-locked law (blue), in-process", ("sans-serif", 24))?;
         let rows = root.split_evenly((3, 1));
         let runs = [(&eq11, RGBColor(200, 30, 30), "eq (11)"), (&phase, RGBColor(30, 60, 200), "phase law")];
-        let panels: [(&str, fn(&Sample) -> f64, Option<f64>); 3] = [
+        let panels: [Panel; 3] = [
             ("e_x [um]", |s| s.e_x * 1e6, None),
             ("theta [urad]; dashed: the paper's +-10 urad", |s| s.theta * 1e6, Some(PAPER_THETA_BOUND * 1e6)),
             ("|omega_d| (solid), |omega_e| (thin) [rad/s]", |s| s.w_d.abs(), None),
