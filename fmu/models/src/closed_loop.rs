@@ -38,6 +38,7 @@
 
 use crate::characterise::{run_prescribed, PrescribedDrive};
 use crate::motor::{Motor, MotorParams, MotorState};
+use crate::phase_control::{MotorAngles, BUNDLED_PHASE_FEEDFORWARD_CSV, LAW_PHASE};
 use crate::platform::{ActuatorLoads, Platform, PlatformParams};
 use crate::position_controller::{
     FeedforwardTable, PositionController, PositionControllerInputs, PositionControllerParams,
@@ -71,6 +72,10 @@ pub struct ClosedLoopConfig {
     pub h: f64,
     /// Stop time, s.
     pub stop_time: f64,
+    /// Signed motor speeds (D, E) at t = 0, rad/s; `None` = the position controller's
+    /// references at t = 0 (the asynchronous start of eq (11)).
+    #[serde(default)]
+    pub start_omega: Option<[f64; 2]>,
 }
 
 /// The scenario (c) platform: NOTES.md defaults with the CM at `SCENARIO_C_CM`.
@@ -104,6 +109,29 @@ impl Default for ClosedLoopConfig {
             feedforward: FeedforwardTable::bundled().expect("the bundled feed-forward map parses"),
             trajectory,
             h: 1e-5,
+            start_omega: None,
+        }
+    }
+}
+
+impl ClosedLoopConfig {
+    /// Scenario (c)'s task, robot and start under the phase law (`phase_control`, beyond the
+    /// paper): the motors start at eq (11)'s asynchronous speeds (-775, +545 rad/s, eccentrics
+    /// hanging down), the feed-forward is the phase law's bundled map.
+    pub fn phase_law() -> Self {
+        let base = Self::default();
+        let eq11 = PositionController::new(base.position.clone(), base.feedforward.clone())
+            .expect("the default position controller is valid");
+        let start = eq11.output(&inputs_from(
+            &Platform::new(base.platform.clone()).expect("the default platform is valid"),
+            &Trajectory::new(base.trajectory.clone()).expect("the default trajectory is valid").output(0.0),
+        ));
+        Self {
+            position: PositionControllerParams { law: LAW_PHASE, ..base.position.clone() },
+            feedforward: FeedforwardTable::parse(BUNDLED_PHASE_FEEDFORWARD_CSV)
+                .expect("the bundled phase-law map parses"),
+            start_omega: Some([start.omega_ref_d, start.omega_ref_e]),
+            ..base
         }
     }
 }
@@ -186,9 +214,12 @@ impl ClosedLoop {
             SpeedController::new(config.speed_e.clone()).map_err(|e| format!("speed controller E: {e}"))?;
         speed_d.state.integral = speed_d.equilibrium_integral();
         speed_e.state.integral = speed_e.equilibrium_integral();
-        let refs = position.output(&position_inputs(&platform, &trajectory, 0.0));
-        let motor_d = Motor::new(config.motor_d.clone(), MotorState { theta: 0.0, omega: refs.omega_ref_d });
-        let motor_e = Motor::new(config.motor_e.clone(), MotorState { theta: 0.0, omega: refs.omega_ref_e });
+        let [w_d, w_e] = config.start_omega.unwrap_or_else(|| {
+            let refs = position.output_with_angles(&position_inputs(&platform, &trajectory, 0.0), &MotorAngles::default());
+            [refs.omega_ref_d, refs.omega_ref_e]
+        });
+        let motor_d = Motor::new(config.motor_d.clone(), MotorState { theta: 0.0, omega: w_d });
+        let motor_e = Motor::new(config.motor_e.clone(), MotorState { theta: 0.0, omega: w_e });
         Ok(Self { config, trajectory, position, speed_d, speed_e, motor_d, motor_e, platform, steps: 0 })
     }
 
@@ -207,12 +238,12 @@ impl ClosedLoop {
     /// by letting x_des follow the robot.
     pub fn step_with_reference(&mut self, reference: TrajectoryOutputs) -> Sample {
         let h = self.config.h;
-        let Observation { mut sample, pin, sin_d, sin_e } = self.observe(&reference);
+        let Observation { mut sample, pin, sin_d, sin_e, angles } = self.observe(&reference);
         let (v_d, v_e) = (sample.v_d, sample.v_e);
         // 4: loads from the motors at t.
         let loads = ActuatorLoads { d: self.motor_d.forces(), e: self.motor_e.forces() };
         // 5: advance everything over [t, t+h] with the held inputs.
-        self.position.advance(&pin, h);
+        self.position.advance_with_angles(&pin, &angles, h);
         self.speed_d.advance(&sin_d, h);
         self.speed_e.advance(&sin_e, h);
         self.motor_d.advance(v_d, h);
@@ -256,7 +287,8 @@ impl ClosedLoop {
     /// Steps 1-3 at the current time: trajectory, position controller, speed controllers.
     fn observe(&self, reference: &TrajectoryOutputs) -> Observation {
         let pin = inputs_from(&self.platform, reference);
-        let pout = self.position.output(&pin);
+        let angles = MotorAngles { theta_d: self.motor_d.state.theta, theta_e: self.motor_e.state.theta };
+        let pout = self.position.output_with_angles(&pin, &angles);
         let sin = |m: &Motor, r: f64| SpeedControllerInputs { omega_ref: r, omega: m.state.omega, theta: m.state.theta };
         let (sin_d, sin_e) = (sin(&self.motor_d, pout.omega_ref_d), sin(&self.motor_e, pout.omega_ref_e));
         let sample = Sample {
@@ -275,7 +307,7 @@ impl ClosedLoop {
             v_e: self.speed_e.output(&sin_e).voltage,
             lifted: false, // known only once the platform advances (or, for `peek`, from its state)
         };
-        Observation { sample, pin, sin_d, sin_e }
+        Observation { sample, pin, sin_d, sin_e, angles }
     }
 }
 
@@ -285,6 +317,7 @@ struct Observation {
     pin: PositionControllerInputs,
     sin_d: SpeedControllerInputs,
     sin_e: SpeedControllerInputs,
+    angles: MotorAngles,
 }
 
 fn position_inputs(platform: &Platform, trajectory: &Trajectory, t: f64) -> PositionControllerInputs {
@@ -372,25 +405,44 @@ pub fn feedforward_velocity(platform: &PlatformParams, position: &PositionContro
     let h = crate::characterise::CHARACTERISE_STEP;
     let n_skip = (FF_SKIP_REVS as f64 * rev / h).round() as usize;
     let n_avg = (span / h).round() as usize;
+    let drive = [position.spin_sign_d * mag_d, position.spin_sign_e * mag_e];
+    dir * mean_creep_along_x(platform, drive, 0.0, FF_PHASES, [n_skip, n_avg])
+}
+
+/// Mean creep speed (m/s) along the body x axis at the start, with the motors held at the
+/// signed speeds `omega` = [w_d, w_e] and relative phase `psi`: the mean over `phases` runs
+/// with theta_d(0) = k 2 pi / phases, theta_e(0) = psi - theta_d(0), each discarding
+/// `steps[0]` steps of `CHARACTERISE_STEP` and averaging the displacement over `steps[1]`.
+pub fn mean_creep_along_x(platform: &PlatformParams, omega: [f64; 2], psi: f64, phases: usize, steps: [usize; 2]) -> f64 {
+    let h = crate::characterise::CHARACTERISE_STEP;
+    let [n_skip, n_avg] = steps;
     let (c, s) = (platform.theta0.cos(), platform.theta0.sin());
     let mut along = 0.0;
-    for k in 0..FF_PHASES {
-        let phase = k as f64 * TAU / FF_PHASES as f64;
+    for k in 0..phases {
+        let phase = k as f64 * TAU / phases as f64;
         let mut p = Platform::new(platform.clone()).expect("valid platform parameters");
-        let mut drive = PrescribedDrive::new(
-            platform,
-            position.spin_sign_d * mag_d,
-            position.spin_sign_e * mag_e,
-            phase,
-            -phase,
-        );
+        let mut drive = PrescribedDrive::new(platform, omega[0], omega[1], phase, psi - phase);
         run_prescribed(&mut p, &mut drive, 0.0, h, n_skip, |_, _, _| {});
         let a = p.outputs();
         run_prescribed(&mut p, &mut drive, n_skip as f64 * h, h, n_avg, |_, _, _| {});
         let b = p.outputs();
         along += (b.x - a.x) * c + (b.y - a.y) * s;
     }
-    dir * along / (FF_PHASES as f64 * n_avg as f64 * h)
+    along / (phases as f64 * n_avg as f64 * h)
+}
+
+/// Map rows (w, speed) from raw speeds: running maximum (monotone non-decreasing), speeds below
+/// `dead_zone_speed` (and negative ones) counted as 0.
+pub fn monotone_rows(omegas: &[f64], raw: &[f64], dead_zone_speed: f64) -> Vec<(f64, f64)> {
+    let mut best = 0.0f64;
+    omegas
+        .iter()
+        .zip(raw)
+        .map(|(&w, &v)| {
+            best = best.max(if v < dead_zone_speed { 0.0 } else { v });
+            (w, best)
+        })
+        .collect()
 }
 
 /// The feed-forward map over `omegas`: (w, creep speed) rows with the raw speeds made monotone
@@ -401,16 +453,7 @@ pub fn feedforward_map(
     omegas: &[f64],
 ) -> (Vec<(f64, f64)>, Vec<f64>) {
     let raw: Vec<f64> = omegas.iter().map(|&w| feedforward_velocity(platform, position, w)).collect();
-    let mut best = 0.0f64;
-    let rows = omegas
-        .iter()
-        .zip(&raw)
-        .map(|(&w, &v)| {
-            best = best.max(v);
-            (w, best)
-        })
-        .collect();
-    (rows, raw)
+    (monotone_rows(omegas, &raw, 0.0), raw)
 }
 
 /// The speeds of the shipped map: 0, then 600..=1300 rad/s in steps of 10.
@@ -474,6 +517,12 @@ pub fn format_feedforward_csv(
             out.push_str(&format!("#   {}\n", chunk.join(", ")));
         }
     }
+    push_rows(&mut out, rows);
+    out
+}
+
+/// The header line and the rows of a map CSV (5 significant digits, exact zeros).
+pub fn push_rows(out: &mut String, rows: &[(f64, f64)]) {
     out.push_str(crate::position_controller::FEEDFORWARD_HEADER);
     out.push('\n');
     for (w, v) in rows {
@@ -483,7 +532,6 @@ pub fn format_feedforward_csv(
             out.push_str(&format!("{w},{v:.4e}\n"));
         }
     }
-    out
 }
 
 #[cfg(test)]
