@@ -142,7 +142,15 @@ fn closed_loop_scenario_runs_from_a_packaged_ssp_and_its_csv_parses_back() {
 #[test]
 fn every_repository_scenario_runs_briefly() {
     let fmus = fmu_dir(&["TrajectoryGenerator", "PositionController", "SpeedController", "VibrationMotor", "Platform", "OneDof"]);
-    for name in ["fig2_one_dof", "fig6_7_async_open_loop", "fig10_closed_loop"] {
+    let mut names: Vec<String> = std::fs::read_dir(root().join("scenarios"))
+        .unwrap()
+        .flatten()
+        .filter(|e| e.path().join("SystemStructure.ssd").is_file())
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    assert!(names.len() >= 4, "scenarios found: {names:?}");
+    for name in &names {
         let out = tempfile::tempdir().unwrap();
         let opts = RunOptions { fmu_dir: Some(fmus.clone()), out_dir: out.path().to_path_buf(), stop: Some(0.002), ..Default::default() };
         let r = master::run_scenario(&root().join("scenarios").join(name), &opts)

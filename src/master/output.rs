@@ -271,22 +271,8 @@ pub fn plot_fig10(rec: &Recording, target: &Path, title: &str, zoom: (f64, f64))
         fig.draw(&mut rgb, (w, h), title, false).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
     }
     let png = encode_png(&rgb, w, h).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
-    persist_png(target, &png)?;
+    crate::atomic::write(target, &png).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
     Ok(target.to_path_buf())
-}
-
-/// Writes `png` to a temp file beside `target` and renames it into place.
-fn persist_png(target: &Path, png: &[u8]) -> Result<(), Error> {
-    let dir = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let tmp = tempfile::Builder::new()
-        .prefix(".plot-")
-        .suffix(".png")
-        .tempfile_in(dir)
-        .map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
-    std::fs::write(tmp.path(), png).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
-    publishable(tmp.as_file());
-    tmp.persist(target).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
-    Ok(())
 }
 
 /// Fig. 10's series in plot units (um, urad, rad/s).
