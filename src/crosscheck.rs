@@ -77,6 +77,9 @@ fn profile(id: &str, input: &str, stop: f64, h: f64) -> Option<Rows> {
         ("PositionController", "x_des") => ramp(0.0, 1.0e-5, stop),
         ("PositionController", "v_des") => step(1.0e-4, 0.0, mid(0.07), stop),
         ("PositionController", "theta_des") => step(0.0, 1e-4, mid(0.03), stop),
+        // the eccentrics' angles (read by the phase-locked law only; eq 11 ignores them)
+        ("PositionController", "theta_d") => ramp(0.0, -1100.0 * stop, stop),
+        ("PositionController", "theta_e") => ramp(0.0, 900.0 * stop, stop),
         // eqs (3)-(5): motor D at +1200 rad/s and motor E at -1050 rad/s on the platform
         ("Platform", "f_x_d") => harmonic(0.5, 1200.0, 0.0, stop),
         ("Platform", "f_z_d") => harmonic(0.5, 1200.0, half_pi, stop),
