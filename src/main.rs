@@ -18,11 +18,18 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Build every FMU (release) and package it as <ModelIdentifier>.fmu.
+    /// Build every FMU and package it as <ModelIdentifier>.fmu: linux64, plus win64 when the
+    /// x86_64-pc-windows-gnu target and MinGW are installed (docs/windows.md).
     Fmus {
         /// Folder for the .fmu files.
         #[arg(long, default_value = "out/fmus")]
         out: PathBuf,
+        /// Platforms to build (linux64, win64; comma-separated). Default: every available one.
+        #[arg(long, value_delimiter = ',')]
+        platform: Vec<String>,
+        /// Cargo profile of the FMU libraries (fmu, release, dev, ...).
+        #[arg(long, default_value = microrobot::package::PROFILE)]
+        profile: String,
     },
     /// Package a scenario folder (SystemStructure.ssd) and the FMUs it references as an .ssp.
     Ssp {
@@ -133,6 +140,21 @@ fn max_abs(v: &[f64]) -> f64 {
     v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
 
+fn fmus(out: &Path, platforms: &[String], profile: &str) -> Result<(), String> {
+    use microrobot::package::{self, Platform};
+    let asked = platforms.iter().map(|p| Platform::parse(p)).collect::<Result<Vec<_>, _>>()?;
+    let built = package::build(out, (!asked.is_empty()).then_some(&asked[..]), profile)?;
+    for p in &built.fmus {
+        println!("{}", p.display());
+    }
+    let names: Vec<_> = built.platforms.iter().map(|p| p.folder()).collect();
+    eprintln!("built {} FMUs for {} (profile {profile})", built.fmus.len(), names.join(" and "));
+    for (p, why) in &built.skipped {
+        eprintln!("skipped {}: {why}", p.folder());
+    }
+    Ok(())
+}
+
 fn paper(out: &Path) -> Result<(), String> {
     let fmus = PathBuf::from("out/fmus");
     microrobot::package::build_all(&fmus)?;
@@ -160,11 +182,7 @@ fn main() -> ExitCode {
     let level = cli.log.parse().unwrap_or(log::LevelFilter::Error);
     let _ = log::set_logger(Box::leak(Box::new(StderrLog(level)))).map(|()| log::set_max_level(level));
     let result: Result<(), String> = match cli.command {
-        Cmd::Fmus { out } => microrobot::package::build_all(&out).map(|paths| {
-            for p in paths {
-                println!("{}", p.display());
-            }
-        }),
+        Cmd::Fmus { out, platform, profile } => fmus(&out, &platform, &profile),
         Cmd::Ssp { scenario, fmus, out } => {
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}.ssp", scenario_name(&scenario))));
             master::package_ssp(&scenario, &fmus, &out).map(|p| println!("{}", p.display())).map_err(|e| e.to_string())

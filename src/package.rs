@@ -1,5 +1,6 @@
-//! Builds every FMU's shared library with cargo and zips it with its modelDescription.xml,
-//! documentation and resources into `<ModelIdentifier>.fmu`.
+//! Builds every FMU's shared library with cargo, for linux64 and (when the cross toolchain is
+//! installed) win64, and zips the libraries with the modelDescription.xml, documentation and
+//! resources into `<ModelIdentifier>.fmu`.
 
 use crate::registry::{FmuEntry, FMUS};
 use std::io::Write;
@@ -16,14 +17,135 @@ pub fn target_dir() -> PathBuf {
     std::env::var_os("CARGO_TARGET_DIR").map(PathBuf::from).unwrap_or_else(|| workspace_root().join("target"))
 }
 
-/// The cargo profile the FMU libraries are built with (see the workspace Cargo.toml).
+/// The cargo profile the FMU libraries are built with by default (see the workspace Cargo.toml).
 pub const PROFILE: &str = "fmu";
 
-/// Runs `cargo build --profile fmu` for every FMU crate.
-pub fn build_libraries() -> Result<(), String> {
+/// A binary platform of the FMI 2.0 standard (section 2.3: `binaries/<platform>/`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Platform {
+    Linux64,
+    Win64,
+}
+
+/// The Rust target the win64 libraries are cross-built for (MinGW-w64, Debian's
+/// gcc-mingw-w64-x86-64 links; see .cargo/config.toml and docs/windows.md).
+pub const WINDOWS_TARGET: &str = "x86_64-pc-windows-gnu";
+const MINGW_GCC: &str = "x86_64-w64-mingw32-gcc";
+
+impl Platform {
+    /// The folder name under `binaries/`.
+    pub fn folder(self) -> &'static str {
+        match self {
+            Platform::Linux64 => "linux64",
+            Platform::Win64 => "win64",
+        }
+    }
+
+    pub fn parse(s: &str) -> Result<Platform, String> {
+        match s {
+            "linux64" => Ok(Platform::Linux64),
+            "win64" => Ok(Platform::Win64),
+            _ => Err(format!("unknown platform {s:?} (linux64 or win64)")),
+        }
+    }
+
+    /// The library file name cargo writes for a cdylib named `library`.
+    fn built_name(self, library: &str) -> String {
+        match self {
+            Platform::Linux64 => format!("lib{library}.so"),
+            Platform::Win64 => format!("{library}.dll"),
+        }
+    }
+
+    /// The file name inside the FMU (`<modelIdentifier>.<ext>`).
+    fn packaged_name(self, id: &str) -> String {
+        match self {
+            Platform::Linux64 => format!("{id}.so"),
+            Platform::Win64 => format!("{id}.dll"),
+        }
+    }
+
+    /// The `--target` this platform is built with (None: the host).
+    fn rust_target(self) -> Option<&'static str> {
+        match self {
+            Platform::Linux64 => None,
+            Platform::Win64 => Some(WINDOWS_TARGET),
+        }
+    }
+
+    /// The folder holding the built libraries of `profile` (`dev` builds go to `debug`).
+    pub fn lib_dir(self, profile: &str) -> PathBuf {
+        let profile_dir = match profile {
+            "dev" | "test" => "debug",
+            "release" | "bench" => "release",
+            p => p,
+        };
+        match self.rust_target() {
+            None => target_dir().join(profile_dir),
+            Some(t) => target_dir().join(t).join(profile_dir),
+        }
+    }
+
+    /// The built library of one FMU crate.
+    pub fn built_library(self, library: &str, profile: &str) -> PathBuf {
+        self.lib_dir(profile).join(self.built_name(library))
+    }
+}
+
+/// The platforms `cargo fmus` builds: linux64 always (the host), win64 when the Rust target and
+/// the MinGW linker are installed. Each skipped platform comes with the reason.
+pub fn available_platforms() -> (Vec<Platform>, Vec<(Platform, String)>) {
+    match windows_toolchain() {
+        Ok(_) => (vec![Platform::Linux64, Platform::Win64], vec![]),
+        Err(why) => (vec![Platform::Linux64], vec![(Platform::Win64, why)]),
+    }
+}
+
+/// Checks the Windows cross toolchain; returns the clang arguments fmi-sys's bindgen needs for
+/// that target: MinGW gcc's own include folder (it holds mm_malloc.h, which the MinGW headers
+/// include and clang does not ship for this target).
+pub fn windows_toolchain() -> Result<String, String> {
+    let rustc = std::env::var_os("RUSTC").unwrap_or_else(|| "rustc".into());
+    let sysroot = Command::new(&rustc)
+        .args(["--print", "sysroot"])
+        .current_dir(workspace_root())
+        .output()
+        .map_err(|e| format!("cannot run rustc: {e}"))?;
+    let sysroot = PathBuf::from(String::from_utf8_lossy(&sysroot.stdout).trim());
+    if !sysroot.join("lib/rustlib").join(WINDOWS_TARGET).join("lib").is_dir() {
+        return Err(format!("the Rust target is not installed (rustup target add {WINDOWS_TARGET})"));
+    }
+    let include = Command::new(MINGW_GCC)
+        .arg("-print-file-name=include")
+        .output()
+        .map_err(|_| format!("{MINGW_GCC} is not installed (apt-get install gcc-mingw-w64-x86-64)"))?;
+    let include = PathBuf::from(String::from_utf8_lossy(&include.stdout).trim());
+    if !include.join("mm_malloc.h").is_file() {
+        return Err(format!("{MINGW_GCC} reports no include folder with mm_malloc.h ({})", include.display()));
+    }
+    Ok(format!("-I{}", include.display()))
+}
+
+/// The environment a cargo build for `platform` needs: for win64 the bindgen include folder
+/// (BINDGEN_EXTRA_CLANG_ARGS_<target>, unless the caller set it).
+pub fn build_env(platform: Platform) -> Result<Vec<(String, String)>, String> {
+    let Some(target) = platform.rust_target() else { return Ok(vec![]) };
+    let var = format!("BINDGEN_EXTRA_CLANG_ARGS_{}", target.replace('-', "_"));
+    if std::env::var_os(&var).is_some() {
+        return Ok(vec![]);
+    }
+    Ok(vec![(var, windows_toolchain()?)])
+}
+
+/// Runs `cargo build --profile <profile>` of every FMU crate for one platform.
+pub fn build_libraries(platform: Platform, profile: &str) -> Result<(), String> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(cargo);
-    cmd.current_dir(workspace_root()).args(["build", "--profile", PROFILE, "--quiet"]);
+    cmd.current_dir(workspace_root()).args(["build", "--profile", profile, "--quiet"]);
+    if let Some(t) = platform.rust_target() {
+        cmd.args(["--target", t]);
+    }
+    cmd.envs(build_env(platform)?);
     for e in FMUS {
         cmd.args(["-p", e.package]);
     }
@@ -31,7 +153,7 @@ pub fn build_libraries() -> Result<(), String> {
     if status.success() {
         Ok(())
     } else {
-        Err(format!("cargo build of the FMU libraries failed ({status})"))
+        Err(format!("cargo build of the {} FMU libraries failed ({status})", platform.folder()))
     }
 }
 
@@ -39,13 +161,17 @@ fn zip_error(e: impl std::fmt::Display) -> String {
     format!("writing the FMU archive: {e}")
 }
 
-/// Zips one FMU from an already built library into `out_dir`. Written to a temporary file
-/// and renamed, so an interrupted run never leaves a half-written `.fmu`.
-pub fn package(entry: &FmuEntry, library: &Path, out_dir: &Path) -> Result<PathBuf, String> {
+/// Zips one FMU from already built libraries (one per platform) into `out_dir`. Written to a
+/// temporary file and renamed, so an interrupted run never leaves a half-written `.fmu`.
+pub fn package(entry: &FmuEntry, libraries: &[(Platform, PathBuf)], out_dir: &Path) -> Result<PathBuf, String> {
     (entry.check)().map_err(|e| format!("{}: {e}", entry.package))?;
     let id = (entry.model_identifier)();
     let xml = (entry.description)().to_xml()?;
-    let so = std::fs::read(library).map_err(|e| format!("{}: {e} (build it first)", library.display()))?;
+    let mut binaries = Vec::new();
+    for (platform, library) in libraries {
+        let bytes = std::fs::read(library).map_err(|e| format!("{}: {e} (build it first)", library.display()))?;
+        binaries.push((format!("binaries/{}/{}", platform.folder(), platform.packaged_name(id)), bytes));
+    }
     std::fs::create_dir_all(out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
     let target = out_dir.join(format!("{id}.fmu"));
     let tmp = tempfile::NamedTempFile::new_in(out_dir).map_err(zip_error)?;
@@ -56,7 +182,9 @@ pub fn package(entry: &FmuEntry, library: &Path, out_dir: &Path) -> Result<PathB
         zip.write_all(bytes).map_err(zip_error)
     };
     add("modelDescription.xml", xml.as_bytes())?;
-    add(&format!("binaries/linux64/{id}.so"), &so)?;
+    for (name, bytes) in &binaries {
+        add(name, bytes)?;
+    }
     add("documentation/index.html", (entry.documentation)().as_bytes())?;
     let resources = workspace_root().join(entry.crate_dir).join("resources");
     if resources.is_dir() {
@@ -74,11 +202,44 @@ pub fn package(entry: &FmuEntry, library: &Path, out_dir: &Path) -> Result<PathB
     Ok(target)
 }
 
-/// Builds and packages every FMU into `out_dir`; returns the `.fmu` paths.
+/// What `build` made: the `.fmu` paths, the platforms built, and each skipped one with why.
+pub struct Built {
+    pub fmus: Vec<PathBuf>,
+    pub platforms: Vec<Platform>,
+    pub skipped: Vec<(Platform, String)>,
+}
+
+/// Builds the libraries of `platforms` (None: every available one, see
+/// `available_platforms`) with cargo profile `profile` and packages every FMU into `out_dir`.
+/// An explicitly asked platform whose toolchain is missing is an error, not a skip.
+pub fn build(out_dir: &Path, platforms: Option<&[Platform]>, profile: &str) -> Result<Built, String> {
+    let (platforms, skipped) = match platforms {
+        None => available_platforms(),
+        Some(p) => {
+            if p.contains(&Platform::Win64) {
+                windows_toolchain().map_err(|e| format!("win64: {e}"))?;
+            }
+            (p.to_vec(), vec![])
+        }
+    };
+    if platforms.is_empty() {
+        return Err("no platform to build".into());
+    }
+    for &p in &platforms {
+        build_libraries(p, profile)?;
+    }
+    let fmus = FMUS
+        .iter()
+        .map(|e| {
+            let libs: Vec<_> = platforms.iter().map(|&p| (p, p.built_library(e.library, profile))).collect();
+            package(e, &libs, out_dir)
+        })
+        .collect::<Result<_, _>>()?;
+    Ok(Built { fmus, platforms, skipped })
+}
+
+/// Builds and packages every FMU into `out_dir` for every available platform with the `fmu`
+/// profile; returns the `.fmu` paths.
 pub fn build_all(out_dir: &Path) -> Result<Vec<PathBuf>, String> {
-    build_libraries()?;
-    let lib_dir = target_dir().join(PROFILE);
-    FMUS.iter()
-        .map(|e| package(e, &lib_dir.join(format!("lib{}.so", e.library)), out_dir))
-        .collect()
+    build(out_dir, None, PROFILE).map(|b| b.fmus)
 }

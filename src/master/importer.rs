@@ -50,9 +50,10 @@ impl FmuPackage {
         self.dir.path()
     }
 
-    /// `binaries/linux64/<modelIdentifier>.so`.
+    /// `binaries/<platform>/<modelIdentifier>.<so|dll|dylib>` for the platform the master is built for.
     pub fn library_path(&self) -> PathBuf {
-        self.dir.path().join("binaries").join(platform_folder()).join(format!("{}.so", self.model_identifier))
+        let ext = std::env::consts::DLL_EXTENSION;
+        self.dir.path().join("binaries").join(platform_folder()).join(format!("{}.{ext}", self.model_identifier))
     }
 
     /// `resources/` as a file URI (with trailing slash), as fmi2Instantiate expects.
@@ -73,8 +74,10 @@ fn platform_folder() -> &'static str {
         "linux64"
     } else if cfg!(target_os = "linux") {
         "linux32"
-    } else if cfg!(target_os = "windows") {
+    } else if cfg!(all(target_os = "windows", target_pointer_width = "64")) {
         "win64"
+    } else if cfg!(target_os = "windows") {
+        "win32"
     } else {
         "darwin64"
     }
