@@ -23,3 +23,18 @@ if ! locale -a 2>/dev/null | grep -qi '^de_DE\.utf-\?8$'; then
   as_root sed -i 's/^# *de_DE.UTF-8 UTF-8/de_DE.UTF-8 UTF-8/' /etc/locale.gen
   as_root locale-gen >/dev/null
 fi
+
+# Windows cross build and its test under wine (docs/windows.md, scripts/test-windows.sh).
+win_missing=()
+for p in wine64 gcc-mingw-w64-x86-64; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || win_missing+=("$p")
+done
+if [ ${#win_missing[@]} -gt 0 ]; then
+  echo "setup: installing ${win_missing[*]}"
+  as_root apt-get update -qq
+  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${win_missing[@]}" >/dev/null
+fi
+if ! [ -d "$(rustc --print sysroot)/lib/rustlib/x86_64-pc-windows-gnu/lib" ]; then
+  echo "setup: adding the Rust target x86_64-pc-windows-gnu"
+  rustup target add x86_64-pc-windows-gnu >/dev/null 2>&1
+fi

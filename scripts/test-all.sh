@@ -14,5 +14,11 @@ cargo fmus
 echo "== Rust tests"
 cargo test --workspace --release
 
+echo "== FMUs built with the release and dev profiles"
+bash scripts/test-profiles.sh
+
+echo "== win64 DLLs under wine64"
+bash scripts/test-windows.sh
+
 echo "== Python tests (FMPy, fmutool)"
 "$VENV/bin/python" -m pytest tests/python -q -p no:cacheprovider

@@ -160,9 +160,12 @@ impl Fmu {
         if registry_guid != md.guid {
             missing(&path, &format!("stale: its GUID {} is not this build's {registry_guid}", md.guid));
         }
-        let so_path = dir.join("binaries").join("linux64").join(format!("{id}.so"));
+        // This platform's library: linux64/<id>.so, or win64/<id>.dll when the suites are
+        // cross-built for Windows and run under wine (scripts/test-windows.sh).
+        let platform = if cfg!(windows) { "win64" } else { "linux64" };
+        let so_path = dir.join("binaries").join(platform).join(format!("{id}.{}", std::env::consts::DLL_EXTENSION));
         if !so_path.is_file() {
-            missing(&path, "has no binaries/linux64 library");
+            missing(&path, &format!("has no binaries/{platform} library"));
         }
         let lib = unsafe { f::Fmi2Binding::new(&so_path) }.unwrap_or_else(|e| panic!("{}: dlopen: {e}", so_path.display()));
         let vars: Vec<Var> = md
