@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # The win64 binaries on a Windows loader (issue 11; docs/windows.md): checks every .fmu in
 # out/fmus holds binaries/win64/<Id>.dll beside the linux64 .so and that each DLL imports only
-# Windows system DLLs, cross-builds the master for Windows, and runs scenarios (b) fig6_7 and
-# (c) fig10 under wine64 with the DLLs out of the .fmu files; the figures must agree with the
-# linux64 run (tests/windows/compare.py states the tolerances). Needs `cargo fmus` first and
+# Windows system DLLs; cross-builds the C-ABI suites (tests/c_abi.rs, the state x function
+# matrix tests/conformance_matrix.rs) and the master for Windows and runs them under wine64 on
+# the DLLs out of the .fmu files: the master runs scenarios (b) fig6_7 and (c) fig10, whose
+# figures must agree with the linux64 run (tests/windows/compare.py states the tolerances).
+# Needs `cargo fmus` first and
 # what scripts/setup.sh installs (wine64, gcc-mingw-w64-x86-64, rustup target).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -14,6 +16,10 @@ wine=$(command -v wine64 || echo /usr/lib/wine/wine64)
 command -v x86_64-w64-mingw32-gcc >/dev/null || { echo "test-windows: x86_64-w64-mingw32-gcc is not installed (bash scripts/setup.sh)" >&2; exit 1; }
 [ -d "$(rustc --print sysroot)/lib/rustlib/$target/lib" ] || { echo "test-windows: Rust target $target is not installed (rustup target add $target)" >&2; exit 1; }
 ls out/fmus/*.fmu >/dev/null 2>&1 || { echo "test-windows: no FMUs in out/fmus: run \`cargo fmus\` first" >&2; exit 1; }
+
+# fmi-sys's bindgen for the Windows target needs MinGW gcc's own include folder (mm_malloc.h);
+# the same value as `cargo fmus` sets (src/package.rs), so nothing rebuilds between the two.
+export BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu="${BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu:--I$(x86_64-w64-mingw32-gcc -print-file-name=include)}"
 
 echo "-- win64 binaries in the .fmu files"
 dlls=target/windows/dlls
@@ -42,8 +48,7 @@ done
 
 echo "-- cross-building the master for $target"
 start=$(date +%s)
-BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu="${BINDGEN_EXTRA_CLANG_ARGS_x86_64_pc_windows_gnu:--I$(x86_64-w64-mingw32-gcc -print-file-name=include)}" \
-    cargo build --release --quiet --target "$target" -p microrobot --bin microrobot
+cargo build --release --quiet --target "$target" -p microrobot --bin microrobot
 bin=target/$target/release
 # Debian's wine 8 has no bcryptprimitives.dll (Rust's std imports ProcessPrng from it): a
 # test-only stand-in beside the executable (tests/windows/bcryptprimitives.c).
@@ -57,6 +62,20 @@ if [ ! -f "$WINEPREFIX/system.reg" ]; then
     echo "-- wineboot (first use of $WINEPREFIX)"
     "$wine" wineboot -i >/dev/null 2>&1
 fi
+
+echo "-- C-ABI suites cross-built for Windows, run under wine on the win64 DLLs"
+start=$(date +%s)
+cargo test --release --quiet --target "$target" -p microrobot --test c_abi --test conformance_matrix --no-run
+cp "$bin/bcryptprimitives.dll" "$bin/deps/"
+log=target/windows/suites.log
+if ! CARGO_TARGET_X86_64_PC_WINDOWS_GNU_RUNNER="$wine" \
+    cargo test --release --quiet --target "$target" -p microrobot --test c_abi --test conformance_matrix -- --test-threads=2 --nocapture >"$log" 2>&1; then
+    grep -E "panicked|FAILED|^  " "$log" | head -40 >&2
+    echo "test-windows: the C-ABI suites failed under wine (log: $log)" >&2
+    exit 1
+fi
+grep -E "matrix: .* cases|^test result" "$log" | sed 's/^/   /'
+echo "   $(( $(date +%s) - start )) s"
 
 status=0
 for s in "open fig6_7_async_open_loop" "closed fig10_closed_loop"; do

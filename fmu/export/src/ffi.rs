@@ -425,12 +425,15 @@ unsafe fn slice_mut<'a, T>(p: *mut T, n: usize) -> Option<&'a mut [T]> {
 /// `fmuResourceLocation` as a folder: a `file:` URI (any form the `url` crate reads, with
 /// percent-encoding) or, leniently, a plain absolute path.
 pub fn resource_dir(location: &str) -> Result<PathBuf, String> {
+    // A plain path first: on Windows `C:\...` would parse as a URI of scheme "c".
+    if std::path::Path::new(location).is_absolute() {
+        return Ok(PathBuf::from(location));
+    }
     match url::Url::parse(location) {
         Ok(u) if u.scheme() == "file" => {
             u.to_file_path().map_err(|_| format!("fmuResourceLocation {location:?} is not a local file URI"))
         }
         Ok(u) => Err(format!("fmuResourceLocation {location:?} has scheme {:?}, expected file", u.scheme())),
-        Err(_) if location.starts_with('/') => Ok(PathBuf::from(location)),
         Err(e) => Err(format!("fmuResourceLocation {location:?} is not a URI: {e}")),
     }
 }
