@@ -243,3 +243,21 @@ pub fn build(out_dir: &Path, platforms: Option<&[Platform]>, profile: &str) -> R
 pub fn build_all(out_dir: &Path) -> Result<Vec<PathBuf>, String> {
     build(out_dir, None, PROFILE).map(|b| b.fmus)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn platform_folders_and_library_names() {
+        assert_eq!(Platform::parse("linux64").unwrap().folder(), "linux64");
+        assert_eq!(Platform::parse("win64").unwrap().folder(), "win64");
+        assert!(Platform::parse("win32").unwrap_err().contains("unknown platform"));
+        assert_eq!(Platform::Linux64.packaged_name("Platform"), "Platform.so");
+        assert_eq!(Platform::Win64.packaged_name("Platform"), "Platform.dll");
+        let t = target_dir();
+        assert_eq!(Platform::Linux64.built_library("one_dof", "fmu"), t.join("fmu/libone_dof.so"));
+        assert_eq!(Platform::Linux64.built_library("one_dof", "dev"), t.join("debug/libone_dof.so"));
+        assert_eq!(Platform::Win64.built_library("one_dof", "release"), t.join("x86_64-pc-windows-gnu/release/one_dof.dll"));
+    }
+}
