@@ -14,11 +14,12 @@ cargo microrobot run "scenarios/$scenario" --fmus out/fmus --out out/profiles/fm
     || { echo "test-profiles: run on out/fmus failed" >&2; exit 1; }
 for profile in release dev; do
     start=$(date +%s)
-    cargo microrobot fmus --platform linux64 --profile "$profile" --out "target/fmus-$profile" >/dev/null
-    built=$(( $(date +%s) - start ))
     log="out/profiles/$profile.log"
     mkdir -p out/profiles
-    cargo microrobot run "scenarios/$scenario" --fmus "target/fmus-$profile" --out "out/profiles/$profile" >"$log" 2>&1 \
+    cargo microrobot fmus --platform linux64 --profile "$profile" --out "target/fmus-$profile" >"$log" 2>&1 \
+        || { cat "$log" >&2; echo "test-profiles: building the FMUs with the $profile profile failed" >&2; exit 1; }
+    built=$(( $(date +%s) - start ))
+    cargo microrobot run "scenarios/$scenario" --fmus "target/fmus-$profile" --out "out/profiles/$profile" >>"$log" 2>&1 \
         || { cat "$log" >&2; echo "test-profiles: $scenario with $profile-profile FMUs failed" >&2; exit 1; }
     if ! cmp -s out/profiles/fmu/results.csv "out/profiles/$profile/results.csv"; then
         echo "test-profiles: $scenario with $profile-profile FMUs differs from the fmu profile:" >&2
