@@ -49,7 +49,7 @@ done
 echo "-- cross-building the master for $target"
 start=$(date +%s)
 cargo build --release --quiet --target "$target" -p microrobot --bin microrobot
-bin=target/$target/release
+bin="${CARGO_TARGET_DIR:-target}/$target/release"
 # Debian's wine 8 has no bcryptprimitives.dll (Rust's std imports ProcessPrng from it): a
 # test-only stand-in beside the executable (tests/windows/bcryptprimitives.c).
 x86_64-w64-mingw32-gcc -O2 -Wall -shared -o "$bin/bcryptprimitives.dll" tests/windows/bcryptprimitives.c -ladvapi32
