@@ -19,6 +19,7 @@
 //! * `values`: get/set of values; `fmu_state`: FMU states and their encoding;
 //!   `status`: the status queries;
 //! * `lifecycle`: instantiate, initialise, step, terminate, reset, free;
+//! * `derivatives`: output and input derivatives, over the model's (or "not supported");
 //! * `export`: the `export_fmu!` macro that exports all of the above for one model.
 //!
 //! # Safety
@@ -28,6 +29,7 @@
 //! instances, states this instance did not make) is checked.
 #![allow(clippy::missing_safety_doc)]
 
+mod derivatives;
 mod export;
 mod fmu_state;
 mod instance;
@@ -39,6 +41,7 @@ mod status;
 mod types;
 mod values;
 
+pub use derivatives::{get_real_output_derivatives, set_real_input_derivatives};
 pub use fmu_state::{
     deserialize_fmu_state, free_fmu_state, get_fmu_state, serialize_fmu_state, serialized_fmu_state_size, set_fmu_state,
 };

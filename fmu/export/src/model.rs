@@ -95,4 +95,28 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
 
     /// Advances from `time` to `time + h` with the inputs held, then updates the outputs.
     fn do_step(&mut self, time: f64, h: f64, messages: &mut Messages) -> Result<(), String>;
+
+    /// The highest order `output_derivative` gives: modelDescription.xml's
+    /// maxOutputDerivativeOrder. 0 (the default): fmi2GetRealOutputDerivatives is not supported.
+    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 0;
+
+    /// The `order`-th time derivative (1 <= order <= `MAX_OUTPUT_DERIVATIVE_ORDER`) of the Real
+    /// output `vr` at the current communication point, for the step that starts there (a
+    /// piecewise law gives its right derivative). `None`: this output has none of that order (it
+    /// jumps, or is not smooth); the call is then refused with that message. Called with the
+    /// outputs up to date, only for Real outputs and orders in range.
+    fn output_derivative(&self, _vr: u32, _order: u32) -> Option<f64> {
+        None
+    }
+
+    /// The highest order of input derivatives `set_input_derivative` takes. Greater than 0 makes
+    /// canInterpolateInputs = true in modelDescription.xml; 0 (the default):
+    /// fmi2SetRealInputDerivatives is not supported.
+    const MAX_INPUT_DERIVATIVE_ORDER: u32 = 0;
+
+    /// fmi2SetRealInputDerivatives: the `order`-th time derivative of the Real input `vr` at the
+    /// current communication point, for the next doStep to evaluate the input as a polynomial in
+    /// time. Called only for Real inputs, orders 1 ..= `MAX_INPUT_DERIVATIVE_ORDER` and finite
+    /// values. A model that takes them keeps its behaviour with none set.
+    fn set_input_derivative(&mut self, _vr: u32, _order: u32, _value: f64) {}
 }

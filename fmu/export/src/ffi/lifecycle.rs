@@ -93,7 +93,6 @@ pub unsafe fn instantiate<M: FmuModel>(
         };
         let context = InstanceContext { instance_name: name.to_string(), resource_dir };
         let model = M::new(&context);
-        let on = logging_on != 0;
         let inst = Box::new(Instance::<M> {
             cookie: COOKIE,
             model_type: TypeId::of::<M>(),
@@ -101,7 +100,7 @@ pub unsafe fn instantiate<M: FmuModel>(
                 name: CString::new(name).unwrap_or_default(),
                 callback: functions.logger,
                 environment: functions.componentEnvironment,
-                enabled: [on, true, true, true, on],
+                enabled: Logger::at_instantiate(logging_on != 0),
             },
             context,
             live: Snapshot::start(model),

@@ -25,6 +25,25 @@ pub(super) struct Logger {
 }
 
 impl Logger {
+    /// The categories fmi2Instantiate's loggingOn enables. FMI 2.0 section 2.1.5: "If
+    /// loggingOn=fmi2True, debug logging is enabled. If loggingOn=fmi2False, debug logging is
+    /// disabled. [The FMU enable/disables LogCategories which are useful for debugging according
+    /// to this argument. Which LogCategories the FMU sets is unspecified.]" We set logEvents:
+    /// importers built on FMI Library pass fmi2True whenever their own log level is above zero,
+    /// and a per-call trace would then cost every call a formatted message. The trace (logAll)
+    /// comes only from fmi2SetDebugLogging, which names categories ("If loggingOn = fmi2True and
+    /// nCategories = 0, then all debug messages shall be output", so that includes logAll).
+    /// Warnings are always passed on (status fmi2Warning: "it is expected that this function has
+    /// shown the prepared information message to the user"), errors and fatal messages too.
+    pub(super) fn at_instantiate(logging_on: bool) -> [bool; 5] {
+        let mut enabled = [false; 5];
+        enabled[Cat::Events as usize] = logging_on;
+        enabled[Cat::Warning as usize] = true;
+        enabled[Cat::Error as usize] = true;
+        enabled[Cat::Fatal as usize] = true;
+        enabled
+    }
+
     pub(super) fn log(&self, status: fmi2Status, category: Cat, message: &str) {
         let always = matches!(category, Cat::Error | Cat::Fatal);
         if !(always || self.enabled[category as usize] || self.enabled[Cat::All as usize]) {

@@ -120,7 +120,7 @@ impl<M: FmuModel> Instance<M> {
     /// Brings outputs up to date with the inputs and parameters before they are read. A NaN
     /// or infinite input refuses the read (its outputs cannot be computed); the state is kept.
     #[inline(always)]
-    fn refresh_outputs(&mut self, call: &str) -> Result<(), fmi2Status> {
+    pub(super) fn refresh_outputs(&mut self, call: &str) -> Result<(), fmi2Status> {
         if !self.live.outputs_stale || !matches!(self.live.machine, Machine::InitializationMode | Machine::StepComplete)
         {
             return Ok(());

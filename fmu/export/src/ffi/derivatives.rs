@@ -1,0 +1,290 @@
+//! fmi2GetRealOutputDerivatives and fmi2SetRealInputDerivatives (FMI 2.0 section 4.2.1) over the
+//! model's `output_derivative` and `set_input_derivative`. A model that declares no derivative
+//! order (`FmuModel::MAX_OUTPUT_DERIVATIVE_ORDER` = 0, `MAX_INPUT_DERIVATIVE_ORDER` = 0, so
+//! maxOutputDerivativeOrder = 0 and canInterpolateInputs = false in its modelDescription.xml)
+//! refuses them as not supported, with the same message as before they existed.
+//!
+//! A refused call (a value reference that is not a Real output or input, an order outside
+//! 1..=max, a NULL array, a derivative the model does not give) writes nothing and changes nothing.
+
+use super::instance::{slice, slice_mut, with_instance, Instance};
+use super::lifecycle::unsupported;
+use super::states::allowed;
+use super::types::{fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2ValueReference, OK};
+use crate::{Causality, FmuModel, VarType, VariableDecl, Variables};
+
+const GET: &str = "fmi2GetRealOutputDerivatives";
+const SET: &str = "fmi2SetRealInputDerivatives";
+
+/// The declaration behind `vr` if it is a Real of causality `causality`, else why not.
+fn real_of<M: FmuModel>(call: &str, vr: u32, causality: Causality) -> Result<&'static VariableDecl, String> {
+    match M::Vars::declaration(vr) {
+        Some(d) if d.var_type == VarType::Real && d.causality == causality => Ok(d),
+        Some(d) => Err(format!("{call}: value reference {vr} ({}) is not a Real {causality:?}", d.name)),
+        None => Err(format!("{call}: unknown value reference {vr}")),
+    }
+}
+
+/// `order` as the standard's 1..=max, else why not.
+fn order_in(call: &str, d: &VariableDecl, order: fmi2Integer, max: u32, flag: &str) -> Result<u32, String> {
+    match u32::try_from(order) {
+        Ok(k) if (1..=max).contains(&k) => Ok(k),
+        _ => Err(format!("{call}: order {order} for {}: this FMU takes orders 1 to {max} ({flag} = {max})", d.name)),
+    }
+}
+
+impl<M: FmuModel> Instance<M> {
+    /// The derivatives asked for, in order, or the message of the first one refused.
+    fn output_derivatives(&self, vrs: &[u32], orders: &[fmi2Integer]) -> Result<Vec<f64>, String> {
+        let max = M::MAX_OUTPUT_DERIVATIVE_ORDER;
+        let mut out = Vec::with_capacity(vrs.len());
+        for (&vr, &order) in vrs.iter().zip(orders) {
+            let d = real_of::<M>(GET, vr, Causality::Output)?;
+            let k = order_in(GET, d, order, max, "maxOutputDerivativeOrder")?;
+            match self.live.model.output_derivative(vr, k) {
+                Some(x) if x.is_finite() => out.push(x),
+                Some(x) => return Err(format!("{GET}: derivative of order {k} of {} is {x}", d.name)),
+                None => {
+                    return Err(format!(
+                        "{GET}: {} has no derivative of order {k} (it is not smooth in time; see the FMU's documentation)",
+                        d.name
+                    ))
+                }
+            }
+        }
+        Ok(out)
+    }
+}
+
+pub unsafe fn get_real_output_derivatives<M: FmuModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    order: *const fmi2Integer,
+    value: *mut fmi2Real,
+) -> fmi2Status {
+    if M::MAX_OUTPUT_DERIVATIVE_ORDER == 0 {
+        return unsafe { unsupported::<M>(c, GET, "maxOutputDerivativeOrder=0") };
+    }
+    with_instance::<M>(c, GET, |inst| {
+        if let Err(s) = inst.require(GET, allowed::fmi2GetRealOutputDerivatives) {
+            return s;
+        }
+        let (Some(vrs), Some(orders), Some(values)) =
+            (unsafe { slice(vr, n) }, unsafe { slice(order, n) }, unsafe { slice_mut(value, n) })
+        else {
+            return inst.error(&format!("{GET}: vr, order or value is NULL with nvr = {n}"));
+        };
+        // Derivatives belong to the outputs as they are now: inputs set since the step count.
+        if let Err(s) = inst.refresh_outputs(GET) {
+            return s;
+        }
+        match inst.output_derivatives(vrs, orders) {
+            Ok(d) => {
+                values.copy_from_slice(&d);
+                OK
+            }
+            Err(e) => inst.error(&e),
+        }
+    })
+}
+
+pub unsafe fn set_real_input_derivatives<M: FmuModel>(
+    c: fmi2Component,
+    vr: *const fmi2ValueReference,
+    n: usize,
+    order: *const fmi2Integer,
+    value: *const fmi2Real,
+) -> fmi2Status {
+    if M::MAX_INPUT_DERIVATIVE_ORDER == 0 {
+        return unsafe { unsupported::<M>(c, SET, "canInterpolateInputs=false") };
+    }
+    with_instance::<M>(c, SET, |inst| {
+        if let Err(s) = inst.require(SET, allowed::fmi2SetRealInputDerivatives) {
+            return s;
+        }
+        let (Some(vrs), Some(orders), Some(values)) =
+            (unsafe { slice(vr, n) }, unsafe { slice(order, n) }, unsafe { slice(value, n) })
+        else {
+            return inst.error(&format!("{SET}: vr, order or value is NULL with nvr = {n}"));
+        };
+        // Everything is checked before the model sees any of it.
+        let mut checked = Vec::with_capacity(n);
+        for ((&vr, &order), &v) in vrs.iter().zip(orders).zip(values) {
+            let k = real_of::<M>(SET, vr, Causality::Input).and_then(|d| {
+                let k = order_in(SET, d, order, M::MAX_INPUT_DERIVATIVE_ORDER, "the input derivative order")?;
+                if v.is_finite() {
+                    Ok(k)
+                } else {
+                    Err(format!("{SET}: derivative of order {k} of {} is {v}", d.name))
+                }
+            });
+            match k {
+                Ok(k) => checked.push((vr, k, v)),
+                Err(e) => return inst.error(&e),
+            }
+        }
+        for (vr, k, v) in checked {
+            inst.live.model.set_input_derivative(vr, k, v);
+        }
+        OK
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::instance::{Snapshot, COOKIE};
+    use super::super::logging::Logger;
+    use super::super::states::Machine;
+    use super::super::types::ERROR;
+    use super::*;
+    use crate::{DefaultExperiment, InstanceContext, Messages, ModelInfo};
+    use serde::{Deserialize, Serialize};
+    use std::any::TypeId;
+    use std::collections::HashSet;
+
+    crate::fmu_variables! {
+        /// A ramp y = u + t with input derivatives.
+        pub struct RampVars {
+            parameter slope: f64 = 2.0, "1", "dy/dt";
+            input u: f64 = 0.0, "1", "Input";
+            output y: f64 = 0.0, "1", "slope t + u", depends(u);
+            output jump: f64 = 0.0, "1", "An output without derivatives", depends();
+        }
+    }
+
+    #[derive(Clone, Serialize, Deserialize)]
+    struct Ramp {
+        vars: RampVars,
+        time: f64,
+        du: [f64; 2],
+    }
+
+    impl FmuModel for Ramp {
+        type Vars = RampVars;
+        fn info() -> ModelInfo {
+            ModelInfo {
+                model_identifier: "Ramp",
+                description: "test",
+                default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 0.1 },
+                documentation_html: "",
+            }
+        }
+        fn new(_: &InstanceContext) -> Self {
+            Ramp { vars: RampVars::default(), time: 0.0, du: [0.0; 2] }
+        }
+        fn vars(&self) -> &RampVars {
+            &self.vars
+        }
+        fn vars_mut(&mut self) -> &mut RampVars {
+            &mut self.vars
+        }
+        fn initialize(&mut self, t: f64, _: &mut Messages) -> Result<(), String> {
+            self.time = t;
+            Ok(())
+        }
+        fn calculate_outputs(&mut self) {
+            self.vars.y = self.vars.slope * self.time + self.vars.u;
+        }
+        fn do_step(&mut self, t: f64, h: f64, _: &mut Messages) -> Result<(), String> {
+            self.time = t + h;
+            self.calculate_outputs();
+            Ok(())
+        }
+        const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 2;
+        fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
+            match (vr, order) {
+                (RampVars::y, 1) => Some(self.vars.slope + self.du[0]),
+                (RampVars::y, 2) => Some(self.du[1]),
+                _ => None,
+            }
+        }
+        const MAX_INPUT_DERIVATIVE_ORDER: u32 = 2;
+        fn set_input_derivative(&mut self, vr: u32, order: u32, value: f64) {
+            assert_eq!(vr, RampVars::u);
+            self.du[order as usize - 1] = value;
+        }
+    }
+
+    fn instance(machine: Machine) -> Box<Instance<Ramp>> {
+        let mut live = Snapshot::start(Ramp::new(&InstanceContext::default()));
+        live.machine = machine;
+        live.outputs_stale = true;
+        Box::new(Instance {
+            cookie: COOKIE,
+            model_type: TypeId::of::<Ramp>(),
+            // No callback: messages are dropped, statuses are what is checked.
+            logger: Logger { name: c"t".into(), callback: None, environment: std::ptr::null_mut(), enabled: [true; 5] },
+            context: InstanceContext::default(),
+            live,
+            strings: Vec::new(),
+            states: HashSet::new(),
+            feedthrough_inputs: vec![RampVars::u],
+        })
+    }
+
+    fn get(inst: &mut Instance<Ramp>, vrs: &[u32], orders: &[i32]) -> (fmi2Status, Vec<f64>) {
+        let mut v = vec![f64::NAN; vrs.len()];
+        let c = inst as *mut Instance<Ramp> as fmi2Component;
+        let s = unsafe { get_real_output_derivatives::<Ramp>(c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), v.as_mut_ptr()) };
+        (s, v)
+    }
+
+    fn set(inst: &mut Instance<Ramp>, vrs: &[u32], orders: &[i32], values: &[f64]) -> fmi2Status {
+        let c = inst as *mut Instance<Ramp> as fmi2Component;
+        unsafe { set_real_input_derivatives::<Ramp>(c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), values.as_ptr()) }
+    }
+
+    #[test]
+    fn output_derivatives_come_from_the_model_and_refusals_write_nothing() {
+        let mut inst = instance(Machine::StepComplete);
+        assert_eq!(get(&mut inst, &[RampVars::y, RampVars::y], &[1, 2]), (OK, vec![2.0, 0.0]));
+        for (vrs, orders) in [
+            (&[RampVars::y, RampVars::jump][..], &[1, 1][..]), // an output without derivatives
+            (&[RampVars::y], &[3]),                            // above the declared order
+            (&[RampVars::y], &[0]),
+            (&[RampVars::y], &[-1]),
+            (&[RampVars::u], &[1]), // an input
+            (&[99], &[1]),
+        ] {
+            let (s, v) = get(&mut inst, vrs, orders);
+            assert_eq!(s, ERROR, "{vrs:?} {orders:?}");
+            assert!(v.iter().all(|x| x.is_nan()), "a refused call wrote {v:?}");
+        }
+        let c = &mut *inst as *mut Instance<Ramp> as fmi2Component;
+        let s = unsafe { get_real_output_derivatives::<Ramp>(c, std::ptr::null(), 1, std::ptr::null(), std::ptr::null_mut()) };
+        assert_eq!(s, ERROR);
+        // Not in Instantiated or Initialization Mode (the table's row).
+        for m in [Machine::Instantiated, Machine::InitializationMode] {
+            assert_eq!(get(&mut instance(m), &[RampVars::y], &[1]).0, ERROR, "{m:?}");
+        }
+    }
+
+    #[test]
+    fn input_derivatives_reach_the_model_all_or_nothing() {
+        let mut inst = instance(Machine::StepComplete);
+        assert_eq!(set(&mut inst, &[RampVars::u, RampVars::u], &[1, 2], &[0.5, -3.0]), OK);
+        assert_eq!(inst.live.model.du, [0.5, -3.0]);
+        assert_eq!(get(&mut inst, &[RampVars::y, RampVars::y], &[1, 2]), (OK, vec![2.5, -3.0]));
+        // One bad entry refuses the call before the model sees any of it.
+        for (vrs, orders, values) in [
+            (&[RampVars::u, RampVars::y][..], &[1, 1][..], &[7.0, 7.0][..]), // an output
+            (&[RampVars::u, RampVars::u], &[1, 3], &[7.0, 7.0]),             // order 3 > 2
+            (&[RampVars::u, RampVars::slope], &[1, 1], &[7.0, 7.0]),         // a parameter
+            (&[RampVars::u, RampVars::u], &[1, 2], &[7.0, f64::NAN]),
+        ] {
+            assert_eq!(set(&mut inst, vrs, orders, values), ERROR, "{vrs:?} {orders:?} {values:?}");
+            assert_eq!(inst.live.model.du, [0.5, -3.0]);
+        }
+        // Settable where inputs are: Initialization Mode yes, Terminated no.
+        assert_eq!(set(&mut instance(Machine::InitializationMode), &[RampVars::u], &[1], &[1.0]), OK);
+        assert_eq!(set(&mut instance(Machine::Terminated), &[RampVars::u], &[1], &[1.0]), ERROR);
+    }
+
+    #[test]
+    fn the_flags_of_the_model_description_are_the_models_orders() {
+        let md = crate::model_description::<Ramp>();
+        let cs = md.co_simulation.unwrap();
+        assert_eq!((cs.max_output_derivative_order, cs.can_interpolate_inputs), (Some(2), Some(true)));
+    }
+}
