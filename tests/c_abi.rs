@@ -867,3 +867,162 @@ fn a_restored_state_uses_the_restoring_instances_resources() {
     assert_eq!(b.free_fmu_state(&mut state), OK);
     b.free();
 }
+
+/// Importers built on FMI Library instantiate with loggingOn = fmi2True whenever their own log
+/// level is above zero. That enables events and warnings (errors always pass) but not the
+/// per-call trace of logAll, which only fmi2SetDebugLogging turns on (issue 13 item 5).
+#[test]
+fn logging_on_at_instantiate_does_not_trace_calls() {
+    for fmu in Fmu::all() {
+        let mut inst = Instance::with_logging(&fmu, "loggingOn", true);
+        inst.init();
+        run_steps(&mut inst, 0, 20, fmu.step_size(), 0.3);
+        let _ = inst.reals(&fmu.output_vrs());
+        let log = inst.take_log();
+        assert!(log.iter().all(|e| e.category != "logAll"), "{}: loggingOn alone traced calls: {log:?}", fmu.id);
+        // An error still arrives.
+        assert_eq!(inst.get_real(&[fmu.unknown_vr()]).0, ERROR);
+        let log = inst.take_log();
+        assert!(log.iter().any(|e| e.status == ERROR && e.category == "logStatusError"), "{}: {log:?}", fmu.id);
+        // Naming logAll turns the trace on; naming it off turns it off again.
+        assert_eq!(inst.set_debug_logging(true, &["logAll"]), OK);
+        inst.step(fmu.step_size());
+        let log = inst.take_log();
+        assert!(log.iter().any(|e| e.category == "logAll" && e.message.contains("fmi2DoStep")), "{}: {log:?}", fmu.id);
+        assert_eq!(inst.set_debug_logging(false, &["logAll"]), OK);
+        inst.clear_log(); // that call itself was still traced
+        inst.step(fmu.step_size());
+        let log = inst.take_log();
+        assert!(log.iter().all(|e| e.category != "logAll"), "{}: logAll off still traces: {log:?}", fmu.id);
+        // The standard's "nCategories = 0: all debug messages" includes the trace.
+        assert_eq!(inst.set_debug_logging(true, &[]), OK);
+        inst.step(fmu.step_size());
+        assert!(inst.take_log().iter().any(|e| e.category == "logAll"), "{}: all categories on", fmu.id);
+    }
+}
+
+/// With loggingOn = fmi2True and no fmi2SetDebugLogging, a doStep that warns (the Platform's
+/// first lift-off) sends the warning and no trace; with logAll requested the trace comes too.
+#[test]
+fn logging_on_still_passes_warnings_of_do_step() {
+    let fmu = Fmu::load("Platform");
+    // Both motors pull up with 1 N: far more than the platform's weight, so legs lift off.
+    let up = [(fmu.var("f_z_d").vr, 1.0), (fmu.var("f_z_e").vr, 1.0)];
+    for trace in [false, true] {
+        let mut inst = Instance::with_logging(&fmu, "hop", true);
+        if trace {
+            assert_eq!(inst.set_debug_logging(true, &["logAll"]), OK);
+        }
+        inst.init_with(&up);
+        inst.clear_log();
+        let h = fmu.step_size();
+        let mut status = OK;
+        for _ in 0..1000 {
+            let t = inst.t;
+            status = inst.do_step(t, h);
+            if status != OK {
+                break;
+            }
+        }
+        assert_eq!(status, WARNING, "trace {trace}: no lift-off warning within 1000 steps: {}", inst.messages());
+        let log = inst.take_log();
+        let warned = log.iter().any(|e| e.status == WARNING && e.category == "logStatusWarning" && e.message.contains("lifted off"));
+        assert!(warned, "trace {trace}: {log:?}");
+        let traced = log.iter().filter(|e| e.category == "logAll" && e.message.contains("fmi2DoStep")).count();
+        if trace {
+            assert!(traced >= 1, "logAll requested but no doStep traced: {log:?}");
+        } else {
+            assert_eq!(traced, 0, "loggingOn alone traced doStep: {log:?}");
+        }
+    }
+}
+
+fn max_output_derivative_order(fmu: &Fmu) -> u32 {
+    fmu.md.co_simulation.as_ref().and_then(|c| c.max_output_derivative_order).unwrap_or(0)
+}
+
+fn output_derivatives(inst: &Instance, vrs: &[u32], order: i32) -> (fmi2Status, Vec<f64>) {
+    let orders = vec![order; vrs.len()];
+    let mut v = vec![f64::NAN; vrs.len()];
+    let s = unsafe { inst.fmu.lib.fmi2GetRealOutputDerivatives(inst.c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), v.as_mut_ptr()) };
+    (s, v)
+}
+
+/// Every FMU that declares maxOutputDerivativeOrder > 0 gives, for each output that has them,
+/// derivatives that match central finite differences of its own outputs over +-delta (stepping
+/// to t - delta, t, t + delta); an output without derivatives refuses with a message. FMUs that
+/// declare 0 refuse the call as not supported.
+#[test]
+fn output_derivatives_match_finite_differences() {
+    let mut checked = 0;
+    for fmu in Fmu::all() {
+        let max = max_output_derivative_order(&fmu);
+        let outs = fmu.output_vrs();
+        let mut inst = Instance::new(&fmu, "deriv");
+        inst.init();
+        if max == 0 {
+            assert_eq!(output_derivatives(&inst, &outs[..1], 1).0, ERROR, "{}", fmu.id);
+            assert!(inst.messages().contains("not supported"), "{}", fmu.id);
+            continue;
+        }
+        let stop = fmu.md.default_experiment.as_ref().and_then(|d| d.stop_time).unwrap_or(1.0);
+        let delta = fmu.step_size();
+        let mut given = 0;
+        for frac in [0.1, 0.45, 0.8, 0.95] {
+            let t = frac * stop;
+            let mut inst = Instance::new(&fmu, "deriv");
+            inst.init();
+            let h = fmu.step_size();
+            while inst.t + h < t - delta - 1e-12 {
+                inst.step(h);
+            }
+            let last = t - delta - inst.t;
+            if last > 1e-12 {
+                inst.step(last);
+            }
+            let before = inst.reals(&outs);
+            inst.step(delta);
+            let now = inst.reals(&outs);
+            let mut d = Vec::new();
+            for order in 1..=max as i32 {
+                let mut per_output = Vec::new();
+                for &vr in &outs {
+                    let (s, v) = output_derivatives(&inst, &[vr], order);
+                    let name = &fmu.by_vr(vr, Ty::Real).unwrap().name;
+                    if s == OK {
+                        per_output.push(Some(v[0]));
+                    } else {
+                        assert_eq!(s, ERROR, "{}: {name} order {order}", fmu.id);
+                        assert!(!inst.messages().is_empty(), "{}: {name} refused without a message", fmu.id);
+                        per_output.push(None);
+                    }
+                }
+                d.push(per_output);
+            }
+            // Asking for all at once gives the same as one by one.
+            let all = output_derivatives(&inst, &outs, 1);
+            if d[0].iter().all(Option::is_some) {
+                assert_eq!(all.0, OK);
+            } else {
+                assert_eq!(all.0, ERROR);
+                assert!(all.1.iter().all(|x| x.is_nan()), "{}: a refused call wrote values", fmu.id);
+            }
+            inst.step(delta);
+            let after = inst.reals(&outs);
+            for (j, &vr) in outs.iter().enumerate() {
+                let name = &fmu.by_vr(vr, Ty::Real).unwrap().name;
+                let fd = [(after[j] - before[j]) / (2.0 * delta), (after[j] - 2.0 * now[j] + before[j]) / (delta * delta)];
+                for (k, fd_k) in fd.iter().enumerate().take(max as usize) {
+                    if let Some(x) = d[k][j] {
+                        given += 1;
+                        let tol = 1e-6 * (x.abs() + fd_k.abs()) + 1e-12;
+                        assert!((x - fd_k).abs() <= tol, "{}: d^{}({name})/dt^{} at t = {t}: {x} against finite differences {fd_k}", fmu.id, k + 1, k + 1);
+                    }
+                }
+            }
+        }
+        assert!(given > 0, "{}: declares maxOutputDerivativeOrder = {max} but gives no derivative", fmu.id);
+        checked += 1;
+    }
+    eprintln!("{checked} FMU(s) with output derivatives checked");
+}

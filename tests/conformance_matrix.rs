@@ -405,11 +405,30 @@ fn cases() -> Vec<Case> {
         case!(SetRealInputDerivatives, "NULL arrays", unsupported, |i, _| unsafe {
             i.fmu.lib.fmi2SetRealInputDerivatives(i.c, null(), 5, null(), null())
         }),
-        case!(GetRealOutputDerivatives, "valid arguments", unsupported, |i, _| unsafe {
-            i.fmu.lib.fmi2GetRealOutputDerivatives(i.c, [0].as_ptr(), 1, [1].as_ptr(), [0.0].as_mut_ptr())
+        case!(GetRealOutputDerivatives, "unknown value reference, order 1", unsupported, |i, _| unsafe {
+            i.fmu.lib.fmi2GetRealOutputDerivatives(i.c, [i.fmu.unknown_vr()].as_ptr(), 1, [1].as_ptr(), [0.0].as_mut_ptr())
         }),
         case!(GetRealOutputDerivatives, "NULL arrays", unsupported, |i, _| unsafe {
             i.fmu.lib.fmi2GetRealOutputDerivatives(i.c, null(), 5, null(), null_mut())
+        }),
+        // Where maxOutputDerivativeOrder > 0 (else refused as not supported, like the above).
+        case!(GetRealOutputDerivatives, "first output, order 1", VALID, |i, _| unsafe {
+            let mut v = [f64::NAN];
+            let s = i.fmu.lib.fmi2GetRealOutputDerivatives(i.c, [i.fmu.output_vrs()[0]].as_ptr(), 1, [1].as_ptr(), v.as_mut_ptr());
+            if s == OK {
+                assert!(v[0].is_finite(), "{}: {v:?}", i.fmu.id);
+            }
+            s
+        }),
+        case!(GetRealOutputDerivatives, "order above maxOutputDerivativeOrder", REFUSED, |i, _| unsafe {
+            let max = i.fmu.md.co_simulation.as_ref().and_then(|c| c.max_output_derivative_order).unwrap_or(0) as i32;
+            i.fmu.lib.fmi2GetRealOutputDerivatives(i.c, [i.fmu.output_vrs()[0]].as_ptr(), 1, [max + 1].as_ptr(), [0.0].as_mut_ptr())
+        }),
+        case!(GetRealOutputDerivatives, "order 0", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetRealOutputDerivatives(i.c, [i.fmu.output_vrs()[0]].as_ptr(), 1, [0].as_ptr(), [0.0].as_mut_ptr())
+        }),
+        case!(GetRealOutputDerivatives, "first output, order 1, value NULL", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetRealOutputDerivatives(i.c, [i.fmu.output_vrs()[0]].as_ptr(), 1, [1].as_ptr(), null_mut())
         }),
         case!(CancelStep, "", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2CancelStep(i.c) }),
         // fmi2DoStep

@@ -78,6 +78,21 @@ impl FmuModel for TrajectoryFmu {
         self.calculate_outputs();
         Ok(())
     }
+
+    const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 2;
+
+    /// x_des and v_des from the LSPB's own segments (right derivatives at a segment boundary, as
+    /// the outputs are right-continuous): x' = v_des, x'' = a_des, v' = a_des, v'' = 0;
+    /// theta_des is constant. a_des jumps at t_b, t_f - t_b and t_f, so it gives none.
+    fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
+        let out = self.trajectory.output(self.time);
+        match (vr, order) {
+            (TrajectoryVariables::x_des, 1) => Some(out.v_des),
+            (TrajectoryVariables::x_des, 2) | (TrajectoryVariables::v_des, 1) => Some(out.a_des),
+            (TrajectoryVariables::v_des, 2) | (TrajectoryVariables::theta_des, _) => Some(0.0),
+            _ => None,
+        }
+    }
 }
 
 const DOC: &str = r#"
@@ -88,6 +103,9 @@ with cruise velocity v_c. Blend time t_b = (q_0 - q_f + v_c t_f)/v_c, accelerati
 x(t) = (q_f + q_0 - v_c t_f)/2 + v_c t     t_b &lt;= t &lt; t_f - t_b
 x(t) = q_f - a (t_f - t)^2/2              t_f - t_b &lt;= t &lt;= t_f</pre>
 <p>Before 0 the output holds q_0, after t_f it holds q_f with zero velocity.</p>
+<p>fmi2GetRealOutputDerivatives (maxOutputDerivativeOrder = 2) gives, at the current communication point, dx_des/dt = v_des,
+d2x_des/dt2 = dv_des/dt = a_des, d2v_des/dt2 = 0 and 0 for theta_des, from the segment that starts there (right derivatives at
+t_b, t_f - t_b and t_f). a_des jumps at those instants and blend_time is a parameter's function: the call refuses them.</p>
 <h2>Assumptions beyond the paper</h2>
 <ul>
 <li>The printed cruise velocity "1.510^-2 m/s" cannot be right (15 mm/s would need a blend longer than t_f/2); the default is 1.5e-4 m/s,
