@@ -455,7 +455,15 @@ impl<'a> Driver<'a> {
                 self.expect(&format!("SetDebugLogging({cat})"), s, ALL, if good { OK } else { ERROR });
             }
             885..=904 => {
-                let s = match self.rng.gen_range(0..6) {
+                let k = self.rng.gen_range(0..6);
+                let derivatives = fmu.md.co_simulation.as_ref().and_then(|c| c.max_output_derivative_order).unwrap_or(0) > 0;
+                if k == 3 && derivatives {
+                    // An FMU with output derivatives answers an empty request where its row allows the call.
+                    let s = unsafe { fmu.lib.fmi2GetRealOutputDerivatives(self.inst.c, null(), 0, null(), null_mut()) };
+                    self.expect("GetRealOutputDerivatives(n = 0)", s, &[State::StepComplete, State::Terminated, State::Error], OK);
+                    return;
+                }
+                let s = match k {
                     0 => unsafe { fmu.lib.fmi2CancelStep(self.inst.c) },
                     1 => unsafe { fmu.lib.fmi2GetDirectionalDerivative(self.inst.c, null(), 0, null(), 0, null(), null_mut()) },
                     2 => unsafe { fmu.lib.fmi2SetRealInputDerivatives(self.inst.c, null(), 0, null(), null()) },
