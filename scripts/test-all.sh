@@ -14,5 +14,8 @@ cargo fmus
 echo "== Rust tests"
 cargo test --workspace --release
 
-echo "== Python tests (FMPy, fmutool)"
+echo "== Python package of the master (python/: PyO3 + maturin wheel into the venv)"
+bash scripts/python-package.sh >/dev/null
+
+echo "== Python tests (FMPy, fmutool, microrobot package)"
 "$VENV/bin/python" -m pytest tests/python -q -p no:cacheprovider

@@ -13,6 +13,7 @@
 //! * [`run`]: the scenario runner behind `microrobot run` and the `.ssp` packager behind
 //!   `microrobot ssp`.
 
+pub mod api;
 pub mod importer;
 pub mod output;
 pub mod run;

@@ -1,9 +1,10 @@
 //! Running a scenario end to end (`microrobot run`) and packaging one as `.ssp`
 //! (`microrobot ssp`).
 
+use super::api::Prepared;
 use super::output::{plot, CsvWriter, Recording};
 use super::ssd::{Method, Scenario, SSD_NAME};
-use super::system::{steps_between, System};
+use super::system::System;
 use super::{config, Error, FmuError};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
@@ -76,61 +77,14 @@ impl RunReport {
 pub fn run_scenario(path: &Path, opts: &RunOptions) -> Result<RunReport, Error> {
     let load_start = Instant::now();
     let scenario = Scenario::open(path, opts.fmu_dir.as_deref())?;
-    let exp = scenario.spec.experiment.clone();
-    let default_recorded: Vec<String> = scenario
-        .spec
-        .components
-        .iter()
-        .flat_map(|c| c.connectors.iter().filter(|k| k.kind == "output").map(move |k| format!("{}.{}", c.name, k.name)))
-        .collect();
-    let mut system = System::load(&scenario)?;
-    if let Some(m) = opts.method {
-        system.method = m;
-    }
-    let h = opts.step.or(system.default_step).ok_or_else(|| Error::Config("no communication step size: give --step".into()))?;
-    let stop = opts.stop.or(exp.stop).ok_or_else(|| Error::Config("no stop time: give --stop or a DefaultExperiment stopTime".into()))?;
-    if !(h > 0.0 && h.is_finite()) {
-        return config(format!("communication step {h} must be a finite number > 0"));
-    }
-    if !(stop >= system.start && stop.is_finite()) {
-        return config(format!("stop time {stop} must be finite and >= the start time {}", system.start));
-    }
-    system.stop = Some(stop);
-    let recorded = opts.signals.clone().unwrap_or(default_recorded);
-    let mut recording = Recording::new(&system, &recorded)?;
-    let to_plot: Vec<String> = opts
-        .plot
-        .clone()
-        .or_else(|| (!exp.plot.is_empty()).then(|| exp.plot.clone()))
-        .unwrap_or_else(|| recorded.iter().take(4).cloned().collect());
-    for p in to_plot.iter().chain(opts.perturbations.iter().map(|p| &p.signal)) {
-        system.signal(p)?;
-    }
-    for p in &opts.perturbations {
-        if system.is_connected_input(&p.signal) {
-            return config(format!("cannot override {}: it is a connected input, its connection sets it every step", p.signal));
-        }
-    }
-    for p in &to_plot {
-        if !recording.columns.contains(p) {
-            return config(format!("plot signal {p} is not recorded"));
-        }
-    }
-    let interval = opts.output_interval.or(exp.output_interval).unwrap_or(h.max((stop - system.start) / 1000.0));
-    let every = ((interval / h).round() as u64).max(1);
-
+    let mut run = Prepared::new(&scenario, opts, &[])?;
     let load = load_start.elapsed();
     let started = Instant::now();
-    system.initialize()?;
+    run.system.initialize()?;
     std::fs::create_dir_all(&opts.out_dir).map_err(|e| Error::Io(format!("{}: {e}", opts.out_dir.display())))?;
     let csv_path = opts.out_dir.join("results.csv");
-    let mut csv = CsvWriter::create(&csv_path, &recording.columns)?;
-    let mut failure = None;
-    match recording.sample(&mut system) {
-        Ok(row) => csv.row(row)?,
-        Err(e) => failure = Some(e),
-    }
-    let n = steps_between(system.start, stop, h);
+    let mut csv = CsvWriter::create(&csv_path, &run.recording.columns)?;
+    let (n, every) = (run.total_steps(), run.every);
     let bar = (opts.progress && std::io::stderr().is_terminal() && n >= 20_000).then(|| {
         let b = indicatif::ProgressBar::with_draw_target(Some(n), indicatif::ProgressDrawTarget::stderr());
         b.set_style(
@@ -139,59 +93,25 @@ pub fn run_scenario(path: &Path, opts: &RunOptions) -> Result<RunReport, Error> 
         );
         b
     });
-    let mut pending: Vec<Perturbation> = opts.perturbations.clone();
-    pending.sort_by(|a, b| a.time.total_cmp(&b.time));
-    let mut pending = pending.into_iter().peekable();
-    let t0 = system.start;
-    let mut k = 0u64;
-    while failure.is_none() && k < n {
-        while pending.peek().is_some_and(|p| p.time <= system.time() + 1e-12) {
-            let p = pending.next().unwrap();
-            system.set_real(&p.signal, p.value)?;
-        }
-        // Step until the next output point (or the next perturbation).
-        let mut chunk_end = ((k / every) + 1) * every;
-        chunk_end = chunk_end.min(n);
-        if let Some(p) = pending.peek() {
-            let at = ((p.time - t0) / h).ceil().max(0.0) as u64;
-            if at > k && at < chunk_end {
-                chunk_end = at;
-            }
-        }
-        while k < chunk_end {
-            k += 1;
-            let next = if k == n { stop } else { t0 + k as f64 * h };
-            if let Err(e) = system.step(next - system.time()) {
-                failure = Some(e);
-                break;
-            }
-        }
-        if failure.is_some() {
-            break;
-        }
-        if k.is_multiple_of(every) || k == n {
-            match recording.sample(&mut system) {
-                Ok(row) => csv.row(row)?,
-                Err(e) => failure = Some(e),
-            }
-        }
+    let failure = run.advance(&mut |row| csv.row(row), &mut |k, system| {
         if let Some(b) = &bar {
             if k % 2000 < every || k == n {
                 b.set_message(format!("{:.4}", system.time()));
                 b.set_position(k);
             }
         }
-    }
+    })?;
     let wall = started.elapsed();
     if let Some(b) = bar {
         b.finish_and_clear();
     }
     let csv = csv.finish()?;
+    let (system, recording, h) = (&run.system, run.recording, run.step);
     let png = if opts.no_plot || recording.rows() < 2 {
         None
     } else {
         let title = format!("{} ({:?}, h = {h} s)", system.name, system.method);
-        match plot(&recording, &to_plot, &opts.out_dir.join("plot.png"), &title) {
+        match plot(&recording, &run.to_plot, &opts.out_dir.join("plot.png"), &title) {
             Ok(p) => Some(p),
             Err(e) => {
                 log::warn!("{e}");

@@ -1,0 +1,38 @@
+#!/usr/bin/env bash
+# Builds the Python package of the co-simulation master (python/, PyO3 + maturin) and
+# pip-installs the wheel into $VENV (default <repo>/.venv, made by scripts/python-env.sh,
+# which also installs maturin).
+#
+#   bash scripts/python-package.sh        # after `cargo fmus`
+#
+# The wheel bundles the FMUs of out/fmus and the repository's scenarios packaged as .ssp
+# (python/microrobot/data/, generated here, not in git), so `microrobot.run("fig10_closed_loop")`
+# works wherever the wheel is installed, e.g. on the workers of a Dask cluster.
+# The wheel is left in out/wheels/. Prints the installed wheel's path last.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+repo="$PWD"
+venv="${VENV:-$repo/.venv}"
+fmus="$repo/out/fmus"
+data="$repo/python/microrobot/data"
+
+[[ -x "$venv/bin/maturin" ]] || { echo "python-package: $venv has no maturin: run scripts/python-env.sh" >&2; exit 1; }
+ls "$fmus"/*.fmu >/dev/null 2>&1 || { echo "python-package: no FMUs in $fmus: run cargo fmus" >&2; exit 1; }
+
+rm -rf "$data"
+mkdir -p "$data/fmus" "$data/scenarios"
+cp "$fmus"/*.fmu "$data/fmus/"
+for s in scenarios/*/; do
+    [[ -f "$s/SystemStructure.ssd" ]] || continue
+    name="$(basename "$s")"
+    cargo microrobot ssp "$s" --fmus "$fmus" --out "$data/scenarios/$name.ssp" >/dev/null
+done
+
+rm -rf "$repo/out/wheels"
+# maturin sets PYO3_BUILD_EXTENSION_MODULE (no libpython link); --release is the workspace's
+# release profile, sharing target/ with the rest of the build.
+"$venv/bin/maturin" build --quiet --release --manifest-path python/Cargo.toml \
+    --interpreter "$venv/bin/python" --out "$repo/out/wheels" >&2
+wheel="$(ls "$repo"/out/wheels/microrobot-*.whl)"
+"$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps --force-reinstall "$wheel" >&2
+echo "$wheel"
