@@ -67,6 +67,12 @@ def simulate_point(ssp: str, k_theta: float, mass: float, stop: float | None,
             "wall_s": time.perf_counter() - t0, "worker": worker}
 
 
+def warm_up() -> str:
+    """Run on every worker before the timing starts: imports the package (NumPy with it)."""
+    import microrobot
+    return microrobot.__version__
+
+
 def parse_args(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -94,25 +100,27 @@ def heat_maps(rows: list[dict], gains: list[float], masses: list[float], png: Pa
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
+    from matplotlib.colors import LogNorm
 
     index = {(r["k_theta"], r["M_kg"]): r for r in rows}
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.4), constrained_layout=True)
     panels = [("max_abs_theta_rad", "max |theta| [mrad]", 1e3), ("max_abs_e_x_m", "max |e_x| [um]", 1e6)]
     for ax, (key, label, scale) in zip(axes, panels):
         z = np.array([[index[(g, m)][key] * scale for g in gains] for m in masses])
-        im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis")
+        lo, hi = float(z.min()), float(z.max())
+        norm = LogNorm(lo, hi) if lo > 0 and hi > lo else None  # the values span decades
+        im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis", norm=norm)
         ax.set_xticks(range(len(gains)), [f"{g:.3g}" for g in gains])
         ax.set_yticks(range(len(masses)), [f"{m:.3g}" for m in masses])
         ax.set_xlabel("theta gain k_theta [rad/s per rad]")
         ax.set_ylabel("platform mass M [kg]")
         ax.set_title(label)
-        lo, hi = float(z.min()), float(z.max())
         for i in range(len(masses)):
             for j in range(len(gains)):
-                light = hi > lo and (z[i, j] - lo) / (hi - lo) < 0.5
+                light = norm is not None and norm(z[i, j]) < 0.5
                 ax.text(j, i, f"{z[i, j]:.3g}", ha="center", va="center", fontsize=8,
                         color="white" if light else "black")
-        fig.colorbar(im, ax=ax, label=label)
+        fig.colorbar(im, ax=ax, label=label + " (log scale)" if norm is not None else label)
     fig.suptitle(title)
     png.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(png, dpi=110)
@@ -141,6 +149,7 @@ def main(argv=None) -> list[dict]:
                                dashboard_address=None)
         client = Client(cluster)
     try:
+        client.run(warm_up)
         n_workers = len(client.scheduler_info()["workers"])
         t0 = time.perf_counter()
         futures = [client.submit(simulate_point, args.ssp, g, m, args.stop, args.step, args.method,
