@@ -25,7 +25,7 @@ Usage
     .venv/bin/python examples/sweep_closed_loop.py --scheduler tcp://127.0.0.1:8786
 
 Output: a CSV (default out/sweep_closed_loop.csv) with one row per point (k_theta, M_kg,
-max_abs_e_x_m, e_x_end_m, max_abs_theta_rad, hop_fraction, wall_s, worker), a PNG with two
+max_abs_e_x_m, e_x_end_m, max_abs_theta_rad, hop_fraction, wall_s, cpu_s, worker), a PNG with two
 heat maps, max |theta| and max |e_x| over the grid (default out/sweep_closed_loop.png), and
 on stdout the wall time and points per second. Dask's progress bar is drawn on the terminal.
 """
@@ -43,7 +43,7 @@ DEFAULT_GAINS = [5e4, 1e5, 2e5, 4e5]
 DEFAULT_MASSES = [0.09, 0.12, 0.15, 0.18]
 THETA_GAINS = ("k_theta_d_pos", "k_theta_d_neg", "k_theta_e_pos", "k_theta_e_neg")
 COLUMNS = ["k_theta", "M_kg", "max_abs_e_x_m", "e_x_end_m", "max_abs_theta_rad", "hop_fraction",
-           "wall_s", "worker"]
+           "wall_s", "cpu_s", "worker"]
 
 
 def simulate_point(ssp: str, k_theta: float, mass: float, stop: float | None,
@@ -51,7 +51,7 @@ def simulate_point(ssp: str, k_theta: float, mass: float, stop: float | None,
     """Dask task: one closed-loop run of the master, its summary figures."""
     import microrobot
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.thread_time()
     parameters = {f"PositionController.{g}": k_theta for g in THETA_GAINS}
     parameters["Platform.M"] = mass
     r = microrobot.run(ssp, parameters, stop=stop, step=step, method=method,
@@ -64,7 +64,7 @@ def simulate_point(ssp: str, k_theta: float, mass: float, stop: float | None,
         worker = f"pid{os.getpid()}"
     return {"k_theta": k_theta, "M_kg": mass, "max_abs_e_x_m": s.max_abs_e_x, "e_x_end_m": s.e_x_end,
             "max_abs_theta_rad": s.max_abs_theta, "hop_fraction": s.hop_fraction,
-            "wall_s": time.perf_counter() - t0, "worker": worker}
+            "wall_s": time.perf_counter() - t0, "cpu_s": time.thread_time() - c0, "worker": worker}
 
 
 def warm_up() -> str:
@@ -178,9 +178,9 @@ def main(argv=None) -> list[dict]:
     for r in rows:
         print(f"{r['k_theta']:9.3g} {r['M_kg']:7.3f} {r['max_abs_e_x_m'] * 1e6:14.3f} "
               f"{r['e_x_end_m'] * 1e6:13.3f} {r['max_abs_theta_rad'] * 1e3:18.4f} {r['hop_fraction'] * 100:6.1f}")
-    busy = sum(r["wall_s"] for r in rows)
-    print(f"{len(rows)} points on {n_workers} worker(s) in {wall:.2f} s wall: "
-          f"{len(rows) / wall:.2f} points/s ({busy / len(rows):.3f} s per point on a worker)")
+    busy, cpu = (sum(r[k] for r in rows) / len(rows) for k in ("wall_s", "cpu_s"))
+    print(f"{len(rows)} points on {n_workers} worker(s) in {wall:.2f} s wall: {len(rows) / wall:.2f} points/s "
+          f"(per point on a worker: {busy:.3f} s wall, {cpu:.3f} s CPU)")
     print(f"CSV: {args.csv}\nPNG: {args.png}")
     return rows
 

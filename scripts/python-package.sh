@@ -31,8 +31,14 @@ done
 rm -rf "$repo/out/wheels"
 # maturin sets PYO3_BUILD_EXTENSION_MODULE (no libpython link); --release is the workspace's
 # release profile, sharing target/ with the rest of the build.
-"$venv/bin/maturin" build --quiet --release --manifest-path python/Cargo.toml \
-    --interpreter "$venv/bin/python" --out "$repo/out/wheels" >&2
+log="$(mktemp)"
+trap 'rm -f "$log"' EXIT
+if ! "$venv/bin/maturin" build --release --manifest-path python/Cargo.toml \
+        --interpreter "$venv/bin/python" --out "$repo/out/wheels" >"$log" 2>&1; then
+    cat "$log" >&2
+    echo "python-package: maturin build failed" >&2
+    exit 1
+fi
 wheel="$(ls "$repo"/out/wheels/microrobot-*.whl)"
 "$venv/bin/python" -m pip install --quiet --disable-pip-version-check --no-deps --force-reinstall "$wheel" >&2
 echo "$wheel"
