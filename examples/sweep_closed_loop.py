@@ -18,7 +18,7 @@ Give --ssp PATH to run another .ssp (then it must be readable on the workers).
 
 Usage
 -----
-    bash scripts/python-env.sh && cargo fmus && bash scripts/python-package.sh   # once
+    bash scripts/python-package.sh          # once: .venv, FMUs, the microrobot wheel installed
     .venv/bin/python examples/sweep_closed_loop.py                     # LocalCluster
     .venv/bin/python examples/sweep_closed_loop.py --workers 2 --gains 1e5 2e5 4e5 --masses 0.09 0.12 0.15
     .venv/bin/dask scheduler &  .venv/bin/dask worker tcp://127.0.0.1:8786 --nworkers 2 --nthreads 1 &

@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Builds the Python package of the co-simulation master (python/, PyO3 + maturin) and
-# pip-installs the wheel into $VENV (default <repo>/.venv, made by scripts/python-env.sh,
-# which also installs maturin).
+# pip-installs the wheel into $VENV (default <repo>/.venv; made or updated by
+# scripts/python-env.sh, which installs maturin; the FMUs are built by `cargo fmus` if
+# out/fmus has none).
 #
-#   bash scripts/python-package.sh        # after `cargo fmus`
+#   bash scripts/python-package.sh
 #
 # The wheel bundles the FMUs of out/fmus and the repository's scenarios packaged as .ssp
 # (python/microrobot/data/, generated here, not in git), so `microrobot.run("fig10_closed_loop")`
@@ -16,8 +17,8 @@ venv="${VENV:-$repo/.venv}"
 fmus="$repo/out/fmus"
 data="$repo/python/microrobot/data"
 
-[[ -x "$venv/bin/maturin" ]] || { echo "python-package: $venv has no maturin: run scripts/python-env.sh" >&2; exit 1; }
-ls "$fmus"/*.fmu >/dev/null 2>&1 || { echo "python-package: no FMUs in $fmus: run cargo fmus" >&2; exit 1; }
+VENV="$venv" bash scripts/python-env.sh >/dev/null
+ls "$fmus"/*.fmu >/dev/null 2>&1 || cargo fmus >/dev/null
 
 rm -rf "$data"
 mkdir -p "$data/fmus" "$data/scenarios"
