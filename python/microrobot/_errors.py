@@ -35,3 +35,8 @@ class FmuError(MicrorobotError):
         self.messages = list(messages)
         self._partial = partial
         self.result: Any = None
+
+    def __reduce__(self):
+        # picklable (a Dask worker sends a task's exception to the client), result included
+        return (type(self), (str(self), self.instance, self.call, self.time, self.status, self.messages),
+                {"result": self.result})

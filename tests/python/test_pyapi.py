@@ -4,6 +4,7 @@ applied as an ssd binding would apply them; the GIL released; the Dask sweep exa
 LocalCluster. The package is built and installed by scripts/python-package.sh."""
 
 import csv
+import pickle
 import subprocess
 import threading
 import time
@@ -242,6 +243,11 @@ def test_fmu_failing_mid_run_keeps_the_rows_like_the_cli_csv(tmp_path):
     assert abs(err.time - 0.01) < 1e-9 and any("NaN" in m for m in err.messages), err.messages
     assert len(err.result) == 11 == len(cols["time"])  # rows at t = 0 .. 0.01
     assert_same(err.result, names, cols)
+    # picklable with its rows, as a Dask worker sends it to the client
+    back = pickle.loads(pickle.dumps(err))
+    assert (str(back), back.instance, back.call, back.time, back.messages) == \
+        (str(err), err.instance, err.call, err.time, err.messages)
+    assert_same(back.result, names, cols)
 
 
 def test_nothing_is_printed(ssp, capfd):
