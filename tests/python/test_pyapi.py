@@ -5,6 +5,7 @@ LocalCluster. The package is built and installed by scripts/python-package.sh.""
 
 import csv
 import pickle
+import re
 import subprocess
 import threading
 import time
@@ -62,13 +63,24 @@ def cli_error(*args):
 
 
 def ssd_with(extra_parameters: str, tmp: Path) -> Path:
-    """scenarios/fig10_closed_loop with extra ssv:Parameter lines in its ParameterSet."""
+    """scenarios/fig10_closed_loop with extra system-level ssv:Parameter lines (names
+    Component.variable; the system level overrides the component level): added to the system's
+    ParameterSet if it has one, else as a new system-level ParameterBinding."""
     text = (FIG10 / "SystemStructure.ssd").read_text()
-    marker = "</ssv:Parameters>"
-    assert text.count(marker) == 1
+    system = re.search(r"<ssd:System\b[^>]*>", text)
+    elements = text.index("<ssd:Elements>")
+    end = text.find("</ssv:Parameters>", system.end(), elements)
+    if end >= 0:
+        text = text[:end] + extra_parameters + text[end:]
+    else:
+        block = ('<ssd:ParameterBindings><ssd:ParameterBinding><ssd:ParameterValues>'
+                 '<ssv:ParameterSet version="1.0" name="test"><ssv:Parameters>' + extra_parameters +
+                 '</ssv:Parameters></ssv:ParameterSet></ssd:ParameterValues></ssd:ParameterBinding>'
+                 '</ssd:ParameterBindings>')
+        text = text[:system.end()] + block + text[system.end():]
     folder = tmp / "fig10_modified"
     folder.mkdir()
-    (folder / "SystemStructure.ssd").write_text(text.replace(marker, extra_parameters + marker))
+    (folder / "SystemStructure.ssd").write_text(text)
     return folder
 
 
@@ -123,12 +135,15 @@ def test_scenario_object_runs_repeatedly_and_reports_the_ssd(ssp):
     assert sc.name == "fig10_closed_loop"
     assert sc.components[0] == "Trajectory" and "Platform" in sc.components
     assert sc.parameters["Platform.c_x"] == 0.002
-    assert sc.experiment == {"start": 0.0, "stop": 0.9, "step": 1e-5, "output_interval": 1e-4,
-                             "method": "gauss-seidel"}
+    exp = sc.experiment
+    assert exp["start"] == 0.0 and exp["stop"] == 0.9
     assert "Platform.hopping" in sc.outputs
     one = sc.run({"Platform.M": 0.1}, stop=0.1)
     two = sc.run({"Platform.M": 0.1}, stop=0.1)
     assert all(np.array_equal(one[n], two[n]) for n in one.names)
+    # the run used the ssd's settings
+    assert one.step == exp["step"] and one.method == exp["method"]
+    assert np.allclose(np.diff(one.time), exp["output_interval"], rtol=1e-9, atol=0)
 
 
 def test_dataframe_has_the_csv_columns(ssp):
