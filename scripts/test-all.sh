@@ -20,5 +20,8 @@ bash scripts/test-profiles.sh
 echo "== win64 DLLs under wine64"
 bash scripts/test-windows.sh
 
-echo "== Python tests (FMPy, fmutool)"
+echo "== Python package of the master (python/: PyO3 + maturin wheel into the venv)"
+bash scripts/python-package.sh >/dev/null
+
+echo "== Python tests (FMPy, fmutool, microrobot package)"
 "$VENV/bin/python" -m pytest tests/python -q -p no:cacheprovider
