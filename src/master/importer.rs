@@ -31,10 +31,10 @@ impl FmuPackage {
         let keep = |name: &str| name == "modelDescription.xml" || name.starts_with(&binaries) || name.starts_with("resources/");
         super::ssd::unzip_filtered(path, dir.path(), keep).map_err(|e| Error::Config(format!("FMU {}: {e}", path.display())))?;
         let md_path = dir.path().join("modelDescription.xml");
-        let xml = std::fs::read_to_string(&md_path)
+        let xml = super::archive::read_xml_file(&md_path)
             .map_err(|e| Error::Config(format!("FMU {}: no readable modelDescription.xml: {e}", path.display())))?;
         let description =
-            ModelDescription::from_xml(&xml).map_err(|e| Error::Config(format!("FMU {}: {e}", path.display())))?;
+            super::archive::parse_model_description(&xml).map_err(|e| Error::Config(format!("FMU {}: {e}", path.display())))?;
         if description.fmi_version != "2.0" {
             return config(format!("FMU {}: fmiVersion {:?}; only FMI 2.0 is supported", path.display(), description.fmi_version));
         }
@@ -121,11 +121,13 @@ impl Library {
         let path = package.library_path();
         if !path.is_file() {
             return config(format!(
-                "FMU {}: no binary for this platform: {} is missing",
+                "FMU {}: no binary for this platform: {} is missing (binaries for: {:?})",
                 package.path.display(),
-                path.strip_prefix(package.dir()).unwrap_or(&path).display()
+                path.strip_prefix(package.dir()).unwrap_or(&path).display(),
+                super::archive::binary_platforms(&package.path)
             ));
         }
+        super::archive::check_shared_library(&path).map_err(|e| Error::Config(format!("FMU {}: {e}", package.path.display())))?;
         let binding = unsafe { f::Fmi2Binding::new(&path) }
             .map_err(|e| Error::Config(format!("FMU {}: cannot load {}: {e}", package.path.display(), path.display())))?;
         let b = &binding;

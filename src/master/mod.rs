@@ -13,6 +13,7 @@
 //! * [`run`]: the scenario runner behind `microrobot run` and the `.ssp` packager behind
 //!   `microrobot ssp`.
 
+pub mod archive;
 pub mod importer;
 pub mod output;
 pub mod run;

@@ -415,30 +415,10 @@ pub fn unzip(archive: &Path, dir: &Path) -> Result<(), String> {
     unzip_filtered(archive, dir, |_| true)
 }
 
-/// Like [`unzip`], extracting only the entries whose name passes `keep`.
+/// Like [`unzip`], extracting only the entries whose name passes `keep`, within the limits of
+/// [`super::archive`] (no entry outside `dir`, no links, no zip bomb).
 pub fn unzip_filtered(archive: &Path, dir: &Path, keep: impl Fn(&str) -> bool) -> Result<(), String> {
-    let file = std::fs::File::open(archive).map_err(|e| e.to_string())?;
-    let mut zip = zip::ZipArchive::new(file).map_err(|e| format!("not a zip archive: {e}"))?;
-    for i in 0..zip.len() {
-        let mut entry = zip.by_index(i).map_err(|e| e.to_string())?;
-        if !keep(entry.name()) {
-            continue;
-        }
-        let Some(rel) = entry.enclosed_name() else {
-            return Err(format!("archive entry {:?} points outside the archive", entry.name()));
-        };
-        let target = dir.join(rel);
-        if entry.is_dir() {
-            std::fs::create_dir_all(&target).map_err(|e| e.to_string())?;
-            continue;
-        }
-        if let Some(parent) = target.parent() {
-            std::fs::create_dir_all(parent).map_err(|e| e.to_string())?;
-        }
-        let mut out = std::fs::File::create(&target).map_err(|e| format!("{}: {e}", target.display()))?;
-        std::io::copy(&mut entry, &mut out).map_err(|e| format!("{}: {e}", target.display()))?;
-    }
-    Ok(())
+    super::archive::extract(archive, dir, keep, &super::archive::Limits::default())
 }
 
 fn parse_xml<'de, T: Deserialize<'de>>(text: &'de str, what: &Path) -> Result<T, Error> {
@@ -448,9 +428,15 @@ fn parse_xml<'de, T: Deserialize<'de>>(text: &'de str, what: &Path) -> Result<T,
 /// Parses the ssd at `ssd` and resolves it against `base` (the folder of the ssd) and
 /// `fmu_dir`.
 pub fn read_spec(ssd: &Path, base: &Path, fmu_dir: Option<&Path>) -> Result<SystemSpec, Error> {
-    let text = std::fs::read_to_string(ssd)
-        .map_err(|e| Error::Config(format!("{}: cannot read the system description: {e}", ssd.display())))?;
-    let doc: SsdDocument = parse_xml(&text, ssd)?;
+    let text = super::archive::read_xml_file(ssd)
+        .map_err(|e| Error::Config(format!("cannot read the system description: {e}")))?;
+    spec_from_text(&text, ssd, base, fmu_dir)
+}
+
+/// [`read_spec`] on the text of the ssd (`ssd` names it in errors).
+pub fn spec_from_text(text: &str, ssd: &Path, base: &Path, fmu_dir: Option<&Path>) -> Result<SystemSpec, Error> {
+    super::archive::check_xml(text, &ssd.display().to_string()).map_err(Error::Config)?;
+    let doc: SsdDocument = parse_xml(text, ssd)?;
     resolve(doc, ssd, base, fmu_dir)
 }
 
@@ -501,9 +487,10 @@ fn binding_values(
         let set = match (&b.source, &b.values) {
             (Some(_), Some(_)) => return config(format!("{origin}: has both a source and inline ParameterValues")),
             (Some(src), None) => {
+                super::archive::check_relative_source(src).map_err(|e| Error::Config(format!("{origin}: {e}")))?;
                 let path = base.join(src);
-                let text = std::fs::read_to_string(&path)
-                    .map_err(|e| Error::Config(format!("{origin}: parameter file {}: {e}", path.display())))?;
+                let text = super::archive::read_xml_file(&path)
+                    .map_err(|e| Error::Config(format!("{origin}: parameter file {e}")))?;
                 external = parse_xml::<SsvParameterSet>(&text, &path)?;
                 &external
             }
@@ -550,6 +537,8 @@ fn resolve(doc: SsdDocument, ssd: &Path, base: &Path, fmu_dir: Option<&Path>) ->
                 return config(format!("{where_}: component {}: type {t:?} is not supported (only FMUs)", c.name));
             }
         }
+        super::archive::check_relative_source(&c.source)
+            .map_err(|e| Error::Config(format!("{where_}: component {}: {e}", c.name)))?;
         let beside = base.join(&c.source);
         let file_name = Path::new(&c.source).file_name().map(PathBuf::from).unwrap_or_default();
         let fmu = if beside.is_file() {
