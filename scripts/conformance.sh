@@ -39,4 +39,11 @@ for t in c_abi conformance_matrix conformance_random conformance_values conforma
     echo "   $(( $(date +%s) - start )) s"
 done
 rm -f "$log"
+# Issue 16 (nightly): the short fuzz runs, Miri on the export layer, the AddressSanitizer run.
+for s in fuzz-short miri asan; do
+    echo "== $s"
+    start=$(date +%s)
+    bash "scripts/$s.sh" || status=1
+    echo "   $(( $(date +%s) - start )) s"
+done
 exit $status

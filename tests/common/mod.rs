@@ -58,8 +58,9 @@ pub fn workspace_root() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
 }
 
+/// `out/fmus`, or `$MICROROBOT_FMU_DIR` (scripts/asan.sh: FMUs built with AddressSanitizer).
 pub fn fmu_dir() -> PathBuf {
-    workspace_root().join("out").join("fmus")
+    std::env::var_os("MICROROBOT_FMU_DIR").map(PathBuf::from).unwrap_or_else(|| workspace_root().join("out").join("fmus"))
 }
 
 /// Every model identifier of the registry: the suites iterate over this, never over a list.
