@@ -95,7 +95,7 @@ unsafe extern "C" fn logger(
     mut args: ...
 ) {
     let format = unsafe { text(format) };
-    let message = if format == "%s" { unsafe { text(args.arg::<*const c_char>()) } } else { format };
+    let message = if format == "%s" { unsafe { text(args.next_arg::<*const c_char>()) } } else { format };
     LOG.lock().unwrap().push((status as u32, message));
 }
 
