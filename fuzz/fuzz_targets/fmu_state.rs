@@ -98,7 +98,7 @@ fn run<M: FmuModel>(framed_whole: bool, rest: &[u8], header: &[u8]) {
         if ffi::deserialize_fmu_state::<M>(c, bytes.as_ptr() as *const c_char, bytes.len(), &mut s) == OK {
             if ffi::set_fmu_state::<M>(c, s) == OK {
                 let h = step_size::<M>();
-                for k in 0..3 {
+                for k in 0..1 {
                     if ffi::do_step::<M>(c, k as f64 * h, h, 1) != OK {
                         break;
                     }

@@ -103,6 +103,11 @@ pub struct OneDof {
 }
 
 impl OneDof {
+    /// The longest internal step `advance` takes (the block's own copy of the parameter).
+    pub fn solver_step(&self) -> f64 {
+        self.params.solver_step
+    }
+
     pub fn new(params: OneDofParams) -> Result<Self, String> {
         params.validate()?;
         let normal = (params.mass + params.eccentric_mass) * params.gravity;

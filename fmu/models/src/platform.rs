@@ -371,6 +371,11 @@ impl<'a> Kick<'a> {
 }
 
 impl Platform {
+    /// The longest internal step `advance` takes (the platform's own copy of the parameter).
+    pub fn solver_step(&self) -> f64 {
+        self.params.solver_step
+    }
+
     pub fn new(params: PlatformParams) -> Result<Self, String> {
         params.validate()?;
         let inv = balance_matrix(params.side)

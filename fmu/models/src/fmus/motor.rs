@@ -108,7 +108,9 @@ impl FmuModel for VibrationMotorFmu {
     }
 
     fn check_step(&self, h: f64) -> Result<(), String> {
-        super::check_substeps(h, self.vars.solver_step)
+        // The motor's own copy too: a state from fmi2DeSerializeFMUstate may set it apart.
+        super::check_substeps(h, self.vars.solver_step)?;
+        super::check_substeps(h, self.motor.params.solver_step)
     }
 
     fn do_step(&mut self, _time: f64, h: f64, _messages: &mut Messages) -> Result<(), String> {

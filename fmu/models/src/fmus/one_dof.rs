@@ -86,7 +86,9 @@ impl FmuModel for OneDofFmu {
     }
 
     fn check_step(&self, h: f64) -> Result<(), String> {
-        super::check_substeps(h, self.vars.solver_step)
+        // The block's own copy too: a state from fmi2DeSerializeFMUstate may set it apart.
+        super::check_substeps(h, self.vars.solver_step)?;
+        self.block.as_ref().map_or(Ok(()), |b| super::check_substeps(h, b.solver_step()))
     }
 
     fn do_step(&mut self, time: f64, h: f64, messages: &mut Messages) -> Result<(), String> {

@@ -149,7 +149,9 @@ impl FmuModel for PlatformFmu {
     }
 
     fn check_step(&self, h: f64) -> Result<(), String> {
-        super::check_substeps(h, self.vars.solver_step)
+        // The platform's own copy too: a state from fmi2DeSerializeFMUstate may set it apart.
+        super::check_substeps(h, self.vars.solver_step)?;
+        self.platform.as_ref().map_or(Ok(()), |p| super::check_substeps(h, p.solver_step()))
     }
 
     fn do_step(&mut self, time: f64, h: f64, messages: &mut Messages) -> Result<(), String> {

@@ -1,0 +1,56 @@
+//! Regression tests of fuzzing findings (issue 16, fuzz/fuzz_targets/fmu_state.rs): a state
+//! from fmi2DeSerializeFMUstate is the model struct as the bytes say, so the model's internal
+//! copy of solver_step may differ from the variable. fmi2DoStep's check must bound the work by
+//! the copy the integrator uses: a forged 1e-300 s internal step made fmi2DoStep loop ~1e297
+//! times (a hang) while the variable said 1e-6 s.
+
+use fmi_export::{FmuModel, InstanceContext, Messages};
+use microrobot_models::fmus::{motor::VibrationMotorFmu, one_dof::OneDofFmu, platform::PlatformFmu};
+
+fn initialized<M: FmuModel>() -> M {
+    let mut m = M::new(&InstanceContext::default());
+    m.initialize(0.0, &mut Messages::default()).expect("default parameters initialize");
+    m
+}
+
+fn refused(r: Result<(), String>) -> String {
+    let e = r.expect_err("the step was accepted");
+    assert!(e.contains("internal steps"), "{e}");
+    e
+}
+
+/// The model's postcard encoding (what a serialized state carries) with the last occurrence of
+/// `solver_step` (the internal copy, after the variables) replaced by 1e-300: the internal
+/// parameters are private, so they are forged the way a state would be.
+fn forge<M: FmuModel>(m: &M, solver_step: f64) -> M {
+    let mut bytes = postcard::to_allocvec(m).unwrap();
+    let needle = solver_step.to_le_bytes();
+    let at = bytes.windows(8).rposition(|w| w == needle).expect("solver_step in the encoding");
+    assert!(bytes.windows(8).position(|w| w == needle).unwrap() < at, "only one copy of solver_step");
+    bytes[at..at + 8].copy_from_slice(&1e-300f64.to_le_bytes());
+    postcard::from_bytes(&bytes).unwrap()
+}
+
+#[test]
+fn motor_with_a_forged_internal_solver_step_refuses_the_step() {
+    let mut m: VibrationMotorFmu = initialized();
+    assert!(m.check_step(1e-3).is_ok());
+    m.motor.params.solver_step = 1e-300;
+    refused(m.check_step(1e-3));
+}
+
+#[test]
+fn one_dof_with_a_forged_internal_solver_step_refuses_the_step() {
+    let m: OneDofFmu = initialized();
+    assert!(m.check_step(1e-3).is_ok());
+    let forged: OneDofFmu = forge(&m, m.vars.solver_step);
+    refused(forged.check_step(1e-3));
+}
+
+#[test]
+fn platform_with_a_forged_internal_solver_step_refuses_the_step() {
+    let m: PlatformFmu = initialized();
+    assert!(m.check_step(1e-3).is_ok());
+    let forged: PlatformFmu = forge(&m, m.vars.solver_step);
+    refused(forged.check_step(1e-3));
+}
