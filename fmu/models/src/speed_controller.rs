@@ -185,7 +185,9 @@ impl SpeedController {
     pub fn output(&self, inputs: &SpeedControllerInputs) -> SpeedControllerOutputs {
         let p = &self.params;
         let raw = self.unsaturated(inputs, inputs.theta.sin());
-        let voltage = raw.clamp(-p.v_max, p.v_max);
+        // v_max > 0 is validated, but not in a state from fmi2DeSerializeFMUstate, and clamp
+        // panics on min > max or NaN: such a limit makes V_s NaN, which the export layer refuses.
+        let voltage = if p.v_max >= 0.0 { raw.clamp(-p.v_max, p.v_max) } else { f64::NAN };
         SpeedControllerOutputs { voltage, voltage_unsaturated: raw, saturated: raw.abs() > p.v_max }
     }
 

@@ -5,7 +5,7 @@
 //! times (a hang) while the variable said 1e-6 s.
 
 use fmi_export::{FmuModel, InstanceContext, Messages};
-use microrobot_models::fmus::{motor::VibrationMotorFmu, one_dof::OneDofFmu, platform::PlatformFmu};
+use microrobot_models::fmus::{motor::VibrationMotorFmu, one_dof::OneDofFmu, platform::PlatformFmu, speed_controller::SpeedControllerFmu};
 
 fn initialized<M: FmuModel>() -> M {
     let mut m = M::new(&InstanceContext::default());
@@ -53,4 +53,20 @@ fn platform_with_a_forged_internal_solver_step_refuses_the_step() {
     assert!(m.check_step(1e-3).is_ok());
     let forged: PlatformFmu = forge(&m, m.vars.solver_step);
     refused(forged.check_step(1e-3));
+}
+
+#[test]
+fn speed_controller_with_a_forged_negative_or_nan_v_max_does_not_panic() {
+    // Found by the fmu_state target: V_max = -1.2e109 in a deserialized state made
+    // f64::clamp panic (min > max) in calculate_outputs; the export layer caught it as fmi2Fatal.
+    for v_max in [-1.2476990830144737e109, f64::NAN] {
+        let mut m: SpeedControllerFmu = initialized();
+        m.controller.params.v_max = v_max;
+        m.calculate_outputs();
+        assert!(m.vars.V_s.is_nan(), "V_s = {} for V_max = {v_max}", m.vars.V_s);
+    }
+    // A valid limit still saturates as before.
+    let mut m: SpeedControllerFmu = initialized();
+    m.calculate_outputs();
+    assert!(m.vars.V_s.is_finite() && m.vars.V_s.abs() <= m.controller.params.v_max);
 }
