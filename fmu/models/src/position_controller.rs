@@ -363,6 +363,9 @@ impl FeedforwardTable {
 
     /// The forward map |v|(omega), m/s, by linear interpolation, clamped at the ends.
     pub fn velocity_for_omega(&self, omega: f64) -> f64 {
+        if omega.is_nan() {
+            return f64::NAN; // unordered: the search below would find no row (fuzzing finding)
+        }
         let n = self.omega.len();
         if omega <= self.omega[0] {
             return self.speed[0];

@@ -70,3 +70,16 @@ fn speed_controller_with_a_forged_negative_or_nan_v_max_does_not_panic() {
     m.calculate_outputs();
     assert!(m.vars.V_s.is_finite() && m.vars.V_s.abs() <= m.controller.params.v_max);
 }
+
+#[test]
+fn feedforward_lookups_of_nan_give_nan_not_a_panic() {
+    // Found by the feedforward_table target: velocity_for_omega(NaN) indexed row -1.
+    let t = microrobot_models::position_controller::FeedforwardTable::parse(
+        microrobot_models::position_controller::BUNDLED_FEEDFORWARD_CSV,
+    )
+    .unwrap();
+    assert!(t.velocity_for_omega(f64::NAN).is_nan());
+    assert!(t.omega_for_velocity(f64::NAN).is_nan());
+    let w = t.omegas()[1];
+    assert_eq!(t.velocity_for_omega(w), t.speeds()[1]);
+}
