@@ -805,6 +805,11 @@ impl Platform {
         let raw = s.atan2(cc);
         use std::f64::consts::{PI, TAU};
         let mut delta = raw - self.theta;
+        if !(delta.abs() <= 4.0 * TAU) {
+            // Only from a state fmi2DeSerializeFMUstate took as given (a huge or non-finite
+            // theta): wrap in one operation, as the loops below would never end (fuzzing finding).
+            delta = (delta + PI).rem_euclid(TAU) - PI;
+        }
         while delta > PI {
             delta -= TAU;
         }

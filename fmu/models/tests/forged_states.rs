@@ -83,3 +83,32 @@ fn feedforward_lookups_of_nan_give_nan_not_a_panic() {
     let w = t.omegas()[1];
     assert_eq!(t.velocity_for_omega(w), t.speeds()[1]);
 }
+
+#[test]
+fn platform_with_a_forged_huge_or_infinite_theta_steps_in_bounded_time() {
+    // Found by the fmu_state target: a theta of ~1e300 (or inf) in a deserialized Platform
+    // made update_theta's wrapping loops run forever. The platform's theta is private: forge it
+    // in the encoding, as a state would, from a distinctive theta_start.
+    use fmi_export::FmuModel;
+    for forged_theta in [1e300, f64::INFINITY, f64::NAN] {
+        let mut m = PlatformFmu::new(&InstanceContext::default());
+        m.vars.theta_start = 0.123456789;
+        m.initialize(0.0, &mut Messages::default()).unwrap();
+        let mut bytes = postcard::to_allocvec(&m).unwrap();
+        let needle = 0.123456789f64.to_le_bytes();
+        let first = bytes.windows(8).position(|w| w == needle).unwrap();
+        let mut replaced = 0;
+        for i in first + 8..bytes.len() - 7 {
+            if bytes[i..i + 8] == needle {
+                bytes[i..i + 8].copy_from_slice(&forged_theta.to_le_bytes());
+                replaced += 1;
+            }
+        }
+        assert!(replaced >= 1, "theta not found in the encoding");
+        let mut forged: PlatformFmu = postcard::from_bytes(&bytes).unwrap();
+        let start = std::time::Instant::now();
+        let _ = forged.do_step(0.0, 1e-5, &mut Messages::default());
+        // Not a speed measurement: the unfixed loop never returns at all.
+        assert!(start.elapsed() < std::time::Duration::from_secs(5));
+    }
+}
