@@ -562,9 +562,13 @@ impl PositionController {
     pub fn output(&self, inputs: &PositionControllerInputs) -> PositionControllerOutputs {
         let p = &self.params;
         let l = self.law(inputs);
+        // omega_min <= omega_max is validated, but not in a state from fmi2DeSerializeFMUstate,
+        // and clamp panics on min > max or NaN: such limits make the references NaN, which the
+        // export layer refuses (fuzzing finding).
+        let limit = |m: f64| if p.omega_min <= p.omega_max { m.clamp(p.omega_min, p.omega_max) } else { f64::NAN };
         PositionControllerOutputs {
-            omega_ref_d: p.spin_sign_d * l.mag_d.clamp(p.omega_min, p.omega_max),
-            omega_ref_e: p.spin_sign_e * l.mag_e.clamp(p.omega_min, p.omega_max),
+            omega_ref_d: p.spin_sign_d * limit(l.mag_d),
+            omega_ref_e: p.spin_sign_e * limit(l.mag_e),
             e_x: l.e_x,
             e_theta: l.e_theta,
             omega_ff: l.omega_ff,

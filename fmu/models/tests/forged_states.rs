@@ -112,3 +112,21 @@ fn platform_with_a_forged_huge_or_infinite_theta_steps_in_bounded_time() {
         assert!(start.elapsed() < std::time::Duration::from_secs(5));
     }
 }
+
+#[test]
+fn position_controller_with_forged_crossed_speed_limits_does_not_panic() {
+    // Found by the fmu_state target: omega_max < omega_min in a deserialized state made f64::clamp
+    // panic in calculate_outputs (caught by the export layer as fmi2Fatal).
+    use microrobot_models::fmus::position_controller::PositionControllerFmu;
+    let resources = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../position-controller/resources");
+    let context = InstanceContext { instance_name: "t".into(), resource_dir: Some(resources) };
+    let mut m = PositionControllerFmu::new(&context);
+    m.initialize(0.0, &mut Messages::default()).expect("default parameters initialize");
+    m.calculate_outputs();
+    assert!(m.vars.omega_ref_d.is_finite() && m.vars.omega_ref_e.is_finite());
+    let c = m.controller.as_mut().expect("initialized");
+    c.params.omega_max = -4.840739893561648e-118;
+    c.params.omega_min = 0.0;
+    m.calculate_outputs();
+    assert!(m.vars.omega_ref_d.is_nan() && m.vars.omega_ref_e.is_nan());
+}
