@@ -40,8 +40,17 @@ status=0
 for t in "${tests[@]}"; do
     echo "== $t (AddressSanitizer)"
     log=$(mktemp)
+    # The test binary exports the ASan runtime's symbols (--export-dynamic) so that the
+    # instrumented FMU libraries it dlopens resolve them; `cargo rustc` passes the link flag
+    # to that binary only.
+    bin=$(nice -n 10 cargo +nightly rustc --release -q --target "$host" -p microrobot --test "$t" \
+        --message-format=json -- -Clink-arg=-Wl,--export-dynamic |
+        python3 -c 'import sys, json
+for l in sys.stdin:
+    m = json.loads(l)
+    if m.get("reason") == "compiler-artifact" and m.get("executable"): print(m["executable"])' | tail -1)
     if MICROROBOT_FMU_DIR="$PWD/out/asan-fmus" CONFORMANCE_CALLS="${CONFORMANCE_CALLS:-100000}" \
-        nice -n 10 cargo +nightly test --release -q --target "$host" -p microrobot --test "$t" -- --test-threads=2 >"$log" 2>&1; then
+        nice -n 10 "$bin" --test-threads=2 >"$log" 2>&1; then
         grep -E "test result" "$log" || true
     else
         status=1
