@@ -14,6 +14,7 @@
 //!   `microrobot ssp`.
 
 pub mod api;
+pub mod archive;
 pub mod importer;
 pub mod output;
 pub mod run;

@@ -371,6 +371,11 @@ impl<'a> Kick<'a> {
 }
 
 impl Platform {
+    /// The longest internal step `advance` takes (the platform's own copy of the parameter).
+    pub fn solver_step(&self) -> f64 {
+        self.params.solver_step
+    }
+
     pub fn new(params: PlatformParams) -> Result<Self, String> {
         params.validate()?;
         let inv = balance_matrix(params.side)
@@ -800,6 +805,11 @@ impl Platform {
         let raw = s.atan2(cc);
         use std::f64::consts::{PI, TAU};
         let mut delta = raw - self.theta;
+        if !(delta.abs() <= 4.0 * TAU) {
+            // Only from a state fmi2DeSerializeFMUstate took as given (a huge or non-finite
+            // theta): wrap in one operation, as the loops below would never end (fuzzing finding).
+            delta = (delta + PI).rem_euclid(TAU) - PI;
+        }
         while delta > PI {
             delta -= TAU;
         }

@@ -363,6 +363,9 @@ impl FeedforwardTable {
 
     /// The forward map |v|(omega), m/s, by linear interpolation, clamped at the ends.
     pub fn velocity_for_omega(&self, omega: f64) -> f64 {
+        if omega.is_nan() {
+            return f64::NAN; // unordered: the search below would find no row (fuzzing finding)
+        }
         let n = self.omega.len();
         if omega <= self.omega[0] {
             return self.speed[0];
@@ -582,9 +585,13 @@ impl PositionController {
         }
         let p = &self.params;
         let l = self.law(inputs);
+        // omega_min <= omega_max is validated, but not in a state from fmi2DeSerializeFMUstate,
+        // and clamp panics on min > max or NaN: such limits make the references NaN, which the
+        // export layer refuses (fuzzing finding).
+        let limit = |m: f64| if p.omega_min <= p.omega_max { m.clamp(p.omega_min, p.omega_max) } else { f64::NAN };
         PositionControllerOutputs {
-            omega_ref_d: p.spin_sign_d * l.mag_d.clamp(p.omega_min, p.omega_max),
-            omega_ref_e: p.spin_sign_e * l.mag_e.clamp(p.omega_min, p.omega_max),
+            omega_ref_d: p.spin_sign_d * limit(l.mag_d),
+            omega_ref_e: p.spin_sign_e * limit(l.mag_e),
             e_x: l.e_x,
             e_theta: l.e_theta,
             omega_ff: l.omega_ff,
