@@ -53,7 +53,9 @@ fn scalar_variable(d: &VariableDecl, start: &str) -> md::ScalarVariable {
         VarType::Real => md::VariableKind::Real(md::RealType {
             unit: Some(d.unit.to_string()),
             start,
-            ..Default::default()
+            // The declared range (FMI 2.0 section 2.2.7: inclusive bounds of a Real).
+            min: d.range.min().map(|v| format!("{v:?}")),
+            max: d.range.max().map(|v| format!("{v:?}")),
         }),
         VarType::Integer => md::VariableKind::Integer(md::TypedStart { start }),
         VarType::Boolean => md::VariableKind::Boolean(md::TypedStart { start }),
@@ -93,6 +95,7 @@ pub fn check_declarations<M: FmuModel>() -> Result<(), String> {
             }
         }
     }
+    M::Vars::default().check_ranges().map_err(|e| format!("start values: {e}"))?;
     check_real_offsets::<M>()
 }
 

@@ -40,7 +40,8 @@ const FATAL: fmi2Status = f::fmi2Status_fmi2Fatal;
 /// Marks memory that is one of our live instances (cleared on free).
 const COOKIE: u64 = 0x6d69_6372_6f62_6f74; // "microbot"
 // Version 2: the PositionController state no longer holds its resources folder.
-const STATE_MAGIC: &[u8; 8] = b"MRFMUst\x02";
+// Version 3: the VibrationMotor's model holds its start values (theta_start, omega_start).
+const STATE_MAGIC: &[u8; 8] = b"MRFMUst\x03";
 
 /// The FMI 2.0 co-simulation states this implementation can be in. doStep is synchronous, so
 /// stepInProgress and stepCanceled never occur.
@@ -322,7 +323,7 @@ impl<M: FmuModel> Instance<M> {
         }
         if self.live.machine == InitializationMode {
             let mut messages = Messages::default();
-            if let Err(e) = self.live.model.initialize(self.live.time, &mut messages) {
+            if let Err(e) = self.live.model.initialize_checked(self.live.time, &mut messages) {
                 return Err(self.error(&format!("{call}: outputs cannot be computed: {e}")));
             }
         }
@@ -630,7 +631,7 @@ pub unsafe fn exit_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Sta
             return inst.fail(&format!("fmi2ExitInitializationMode: {kind} {name} is NaN or infinite"));
         }
         let mut messages = Messages::default();
-        if let Err(e) = inst.live.model.initialize(inst.live.time, &mut messages) {
+        if let Err(e) = inst.live.model.initialize_checked(inst.live.time, &mut messages) {
             inst.pass_on(messages);
             return inst.fail(&format!("fmi2ExitInitializationMode: {e}"));
         }

@@ -11,4 +11,4 @@ pub mod variables;
 
 pub use description::{check_declarations, documentation_html, guid, model_description};
 pub use model::{DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo, LOG_CATEGORIES};
-pub use variables::{index_of, Causality, VarType, VarValue, VariableDecl, Variables};
+pub use variables::{index_of, Causality, ParamDecl, Params, Range, VarType, VarValue, VariableDecl, Variables};

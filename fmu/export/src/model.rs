@@ -78,6 +78,13 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// what is wrong.
     fn initialize(&mut self, start_time: f64, messages: &mut Messages) -> Result<(), String>;
 
+    /// What the FFI layer calls instead of `initialize`: every declared range first
+    /// (`Variables::check_ranges`), then the model's own checks and state.
+    fn initialize_checked(&mut self, start_time: f64, messages: &mut Messages) -> Result<(), String> {
+        self.vars().check_ranges()?;
+        self.initialize(start_time, messages)
+    }
+
     /// Recomputes the outputs from the inputs and the internal state, without advancing time:
     /// the direct feedthrough of the outputs' declared dependencies.
     fn calculate_outputs(&mut self);

@@ -1,7 +1,10 @@
 //! Variables are declared once, with the `fmu_variables!` macro. The declaration yields the
 //! plain Rust struct the model computes with, the value references, the get/set dispatch the
 //! FFI layer uses, and the metadata `modelDescription.xml` is written from — so the XML and
-//! the code cannot drift apart.
+//! the code cannot drift apart. A model's parameters come from its own `model_params!`
+//! declaration (crate `model-params`), spliced in first with `#[parameters] field: Type;`.
+
+pub use model_params::{ParamDecl, Params, Range};
 
 /// FMI causality of a declared variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -36,9 +39,26 @@ pub struct VariableDecl {
     pub description: &'static str,
     /// For outputs: the inputs this output depends on directly (feedthrough), by name.
     pub depends_on: &'static [&'static str],
+    /// The values a Real parameter may take (`min`/`max` in the XML, checked when leaving
+    /// Initialization Mode); `Range::Finite` for every other variable.
+    pub range: Range,
 }
 
 impl VariableDecl {
+    /// The declaration of the `i`-th parameter of a `model_params!` struct, at value reference `i`.
+    pub const fn from_param(p: &ParamDecl, i: usize) -> Self {
+        Self {
+            name: p.name,
+            value_reference: i as u32,
+            causality: Causality::Parameter,
+            var_type: VarType::Real,
+            unit: p.unit,
+            description: p.description,
+            depends_on: &[],
+            range: p.range,
+        }
+    }
+
     /// Parameters and inputs carry start values the host may override.
     pub fn has_exact_start(&self) -> bool {
         matches!(self.causality, Causality::Parameter | Causality::TunableParameter | Causality::Input)
@@ -179,10 +199,76 @@ pub unsafe trait Variables: Clone + Default + Send + 'static {
     /// The first variable of this causality whose value is NaN or infinite.
     fn first_non_finite(&self, causality: Causality) -> Option<&'static str>;
 
+    /// Every Real parameter lies in its declared range, in value-reference order (finiteness
+    /// first), with the messages the models have always given. The FFI layer calls it when
+    /// leaving Initialization Mode; checks across parameters stay with the model.
+    fn check_ranges(&self) -> Result<(), String> {
+        let params = || {
+            Self::declarations()
+                .iter()
+                .filter(|d| d.var_type == VarType::Real && matches!(d.causality, Causality::Parameter | Causality::TunableParameter))
+                .map(|d| (d, self.get_real(d.value_reference).unwrap_or(f64::NAN)))
+        };
+        if let Some((d, v)) = params().find(|(_, v)| !v.is_finite()) {
+            return Range::Finite.check(d.name, v);
+        }
+        params().try_for_each(|(d, v)| d.range.check(d.name, v))
+    }
+
     #[inline]
     fn declaration(vr: u32) -> Option<&'static VariableDecl> {
         Self::declarations().get(vr as usize)
     }
+}
+
+const PLACEHOLDER: VariableDecl = VariableDecl {
+    name: "",
+    value_reference: 0,
+    causality: Causality::Local,
+    var_type: VarType::Real,
+    unit: "",
+    description: "",
+    depends_on: &[],
+    range: Range::Finite,
+};
+
+/// The declarations of a variables struct: its parameters' (value references 0..) then its own.
+#[doc(hidden)]
+pub const fn concat_decls<const N: usize>(params: &[ParamDecl], own: &[VariableDecl]) -> [VariableDecl; N] {
+    assert!(params.len() + own.len() == N);
+    let mut out = [PLACEHOLDER; N];
+    let mut i = 0;
+    while i < params.len() {
+        out[i] = VariableDecl::from_param(&params[i], i);
+        i += 1;
+    }
+    let mut j = 0;
+    while j < own.len() {
+        out[i + j] = own[j];
+        j += 1;
+    }
+    out
+}
+
+/// The Real offsets of a variables struct: its parameters' (each `base` + the field's offset in
+/// the parameter struct, or `NOT_REAL` unless `params_settable`) then its own.
+#[doc(hidden)]
+pub const fn concat_offsets<const N: usize>(base: usize, params: &[u32], params_settable: bool, own: &[u32]) -> [u32; N] {
+    assert!(params.len() + own.len() == N);
+    let mut out = [NOT_REAL; N];
+    let mut i = 0;
+    while i < params.len() {
+        if params_settable {
+            out[i] = base as u32 + params[i];
+        }
+        i += 1;
+    }
+    let mut j = 0;
+    while j < own.len() {
+        out[i + j] = own[j];
+        j += 1;
+    }
+    out
 }
 
 /// Position of `name` in `names`, at compile time: the value reference of a declared variable.
@@ -238,16 +324,20 @@ macro_rules! __real_offset {
     };
 }
 
-/// Declares a model's variables once. Each line is
+/// Declares a model's variables once. The list may begin with `#[parameters] field: Type;`,
+/// a `model_params!` struct whose parameters become the first variables (value references
+/// 0.., causality parameter, fixed), held in `field`. Each further line is
 /// `KIND name: TYPE = start, "unit", "description" [, depends(input, ...)];`
 /// with KIND one of `parameter`, `tunable`, `input`, `output`, `local`, TYPE one of
 /// `f64`, `i32`, `bool`, `String`, and unit "" for non-Real types. The value reference of a
-/// variable is its position in the list; `Struct::name` is that value reference as a constant.
+/// variable is its position in the whole list; `Struct::name` is that value reference as a
+/// constant (for the lines of the macro itself).
 #[macro_export]
 macro_rules! fmu_variables {
     (
         $(#[$meta:meta])*
         pub struct $ty:ident {
+            $( #[parameters] $pf:ident : $pty:ty ; )?
             $( $kind:ident $name:ident : $vty:ty = $start:expr, $unit:literal, $desc:literal
                $(, depends( $($dep:ident),* ))? ; )*
         }
@@ -256,60 +346,86 @@ macro_rules! fmu_variables {
         #[allow(non_snake_case)]
         #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
         pub struct $ty {
+            $( #[doc = "The model's parameters (value references 0..)."] pub $pf: $pty, )?
             $( #[doc = $desc] pub $name: $vty, )*
         }
 
         impl Default for $ty {
             fn default() -> Self {
-                Self { $( $name: $start.into(), )* }
+                Self { $( $pf: <$pty as Default>::default(), )? $( $name: $start.into(), )* }
             }
         }
 
         #[allow(non_upper_case_globals, dead_code)]
         impl $ty {
             const NAMES: &'static [&'static str] = &[$( stringify!($name) ),*];
-            $( pub const $name: u32 = $crate::index_of(Self::NAMES, stringify!($name)); )*
+            /// The spliced parameter declarations (value references 0..).
+            const PARAM_DECLS: &'static [$crate::ParamDecl] = {
+                let decls: &'static [$crate::ParamDecl] = &[];
+                $( let decls = <$pty as $crate::Params>::DECLS; )?
+                decls
+            };
+            const PARAM_COUNT: u32 = Self::PARAM_DECLS.len() as u32;
+            const DECL_COUNT: usize = Self::PARAM_DECLS.len() + Self::NAMES.len();
+            $( pub const $name: u32 = Self::PARAM_COUNT + $crate::index_of(Self::NAMES, stringify!($name)); )*
         }
 
-        // SAFETY: the offsets are offset_of! of each f64 field, NOT_REAL for the others.
+        // SAFETY: the offsets are offset_of! of each f64 field (for the parameters: of the
+        // parameter struct's field plus its own offset_of!, from `Params::OFFSETS`), NOT_REAL
+        // for the others.
         #[allow(non_snake_case)]
         unsafe impl $crate::Variables for $ty {
             #[inline]
             fn real_offsets() -> &'static [u32] {
-                const OFFSETS: &[u32] = &[$( $crate::__real_offset!($ty, $name, $vty, true) ),*];
-                OFFSETS
+                const BASE: usize = 0 $( + ::core::mem::offset_of!($ty, $pf) )?;
+                const PARAMS: &[u32] = { let o: &'static [u32] = &[]; $( let o = <$pty as $crate::Params>::OFFSETS; )? o };
+                const OWN: &[u32] = &[$( $crate::__real_offset!($ty, $name, $vty, true) ),*];
+                const OFFSETS: [u32; $ty::DECL_COUNT] = $crate::variables::concat_offsets(BASE, PARAMS, true, OWN);
+                &OFFSETS
             }
             #[inline]
             fn step_input_offsets() -> &'static [u32] {
-                const OFFSETS: &[u32] = &[$( $crate::__real_offset!($ty, $name, $vty,
+                const PARAMS: &[u32] = { let o: &'static [u32] = &[]; $( let o = <$pty as $crate::Params>::OFFSETS; )? o };
+                const OWN: &[u32] = &[$( $crate::__real_offset!($ty, $name, $vty,
                     matches!($crate::__causality!($kind), $crate::Causality::Input | $crate::Causality::TunableParameter)
                 ) ),*];
-                OFFSETS
+                // The spliced parameters are fixed: never settable in Step Mode.
+                const OFFSETS: [u32; $ty::DECL_COUNT] = $crate::variables::concat_offsets(0, PARAMS, false, OWN);
+                &OFFSETS
             }
             #[inline]
             fn declarations() -> &'static [$crate::VariableDecl] {
-                const DECLS: &[$crate::VariableDecl] = &[$(
+                const OWN: &[$crate::VariableDecl] = &[$(
                     $crate::VariableDecl {
                         name: stringify!($name),
-                        value_reference: $crate::index_of($ty::NAMES, stringify!($name)),
+                        value_reference: $ty::$name,
                         causality: $crate::__causality!($kind),
                         var_type: <$vty as $crate::VarValue>::TYPE,
                         unit: $unit,
                         description: $desc,
                         depends_on: &[$($( stringify!($dep) ),*)?],
+                        range: $crate::Range::Finite,
                     }
                 ),*];
-                DECLS
+                const DECLS: [$crate::VariableDecl; $ty::DECL_COUNT] = $crate::variables::concat_decls($ty::PARAM_DECLS, OWN);
+                &DECLS
             }
             fn start_texts(&self) -> Vec<String> {
-                vec![$( $crate::VarValue::start_text(&self.$name) ),*]
+                let mut texts = Vec::with_capacity($ty::DECL_COUNT);
+                $( texts.extend((0..$ty::PARAM_DECLS.len()).map(|i| {
+                    $crate::VarValue::start_text(&$crate::Params::get(&self.$pf, i).unwrap_or(f64::NAN))
+                })); )?
+                $( texts.push($crate::VarValue::start_text(&self.$name)); )*
+                texts
             }
             #[inline]
             fn get_real(&self, vr: u32) -> Option<f64> {
+                $( if vr < $ty::PARAM_COUNT { return $crate::Params::get(&self.$pf, vr as usize); } )?
                 match vr { $( Self::$name => $crate::VarValue::get_real(&self.$name), )* _ => None }
             }
             #[inline]
             fn set_real(&mut self, vr: u32, v: f64) -> bool {
+                $( if vr < $ty::PARAM_COUNT { return $crate::Params::set(&mut self.$pf, vr as usize, v); } )?
                 match vr { $( Self::$name => $crate::VarValue::set_real(&mut self.$name, v), )* _ => false }
             }
             #[inline]
@@ -338,6 +454,12 @@ macro_rules! fmu_variables {
             }
             #[inline]
             fn first_non_finite(&self, causality: $crate::Causality) -> Option<&'static str> {
+                $( if causality == $crate::Causality::Parameter {
+                    let bad = (0..$ty::PARAM_DECLS.len()).find(|&i| !$crate::Params::get(&self.$pf, i).is_some_and(f64::is_finite));
+                    if let Some(i) = bad {
+                        return Some($ty::PARAM_DECLS[i].name);
+                    }
+                } )?
                 $( if $crate::__causality!($kind) == causality && !$crate::VarValue::is_finite(&self.$name) {
                     return Some(stringify!($name));
                 } )*

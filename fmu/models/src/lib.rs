@@ -7,7 +7,6 @@
 //! motor E at phi_e = -90 deg. Pure translation needs omega_e = -omega_d.
 
 pub mod characterise;
-pub mod checks;
 pub mod closed_loop;
 pub mod fmus;
 pub mod motor;

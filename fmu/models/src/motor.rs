@@ -1,82 +1,41 @@
 //! The vibration motor: a DC permanent-magnet motor turning an eccentric point mass.
 //! Dynamics eq (6), forces on the platform eq (2).
 
+use model_params::{model_params, Params};
 use serde::{Deserialize, Serialize};
 
-/// Parameters of one motor. Defaults are NOTES.md section 1 (the paper gives no motor data).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct MotorParams {
-    /// k_T, N m/A.
-    pub torque_constant: f64,
-    /// R, ohm.
-    pub resistance: f64,
-    /// J, kg m^2: rotor plus eccentric.
-    pub inertia: f64,
-    /// c, N m: Coulomb friction torque.
-    pub coulomb_friction: f64,
-    /// b, N m s/rad: viscous friction.
-    pub viscous_friction: f64,
-    /// m, kg: the eccentric point mass.
-    pub eccentric_mass: f64,
-    /// r, m: eccentricity of the mass.
-    pub eccentricity: f64,
-    /// phi, rad: angle of the motor's position vector in eq (2) (+pi/2 for D, -pi/2 for E).
-    pub mount_angle: f64,
-    /// g, m/s^2.
-    pub gravity: f64,
-    /// Fixed internal solver step, s.
-    pub solver_step: f64,
-}
-
-impl Default for MotorParams {
-    fn default() -> Self {
-        Self {
-            torque_constant: 8.0e-4,
-            resistance: 12.0,
-            inertia: 1.2e-9,
-            coulomb_friction: 1.0e-5,
-            viscous_friction: 2.0e-9,
-            eccentric_mass: 0.21e-3,
-            eccentricity: 1.77e-3,
-            mount_angle: std::f64::consts::FRAC_PI_2,
-            gravity: crate::GRAVITY,
-            solver_step: 1.0e-5,
-        }
+model_params! {
+    /// Parameters of one motor, declared once (the VibrationMotor FMU's parameters are these).
+    /// Defaults: docs/paper-reading.md section 1 (the paper gives no motor data).
+    pub struct MotorParams {
+        torque_constant as "k_T": "N.m/A" = 8.0e-4, positive, "Torque constant k_T (eq 6)";
+        resistance as "R": "Ohm" = 12.0, positive, "Armature resistance R (eq 6)";
+        inertia as "J": "kg.m2" = 1.2e-9, positive, "Inertia J of rotor plus eccentric (eq 6)";
+        coulomb_friction as "c": "N.m" = 1.0e-5, non_negative, "Coulomb friction torque c (eq 6)";
+        viscous_friction as "b": "N.m.s/rad" = 2.0e-9, non_negative, "Viscous friction b (eq 6)";
+        eccentric_mass as "m": "kg" = 0.21e-3, non_negative, "Eccentric point mass m (eqs 2, 6)";
+        eccentricity as "r": "m" = 1.77e-3, non_negative, "Eccentricity r of the mass (eqs 2, 6)";
+        mount_angle as "phi": "rad" = std::f64::consts::FRAC_PI_2, finite, "Angle phi of the motor's position vector in eq (2): +pi/2 for motor D, -pi/2 for motor E";
+        gravity as "g": "m/s2" = crate::GRAVITY, non_negative, "Acceleration of gravity g";
+        /// The FMU starts its rotor here; `Motor::new` takes the state it is given.
+        theta0 as "theta_start": "rad" = 0.0, finite, "Initial eccentric angle from the downward vertical";
+        /// The FMU starts its rotor at this speed; `Motor::new` takes the state it is given.
+        omega0 as "omega_start": "rad/s" = 0.0, finite, "Initial rotor speed";
+        solver_step as "solver_step": "s" = 1.0e-5, positive, "Longest internal RK4 step inside each doStep";
     }
 }
 
 impl MotorParams {
     /// Rejects parameters the equations cannot use; the message names the parameter and why.
+    /// Every check is a single parameter's declared range: the motor has no check across
+    /// parameters.
     pub fn validate(&self) -> Result<(), String> {
-        let all = [
-            ("k_T", self.torque_constant),
-            ("R", self.resistance),
-            ("J", self.inertia),
-            ("c", self.coulomb_friction),
-            ("b", self.viscous_friction),
-            ("m", self.eccentric_mass),
-            ("r", self.eccentricity),
-            ("phi", self.mount_angle),
-            ("g", self.gravity),
-            ("solver_step", self.solver_step),
-        ];
-        crate::checks::finite(&all)?;
-        let positive = [
-            ("k_T", self.torque_constant),
-            ("R", self.resistance),
-            ("J", self.inertia),
-            ("solver_step", self.solver_step),
-        ];
-        crate::checks::positive(&positive)?;
-        let non_negative = [
-            ("c", self.coulomb_friction),
-            ("b", self.viscous_friction),
-            ("m", self.eccentric_mass),
-            ("r", self.eccentricity),
-            ("g", self.gravity),
-        ];
-        crate::checks::non_negative(&non_negative)?;
-        Ok(())
+        self.check_ranges()
+    }
+
+    /// The initial state the parameters declare (theta_start, omega_start).
+    pub fn initial_state(&self) -> MotorState {
+        MotorState { theta: self.theta0, omega: self.omega0 }
     }
 
     /// Back-EMF plus viscous damping, k_T^2/R + b (N m s/rad): the linear part of eq (6).

@@ -7,66 +7,32 @@
 
 use crate::motor::MotorForces;
 use crate::platform::AdvanceReport;
+use model_params::{model_params, Params};
 use serde::{Deserialize, Serialize};
 
-/// Parameters of the one-dof block.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct OneDofParams {
-    /// M, kg: block mass without the eccentric. Default 0.06 kg: slip threshold
-    /// m r w^2 sqrt(1 + mu^2) = mu (M + m) g at about 768 rad/s, lift-off at about 1260 rad/s.
-    pub mass: f64,
-    /// m, kg: eccentric mass (part of the moving mass).
-    pub eccentric_mass: f64,
-    pub mu_s: f64,
-    pub mu_k: f64,
-    /// v_s, m/s: Stribeck velocity, 0 = off (see `PlatformParams::stribeck_velocity`).
-    pub stribeck_velocity: f64,
-    /// Initial position along the line, m.
-    pub y0: f64,
-    /// Largest internal sub-step, s.
-    pub solver_step: f64,
-    /// g, m/s^2.
-    pub gravity: f64,
-}
-
-impl Default for OneDofParams {
-    fn default() -> Self {
-        Self {
-            mass: 0.06,
-            eccentric_mass: 0.21e-3,
-            mu_s: 0.4,
-            mu_k: 0.4,
-            stribeck_velocity: 0.0,
-            y0: 0.0,
-            solver_step: 1e-6,
-            gravity: crate::GRAVITY,
-        }
+model_params! {
+    /// Parameters of the one-dof block, declared once (the OneDof FMU's parameters are these).
+    pub struct OneDofParams {
+        /// Default 0.06 kg: slip threshold m r w^2 sqrt(1 + mu^2) = mu (M + m) g at about
+        /// 768 rad/s, lift-off at about 1260 rad/s.
+        mass as "M": "kg" = 0.06, positive, "Block mass M without the eccentric";
+        eccentric_mass as "m": "kg" = 0.21e-3, non_negative, "Eccentric mass m (moves with the block)";
+        mu_s as "mu_s": "1" = 0.4, non_negative, "Static friction coefficient";
+        mu_k as "mu_k": "1" = 0.4, non_negative, "Kinetic friction coefficient";
+        /// See `PlatformParams::stribeck_velocity`.
+        stribeck_velocity as "v_stribeck": "m/s" = 0.0, non_negative, "Stribeck velocity v_s; 0 = off";
+        y0 as "y_start": "m" = 0.0, finite, "Initial position";
+        solver_step as "solver_step": "s" = 1e-6, positive, "Longest internal step inside each doStep";
+        gravity as "g": "m/s2" = crate::GRAVITY, non_negative, "Acceleration of gravity g";
     }
 }
 
 impl OneDofParams {
     /// Rejects parameters the equations cannot use; the message names the parameter and why.
+    /// Each parameter's own range is declared above; mu_k <= mu_s relates two parameters and
+    /// is the model's check.
     pub fn validate(&self) -> Result<(), String> {
-        let all = [
-            ("M", self.mass),
-            ("m", self.eccentric_mass),
-            ("mu_s", self.mu_s),
-            ("mu_k", self.mu_k),
-            ("v_stribeck", self.stribeck_velocity),
-            ("y_start", self.y0),
-            ("solver_step", self.solver_step),
-            ("g", self.gravity),
-        ];
-        crate::checks::finite(&all)?;
-        crate::checks::positive(&[("M", self.mass), ("solver_step", self.solver_step)])?;
-        let non_negative = [
-            ("m", self.eccentric_mass),
-            ("mu_s", self.mu_s),
-            ("mu_k", self.mu_k),
-            ("v_stribeck", self.stribeck_velocity),
-            ("g", self.gravity),
-        ];
-        crate::checks::non_negative(&non_negative)?;
+        self.check_ranges()?;
         if self.mu_k > self.mu_s {
             return Err(format!("parameter mu_k = {} must not exceed mu_s = {}", self.mu_k, self.mu_s));
         }

@@ -11,120 +11,45 @@
 
 use crate::motor::MotorForces;
 use nalgebra::{Matrix3, Vector3};
+use model_params::{model_params, Params};
 use serde::{Deserialize, Serialize};
 
-/// Parameters of the platform. Defaults are NOTES.md sections 1-3.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PlatformParams {
-    /// M, kg: platform mass without the two eccentric masses.
-    pub mass: f64,
-    /// c_x, m: CM in the body frame.
-    pub cm_x: f64,
-    /// c_y, m: CM in the body frame.
-    pub cm_y: f64,
-    /// l, m: side of the equilateral support triangle.
-    pub side: f64,
-    /// d, m: distance of each motor axis from the body origin along body y (D at +d, E at -d).
-    pub motor_offset: f64,
-    /// h_o, m: height of the motor axes above the contact plane.
-    pub axis_height: f64,
-    /// mu_s: static friction coefficient.
-    pub mu_s: f64,
-    /// mu_k: kinetic friction coefficient.
-    pub mu_k: f64,
-    /// v_s, m/s: Stribeck velocity. 0 = off (kinetic coefficient mu_k);
-    /// > 0: mu(v) = mu_k + (mu_s - mu_k) exp(-(|v|/v_s)^2).
-    pub stribeck_velocity: f64,
-    /// k, N/m: stiffness of each of the three springs (eq 5).
-    pub stiffness: f64,
-    /// zeta: damping ratio of the dashpot in parallel with each spring (our addition).
-    pub damping_ratio: f64,
-    /// m_d, kg: eccentric mass of motor D.
-    pub eccentric_mass_d: f64,
-    /// m_e, kg: eccentric mass of motor E.
-    pub eccentric_mass_e: f64,
-    /// Initial pose: x of the body origin, m.
-    pub x0: f64,
-    /// Initial pose: y of the body origin, m.
-    pub y0: f64,
-    /// Initial pose: rotation about z, rad.
-    pub theta0: f64,
-    /// Largest internal sub-step, s.
-    pub solver_step: f64,
-    /// g, m/s^2.
-    pub gravity: f64,
-}
-
-impl Default for PlatformParams {
-    fn default() -> Self {
-        Self {
-            mass: 0.12,
-            cm_x: 0.0,
-            cm_y: 0.0,
-            side: 0.03,
-            motor_offset: 0.01,
-            axis_height: 4e-3,
-            mu_s: 0.4,
-            mu_k: 0.4,
-            stribeck_velocity: 0.0,
-            stiffness: 1e7,
-            damping_ratio: 0.1,
-            eccentric_mass_d: 0.21e-3,
-            eccentric_mass_e: 0.21e-3,
-            x0: 0.0,
-            y0: 0.0,
-            theta0: 0.0,
-            // Halving it changes x after 1 s of creep by < 0.1 % at 1000-1200 rad/s
-            // (1e-6 gives 0.2 % at 1000 rad/s).
-            solver_step: 5e-7,
-            gravity: crate::GRAVITY,
-        }
+model_params! {
+    /// Parameters of the platform, declared once (the Platform FMU's parameters are these).
+    /// Defaults: docs/paper-reading.md sections 1-3.
+    pub struct PlatformParams {
+        mass as "M": "kg" = 0.12, positive, "Platform mass M without the two eccentric masses";
+        cm_x as "c_x": "m" = 0.0, finite, "CM x coordinate c_x in the body frame (eq 4)";
+        cm_y as "c_y": "m" = 0.0, finite, "CM y coordinate c_y in the body frame (eq 4)";
+        side as "l": "m" = 0.03, positive, "Side l of the equilateral support triangle (eq 4)";
+        motor_offset as "d": "m" = 0.01, finite, "Distance d of each motor axis from the body origin along body y (eq 4)";
+        axis_height as "h_o": "m" = 4e-3, non_negative, "Height h_o of the motor axes above the contact plane";
+        mu_s as "mu_s": "1" = 0.4, non_negative, "Static friction coefficient at the legs";
+        mu_k as "mu_k": "1" = 0.4, non_negative, "Kinetic friction coefficient at the legs";
+        stribeck_velocity as "v_stribeck": "m/s" = 0.0, non_negative, "Stribeck velocity v_s; 0 = off, else mu(v) = mu_k + (mu_s - mu_k) exp(-(|v|/v_s)^2)";
+        stiffness as "k": "N/m" = 1e7, positive, "Stiffness k of each of the three springs of the lumped base (eq 5)";
+        /// Our addition (docs/paper-reading.md section 1).
+        damping_ratio as "zeta": "1" = 0.1, non_negative, "Damping ratio of the dashpot in parallel with each spring";
+        eccentric_mass_d as "m_d": "kg" = 0.21e-3, non_negative, "Eccentric mass m_d of motor D (eq 4)";
+        eccentric_mass_e as "m_e": "kg" = 0.21e-3, non_negative, "Eccentric mass m_e of motor E (eq 4)";
+        x0 as "x_start": "m" = 0.0, finite, "Initial x of the body origin, inertial frame";
+        y0 as "y_start": "m" = 0.0, finite, "Initial y of the body origin, inertial frame";
+        theta0 as "theta_start": "rad" = 0.0, finite, "Initial rotation about z";
+        /// Halving it changes x after 1 s of creep by < 0.1 % at 1000-1200 rad/s
+        /// (1e-6 gives 0.2 % at 1000 rad/s).
+        solver_step as "solver_step": "s" = 5e-7, positive, "Longest internal step inside each doStep";
+        /// The lumped masses are N_i,static / g (eq 4), hence > 0.
+        gravity as "g": "m/s2" = crate::GRAVITY, positive, "Acceleration of gravity g";
     }
 }
 
 impl PlatformParams {
     /// Rejects parameters the equations cannot use; the message names the parameter and why.
+    /// Each parameter's own range is declared above (and checked there, also by the FMU when
+    /// leaving Initialization Mode); the checks here relate several parameters and are the
+    /// model's: mu_k <= mu_s, the CM inside the support triangle, no leg unloaded (tipping).
     pub fn validate(&self) -> Result<(), String> {
-        let all = [
-            ("M", self.mass),
-            ("c_x", self.cm_x),
-            ("c_y", self.cm_y),
-            ("l", self.side),
-            ("d", self.motor_offset),
-            ("h_o", self.axis_height),
-            ("mu_s", self.mu_s),
-            ("mu_k", self.mu_k),
-            ("v_stribeck", self.stribeck_velocity),
-            ("k", self.stiffness),
-            ("zeta", self.damping_ratio),
-            ("m_d", self.eccentric_mass_d),
-            ("m_e", self.eccentric_mass_e),
-            ("x_start", self.x0),
-            ("y_start", self.y0),
-            ("theta_start", self.theta0),
-            ("solver_step", self.solver_step),
-            ("g", self.gravity),
-        ];
-        crate::checks::finite(&all)?;
-        let positive = [
-            ("M", self.mass),
-            ("l", self.side),
-            ("k", self.stiffness),
-            ("solver_step", self.solver_step),
-            // The lumped masses are N_i,static / g (eq 4).
-            ("g", self.gravity),
-        ];
-        crate::checks::positive(&positive)?;
-        let non_negative = [
-            ("m_d", self.eccentric_mass_d),
-            ("m_e", self.eccentric_mass_e),
-            ("mu_s", self.mu_s),
-            ("mu_k", self.mu_k),
-            ("v_stribeck", self.stribeck_velocity),
-            ("zeta", self.damping_ratio),
-            ("h_o", self.axis_height),
-        ];
-        crate::checks::non_negative(&non_negative)?;
+        self.check_ranges()?;
         if self.mu_k > self.mu_s {
             return Err(format!(
                 "parameter mu_k = {} must not exceed mu_s = {}",

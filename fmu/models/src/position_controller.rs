@@ -21,6 +21,7 @@
 //! magnitudes together; once one motor is limited, more integral would only unbalance the
 //! pair and disturb the angle). With k_ix = 0 (the paper's P law, default) it stays 0.
 
+use model_params::{model_params, Params};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -376,38 +377,12 @@ impl FeedforwardTable {
     }
 }
 
-/// Gains, limits and spin signs. Gains are placeholders to be tuned in closed loop.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct PositionControllerParams {
-    /// k_x, rad/s per m, equal for both motors: 1e7 means 10 um of error adds 100 rad/s.
-    pub k_x: f64,
-    /// k_ix, rad/s per (m s): integral of e_x; 0 = the paper's P law.
-    pub k_ix: f64,
-    /// k_theta_d for e_theta >= 0, rad/s per rad (eq 11's k_theta_d, may be negative).
-    pub k_theta_d_pos: f64,
-    /// k_theta_d for e_theta < 0, rad/s per rad.
-    pub k_theta_d_neg: f64,
-    /// k_theta_e for e_theta >= 0, rad/s per rad.
-    pub k_theta_e_pos: f64,
-    /// k_theta_e for e_theta < 0, rad/s per rad.
-    pub k_theta_e_neg: f64,
-    /// Speed offset |w_d| - |w_e| before feedback, rad/s: keeps the beat regime.
-    pub offset: f64,
-    /// Lower limit of each speed magnitude, rad/s.
-    pub omega_min: f64,
-    /// Upper limit of each speed magnitude, rad/s.
-    pub omega_max: f64,
-    /// s_d: spin sign of motor D, +1 or -1.
-    pub spin_sign_d: f64,
-    /// s_e: spin sign of motor E, +1 or -1.
-    pub spin_sign_e: f64,
-}
-
-impl Default for PositionControllerParams {
-    /// Tuned in closed loop on scenario (c) (`closed_loop::ClosedLoopConfig::default()`: LSPB of
-    /// 100 um in 0.9 s, theta_des = 0, CM at (2, 2) mm, start from asynchronous speeds, the
-    /// bundled feed-forward map made for exactly these defaults). Signs verified on the plant
-    /// (tests in `closed_loop`):
+model_params! {
+    /// Gains, limits and spin signs, declared once (the PositionController FMU's parameters
+    /// are these, then its feed-forward table). Tuned in closed loop on scenario (c)
+    /// (`closed_loop::ClosedLoopConfig::default()`: LSPB of 100 um in 0.9 s, theta_des = 0, CM
+    /// at (2, 2) mm, start from asynchronous speeds, the bundled feed-forward map made for
+    /// exactly these defaults). Signs verified on the plant (tests in `closed_loop`):
     /// - s_d = -1, s_e = +1 moves +x (eq (2)'s signs: (+w, -w) moves -x).
     /// - Making D faster than E (|w_d| - |w_e| up) turns the robot clockwise (theta down) at the
     ///   operating speeds, so positive theta gains are right: e_theta > 0 lowers |w_d| and
@@ -416,46 +391,35 @@ impl Default for PositionControllerParams {
     ///   not turn on average (with the CM at the origin the rotation is odd in the difference
     ///   and any offset turns it); it also makes the beat 27 ms, so the staircase steps are
     ///   about 4 um at the cruise speed.
-    fn default() -> Self {
-        Self {
-            // 10 um of error adds 150 rad/s; the integral removes the map's residual error.
-            k_x: 1.5e7,
-            k_ix: 1.0e8,
-            k_theta_d_pos: 2.0e5,
-            k_theta_d_neg: 2.0e5,
-            k_theta_e_pos: 2.0e5,
-            k_theta_e_neg: 2.0e5,
-            offset: 230.0,
-            omega_min: 0.0,
-            // Below the whole-robot lift-off speed (~1261 rad/s); scenario (c) peaks near 1190.
-            omega_max: 1250.0,
-            // NOTES.md section 2: under eq (2)'s signs the paper's (w_d, w_e) = (+1200, -1050)
-            // moves in -x, so +x (the default task) needs w_d < 0 < w_e.
-            spin_sign_d: -1.0,
-            spin_sign_e: 1.0,
-        }
+    pub struct PositionControllerParams {
+        /// 10 um of error adds 150 rad/s. A positive e_x must speed the robot up; the
+        /// direction is set by s_d, s_e (hence >= 0).
+        k_x as "k_x": "rad/(s.m)" = 1.5e7, non_negative, "Gain k_x of e_x on both speed magnitudes (eq 11)";
+        /// The integral removes the map's residual error.
+        k_ix as "k_ix": "rad/(s2.m)" = 1.0e8, non_negative, "Integral gain on e_x (0 = the paper's P law)";
+        /// Eq (11)'s k_theta_d, may be negative.
+        k_theta_d_pos as "k_theta_d_pos": "rad/s" = 2.0e5, finite, "Gain k_theta_d of e_theta on |omega_d| when e_theta >= 0 (eq 11), per rad";
+        k_theta_d_neg as "k_theta_d_neg": "rad/s" = 2.0e5, finite, "Gain k_theta_d of e_theta on |omega_d| when e_theta < 0 (eq 11), per rad";
+        k_theta_e_pos as "k_theta_e_pos": "rad/s" = 2.0e5, finite, "Gain k_theta_e of e_theta on |omega_e| when e_theta >= 0 (eq 11), per rad";
+        k_theta_e_neg as "k_theta_e_neg": "rad/s" = 2.0e5, finite, "Gain k_theta_e of e_theta on |omega_e| when e_theta < 0 (eq 11), per rad";
+        offset as "offset": "rad/s" = 230.0, finite, "Constant speed offset |omega_d| - |omega_e| that keeps the asynchronous (beat) regime";
+        omega_min as "omega_min": "rad/s" = 0.0, non_negative, "Lower limit of each speed magnitude";
+        /// Below the whole-robot lift-off speed (~1261 rad/s); scenario (c) peaks near 1190.
+        omega_max as "omega_max": "rad/s" = 1250.0, finite, "Upper limit of each speed magnitude";
+        /// docs/paper-reading.md section 2: under eq (2)'s signs the paper's
+        /// (w_d, w_e) = (+1200, -1050) moves in -x, so +x (the default task) needs w_d < 0 < w_e.
+        spin_sign_d as "spin_sign_d": "1" = -1.0, finite, "Spin sign of motor D (+1 or -1)";
+        spin_sign_e as "spin_sign_e": "1" = 1.0, finite, "Spin sign of motor E (+1 or -1)";
     }
 }
 
 impl PositionControllerParams {
     /// Rejects parameters the law cannot use; the message names the parameter and why.
+    /// Each parameter's own range is declared above; the checks here are the model's:
+    /// omega_max above omega_min (two parameters) and spin signs of exactly +1 or -1 (a set of
+    /// two values, not a range).
     pub fn validate(&self) -> Result<(), String> {
-        let all = [
-            ("k_x", self.k_x),
-            ("k_ix", self.k_ix),
-            ("k_theta_d_pos", self.k_theta_d_pos),
-            ("k_theta_d_neg", self.k_theta_d_neg),
-            ("k_theta_e_pos", self.k_theta_e_pos),
-            ("k_theta_e_neg", self.k_theta_e_neg),
-            ("offset", self.offset),
-            ("omega_min", self.omega_min),
-            ("omega_max", self.omega_max),
-            ("spin_sign_d", self.spin_sign_d),
-            ("spin_sign_e", self.spin_sign_e),
-        ];
-        crate::checks::finite(&all)?;
-        // A positive e_x must speed the robot up; the direction is set by s_d, s_e.
-        crate::checks::non_negative(&[("k_x", self.k_x), ("k_ix", self.k_ix), ("omega_min", self.omega_min)])?;
+        self.check_ranges()?;
         if self.omega_max <= self.omega_min {
             return Err(format!(
                 "parameter omega_max = {} must be > omega_min = {}",

@@ -16,50 +16,34 @@
 //! `advance` integrates the integral over one communication step.
 
 use crate::motor::MotorParams;
+use model_params::{model_params, Params};
 use serde::{Deserialize, Serialize};
 
-/// Gains, limits and the controller's own copy of the motor model (eq 10). The model copy
-/// defaults to `MotorParams::default()`; change it to study model mismatch.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct SpeedControllerParams {
-    /// K_P, V s/rad.
-    pub k_p: f64,
-    /// K_I, V/rad.
-    pub k_i: f64,
-    /// d, V: constant error of the inverse dynamics (eq 10's disturbance).
-    pub disturbance: f64,
-    /// V_max, V: |V_s| <= V_max.
-    pub v_max: f64,
-    /// k_T, N m/A, as the controller believes it.
-    pub torque_constant: f64,
-    /// R, ohm.
-    pub resistance: f64,
-    /// b, N m s/rad.
-    pub viscous_friction: f64,
-    /// c, N m.
-    pub coulomb_friction: f64,
-    /// m, kg.
-    pub eccentric_mass: f64,
-    /// r, m.
-    pub eccentricity: f64,
-    /// g, m/s^2.
-    pub gravity: f64,
-}
-
-impl Default for SpeedControllerParams {
-    fn default() -> Self {
-        Self::with_motor_model(&MotorParams::default())
+model_params! {
+    /// Gains, limits and the controller's own copy of the motor model (eq 10), declared once
+    /// (the SpeedController FMU's parameters are these). The model copy defaults to
+    /// `MotorParams::DEFAULT`; change it to study model mismatch. Default gains:
+    /// docs/paper-reading.md section 4.
+    pub struct SpeedControllerParams {
+        k_p as "K_P": "V.s/rad" = 0.0072, non_negative, "Proportional gain K_P of u (eq 10)";
+        /// Conditional integration (and plain stability) needs non-negative gains.
+        k_i as "K_I": "V/rad" = 0.72, non_negative, "Integral gain K_I of u (eq 10)";
+        disturbance as "d": "V" = 0.0, finite, "Disturbance d: a systematic error of the inverse dynamics (eq 10)";
+        v_max as "V_max": "V" = 3.0, positive, "Supply limit: |V_s| <= V_max, with anti-windup (conditional integration)";
+        torque_constant as "k_T": "N.m/A" = MotorParams::DEFAULT.torque_constant, positive, "Controller's model of the torque constant k_T (eq 10)";
+        resistance as "R": "Ohm" = MotorParams::DEFAULT.resistance, positive, "Controller's model of the resistance R (eq 10)";
+        viscous_friction as "b": "N.m.s/rad" = MotorParams::DEFAULT.viscous_friction, non_negative, "Controller's model of the viscous friction b (eq 10)";
+        coulomb_friction as "c": "N.m" = MotorParams::DEFAULT.coulomb_friction, non_negative, "Controller's model of the Coulomb friction c (eq 10)";
+        eccentric_mass as "m": "kg" = MotorParams::DEFAULT.eccentric_mass, non_negative, "Controller's model of the eccentric mass m (eq 10)";
+        eccentricity as "r": "m" = MotorParams::DEFAULT.eccentricity, non_negative, "Controller's model of the eccentricity r (eq 10)";
+        gravity as "g": "m/s2" = MotorParams::DEFAULT.gravity, non_negative, "Acceleration of gravity g";
     }
 }
 
 impl SpeedControllerParams {
-    /// Default gains and limits (NOTES.md section 4) with the model copied from `motor`.
+    /// The default gains and limits with the model copied from `motor`.
     pub fn with_motor_model(motor: &MotorParams) -> Self {
         Self {
-            k_p: 0.0072,
-            k_i: 0.72,
-            disturbance: 0.0,
-            v_max: 3.0,
             torque_constant: motor.torque_constant,
             resistance: motor.resistance,
             viscous_friction: motor.viscous_friction,
@@ -67,38 +51,15 @@ impl SpeedControllerParams {
             eccentric_mass: motor.eccentric_mass,
             eccentricity: motor.eccentricity,
             gravity: motor.gravity,
+            ..Self::DEFAULT
         }
     }
 
     /// Rejects parameters the law cannot use; the message names the parameter and why.
+    /// Every check is a single parameter's declared range: the law has no check across
+    /// parameters.
     pub fn validate(&self) -> Result<(), String> {
-        let all = [
-            ("K_P", self.k_p),
-            ("K_I", self.k_i),
-            ("d", self.disturbance),
-            ("V_max", self.v_max),
-            ("k_T", self.torque_constant),
-            ("R", self.resistance),
-            ("b", self.viscous_friction),
-            ("c", self.coulomb_friction),
-            ("m", self.eccentric_mass),
-            ("r", self.eccentricity),
-            ("g", self.gravity),
-        ];
-        crate::checks::finite(&all)?;
-        crate::checks::positive(&[("k_T", self.torque_constant), ("R", self.resistance), ("V_max", self.v_max)])?;
-        let non_negative = [
-            // Conditional integration (and plain stability) needs non-negative gains.
-            ("K_P", self.k_p),
-            ("K_I", self.k_i),
-            ("b", self.viscous_friction),
-            ("c", self.coulomb_friction),
-            ("m", self.eccentric_mass),
-            ("r", self.eccentricity),
-            ("g", self.gravity),
-        ];
-        crate::checks::non_negative(&non_negative)?;
-        Ok(())
+        self.check_ranges()
     }
 
     /// The inverse-dynamics part of eq (10), V: the voltage that holds speed `omega` at

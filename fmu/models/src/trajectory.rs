@@ -11,48 +11,30 @@
 //! the step that starts there: a_des(0) = +a, a_des(t_f) = 0. Before 0 the output is q_0 at
 //! rest, from t_f on it is q_f at rest. The trajectory has no state: `output(t)` is all.
 
+use model_params::{model_params, Params};
 use serde::{Deserialize, Serialize};
 
-/// LSPB parameters. Defaults: the paper's task, 100 um in 0.9 s, with the cruise speed read as
-/// 1.5e-4 m/s (NOTES.md section 4: the printed 1.5e-2 m/s is a typo).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TrajectoryParams {
-    /// q_0, m: start position (body x).
-    pub q_0: f64,
-    /// q_f, m: final position.
-    pub q_f: f64,
-    /// t_f, s: duration.
-    pub t_f: f64,
-    /// v_c, m/s: cruise speed (its magnitude is used).
-    pub v_c: f64,
-    /// theta_des, rad: constant desired angle (the paper regulates it to 0).
-    pub theta_des: f64,
-}
-
-impl Default for TrajectoryParams {
-    fn default() -> Self {
-        Self { q_0: 0.0, q_f: 100e-6, t_f: 0.9, v_c: 1.5e-4, theta_des: 0.0 }
+model_params! {
+    /// LSPB parameters, declared once (the TrajectoryGenerator FMU's parameters are these).
+    /// Defaults: the paper's task, 100 um in 0.9 s, with the cruise speed read as 1.5e-4 m/s
+    /// (docs/paper-reading.md section 4: the printed 1.5e-2 m/s is a typo).
+    pub struct TrajectoryParams {
+        q_0 as "q_0": "m" = 0.0, finite, "Start position q_0 along body x";
+        q_f as "q_f": "m" = 100e-6, finite, "Final position q_f along body x";
+        t_f as "t_f": "s" = 0.9, positive, "Duration t_f of the move";
+        /// Its magnitude is used.
+        v_c as "v_c": "m/s" = 1.5e-4, finite, "Cruise velocity v_c; feasible for |q_f - q_0|/t_f < |v_c| <= 2 |q_f - q_0|/t_f";
+        /// The paper regulates it to 0.
+        theta_des as "theta_target": "rad" = 0.0, finite, "Angle the robot is regulated to";
     }
 }
 
 impl TrajectoryParams {
     /// Rejects parameters the LSPB cannot use; an infeasible cruise speed is reported with the
-    /// feasible range.
+    /// feasible range. Each parameter's own range is declared above; the cruise speed's
+    /// feasibility relates four parameters and is the model's check.
     pub fn validate(&self) -> Result<(), String> {
-        for (name, value) in [
-            ("q_0", self.q_0),
-            ("q_f", self.q_f),
-            ("t_f", self.t_f),
-            ("v_c", self.v_c),
-            ("theta_des", self.theta_des),
-        ] {
-            if !value.is_finite() {
-                return Err(format!("parameter {name} = {value} is not a finite number"));
-            }
-        }
-        if self.t_f <= 0.0 {
-            return Err(format!("parameter t_f = {} must be > 0", self.t_f));
-        }
+        self.check_ranges()?;
         let distance = (self.q_f - self.q_0).abs();
         let (low, high) = (distance / self.t_f, 2.0 * distance / self.t_f);
         let v = self.v_c.abs();

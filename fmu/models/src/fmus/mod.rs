@@ -8,6 +8,44 @@ pub mod position_controller;
 pub mod speed_controller;
 pub mod trajectory;
 
+/// An FMU's text, in the HTML file `doc/<ModelIdentifier>.html` beside its adapter: the first
+/// line is `<!-- description -->` (the modelDescription's `description`), the rest is the body
+/// of `documentation/index.html` (equations with the paper's numbers, assumptions).
+pub struct Doc {
+    pub description: &'static str,
+    pub body: &'static str,
+}
+
+impl Doc {
+    /// Splits the file; a file without the description line fails to compile.
+    pub const fn new(text: &'static str) -> Self {
+        const OPEN: &[u8] = b"<!-- ";
+        const CLOSE: &[u8] = b" -->\n";
+        let bytes = text.as_bytes();
+        let mut i = 0;
+        while i < OPEN.len() {
+            assert!(bytes[i] == OPEN[i], "the doc file must begin with <!-- description -->");
+            i += 1;
+        }
+        let mut end = OPEN.len();
+        loop {
+            assert!(end + CLOSE.len() <= bytes.len(), "the doc file's first line must end with -->");
+            let mut j = 0;
+            while j < CLOSE.len() && bytes[end + j] == CLOSE[j] {
+                j += 1;
+            }
+            if j == CLOSE.len() {
+                break;
+            }
+            end += 1;
+        }
+        let (head, body) = text.split_at(end + CLOSE.len());
+        let (description, _) = head.split_at(end);
+        let (_, description) = description.split_at(OPEN.len());
+        Self { description, body }
+    }
+}
+
 /// Most internal steps one fmi2DoStep may take: beyond it a call would hang the host for
 /// minutes, so the step is refused instead (about 0.3 s of work for the Platform).
 pub const MAX_SUBSTEPS: f64 = 1e7;
@@ -28,7 +66,7 @@ pub fn check_substeps(h: f64, solver_step: f64) -> Result<(), String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use fmi_export::check_declarations;
+    use fmi_export::{check_declarations, FmuModel, InstanceContext, Messages, Variables};
 
     #[test]
     fn every_adapter_declares_consistent_variables() {
@@ -38,5 +76,67 @@ mod tests {
         check_declarations::<trajectory::TrajectoryFmu>().unwrap();
         check_declarations::<platform::PlatformFmu>().unwrap();
         check_declarations::<one_dof::OneDofFmu>().unwrap();
+    }
+
+    /// Sets the Real variable `name` of a fresh instance and returns what leaving
+    /// Initialization Mode says (the FFI layer calls `initialize_checked`).
+    fn init_error<M: FmuModel>(name: &str, value: f64) -> Option<String> {
+        let mut fmu = M::new(&InstanceContext::default());
+        let d = M::Vars::declarations().iter().find(|d| d.name == name).expect("declared");
+        assert!(fmu.vars_mut().set_real(d.value_reference, value));
+        fmu.initialize_checked(0.0, &mut Messages::default()).err()
+    }
+
+    #[test]
+    fn declared_ranges_are_checked_with_the_models_messages() {
+        use motor::VibrationMotorFmu as Motor;
+        use platform::PlatformFmu as Platform;
+        assert_eq!(init_error::<Motor>("J", 0.0).unwrap(), "parameter J = 0 must be > 0");
+        assert_eq!(init_error::<Motor>("c", -1e-6).unwrap(), "parameter c = -0.000001 must be >= 0");
+        assert_eq!(init_error::<Motor>("theta_start", f64::NAN).unwrap(), "parameter theta_start = NaN is not a finite number");
+        assert_eq!(init_error::<Platform>("M", -1.0).unwrap(), "parameter M = -1 must be > 0");
+        assert_eq!(init_error::<Platform>("zeta", -0.5).unwrap(), "parameter zeta = -0.5 must be >= 0");
+        assert_eq!(
+            init_error::<speed_controller::SpeedControllerFmu>("V_max", 0.0).unwrap(),
+            "parameter V_max = 0 must be > 0"
+        );
+        assert_eq!(
+            init_error::<position_controller::PositionControllerFmu>("k_x", -1.0).unwrap(),
+            "parameter k_x = -1 must be >= 0"
+        );
+        assert_eq!(init_error::<trajectory::TrajectoryFmu>("t_f", 0.0).unwrap(), "parameter t_f = 0 must be > 0");
+        assert_eq!(init_error::<one_dof::OneDofFmu>("solver_step", 0.0).unwrap(), "parameter solver_step = 0 must be > 0");
+        // In range: the parameter is accepted (other checks may still object, not this one).
+        assert!(init_error::<Motor>("c", 0.0).is_none());
+        assert!(init_error::<Platform>("v_stribeck", 0.0).is_none());
+    }
+
+    #[test]
+    fn checks_across_parameters_stay_with_the_model() {
+        use platform::PlatformFmu as Platform;
+        let e = init_error::<Platform>("mu_k", 0.5).unwrap();
+        assert_eq!(e, "parameter mu_k = 0.5 must not exceed mu_s = 0.4");
+        let e = init_error::<Platform>("c_x", 0.02).unwrap();
+        assert!(e.contains("outside the support triangle"), "{e}");
+        let p = crate::position_controller::PositionControllerParams { spin_sign_d: 0.5, ..Default::default() };
+        assert_eq!(p.validate().unwrap_err(), "parameter spin_sign_d = 0.5 must be +1 or -1");
+    }
+
+    #[test]
+    fn every_parameter_struct_is_the_fmus_first_variables() {
+        fn same<M: FmuModel, P: fmi_export::Params>() {
+            let decls = M::Vars::declarations();
+            for (i, p) in P::DECLS.iter().enumerate() {
+                let d = &decls[i];
+                assert_eq!((d.name, d.value_reference, d.unit, d.description, d.range), (p.name, i as u32, p.unit, p.description, p.range));
+                assert_eq!(M::new(&InstanceContext::default()).vars().get_real(i as u32), Some(p.default), "{}", p.name);
+            }
+        }
+        same::<motor::VibrationMotorFmu, crate::motor::MotorParams>();
+        same::<platform::PlatformFmu, crate::platform::PlatformParams>();
+        same::<speed_controller::SpeedControllerFmu, crate::speed_controller::SpeedControllerParams>();
+        same::<position_controller::PositionControllerFmu, crate::position_controller::PositionControllerParams>();
+        same::<trajectory::TrajectoryFmu, crate::trajectory::TrajectoryParams>();
+        same::<one_dof::OneDofFmu, crate::one_dof::OneDofParams>();
     }
 }

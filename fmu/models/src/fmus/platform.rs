@@ -6,36 +6,20 @@ use crate::platform::{ActuatorLoads, Platform, PlatformParams};
 use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
 use serde::{Deserialize, Serialize};
 
-fn defaults() -> PlatformParams {
-    PlatformParams::default()
-}
+/// The description and documentation, in `doc/Platform.html`.
+const DOC: super::Doc = super::Doc::new(include_str!("doc/Platform.html"));
+
+const DEFAULTS: PlatformParams = PlatformParams::DEFAULT;
 
 fmu_variables! {
     /// The Platform's variables: the single place they are declared.
     pub struct PlatformVariables {
-        parameter M: f64 = defaults().mass, "kg", "Platform mass M without the two eccentric masses";
-        parameter c_x: f64 = defaults().cm_x, "m", "CM x coordinate c_x in the body frame (eq 4)";
-        parameter c_y: f64 = defaults().cm_y, "m", "CM y coordinate c_y in the body frame (eq 4)";
-        parameter l: f64 = defaults().side, "m", "Side l of the equilateral support triangle (eq 4)";
-        parameter d: f64 = defaults().motor_offset, "m", "Distance d of each motor axis from the body origin along body y (eq 4)";
-        parameter h_o: f64 = defaults().axis_height, "m", "Height h_o of the motor axes above the contact plane";
-        parameter mu_s: f64 = defaults().mu_s, "1", "Static friction coefficient at the legs";
-        parameter mu_k: f64 = defaults().mu_k, "1", "Kinetic friction coefficient at the legs";
-        parameter v_stribeck: f64 = defaults().stribeck_velocity, "m/s", "Stribeck velocity v_s; 0 = off, else mu(v) = mu_k + (mu_s - mu_k) exp(-(|v|/v_s)^2)";
-        parameter k: f64 = defaults().stiffness, "N/m", "Stiffness k of each of the three springs of the lumped base (eq 5)";
-        parameter zeta: f64 = defaults().damping_ratio, "1", "Damping ratio of the dashpot in parallel with each spring";
-        parameter m_d: f64 = defaults().eccentric_mass_d, "kg", "Eccentric mass m_d of motor D (eq 4)";
-        parameter m_e: f64 = defaults().eccentric_mass_e, "kg", "Eccentric mass m_e of motor E (eq 4)";
-        parameter x_start: f64 = defaults().x0, "m", "Initial x of the body origin, inertial frame";
-        parameter y_start: f64 = defaults().y0, "m", "Initial y of the body origin, inertial frame";
-        parameter theta_start: f64 = defaults().theta0, "rad", "Initial rotation about z";
-        parameter solver_step: f64 = defaults().solver_step, "s", "Longest internal step inside each doStep";
-        parameter g: f64 = defaults().gravity, "m/s2", "Acceleration of gravity g";
+        #[parameters] p: PlatformParams;
         input f_x_d: f64 = 0.0, "N", "Force of motor D along body x (eq 2)";
-        input f_z_d: f64 = -defaults().eccentric_mass_d * defaults().gravity, "N", "Force of motor D along body z (eq 2)";
+        input f_z_d: f64 = -DEFAULTS.eccentric_mass_d * DEFAULTS.gravity, "N", "Force of motor D along body z (eq 2)";
         input n_y_d: f64 = 0.0, "N.m", "Moment of motor D about body y (eq 2)";
         input f_x_e: f64 = 0.0, "N", "Force of motor E along body x (eq 2)";
-        input f_z_e: f64 = -defaults().eccentric_mass_e * defaults().gravity, "N", "Force of motor E along body z (eq 2)";
+        input f_z_e: f64 = -DEFAULTS.eccentric_mass_e * DEFAULTS.gravity, "N", "Force of motor E along body z (eq 2)";
         input n_y_e: f64 = 0.0, "N.m", "Moment of motor E about body y (eq 2)";
         output x: f64 = 0.0, "m", "x of the body origin (mean of the three legs), inertial frame", depends();
         output y: f64 = 0.0, "m", "y of the body origin (mean of the three legs), inertial frame", depends();
@@ -72,30 +56,6 @@ pub struct PlatformFmu {
 }
 
 impl PlatformFmu {
-    fn params(&self) -> PlatformParams {
-        let v = &self.vars;
-        PlatformParams {
-            mass: v.M,
-            cm_x: v.c_x,
-            cm_y: v.c_y,
-            side: v.l,
-            motor_offset: v.d,
-            axis_height: v.h_o,
-            mu_s: v.mu_s,
-            mu_k: v.mu_k,
-            stribeck_velocity: v.v_stribeck,
-            stiffness: v.k,
-            damping_ratio: v.zeta,
-            eccentric_mass_d: v.m_d,
-            eccentric_mass_e: v.m_e,
-            x0: v.x_start,
-            y0: v.y_start,
-            theta0: v.theta_start,
-            solver_step: v.solver_step,
-            gravity: v.g,
-        }
-    }
-
     fn loads(&self) -> ActuatorLoads {
         let v = &self.vars;
         ActuatorLoads {
@@ -111,9 +71,9 @@ impl FmuModel for PlatformFmu {
     fn info() -> ModelInfo {
         ModelInfo {
             model_identifier: "Platform",
-            description: "Planar micro-robot platform on three legs: quasi-static normal forces, lumped deformable base (eqs 4-5), exact Coulomb stick-slip",
+            description: DOC.description,
             default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 0.5, step_size: 1e-5 },
-            documentation_html: DOC,
+            documentation_html: DOC.body,
         }
     }
 
@@ -130,7 +90,7 @@ impl FmuModel for PlatformFmu {
     }
 
     fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
-        self.platform = Some(Platform::new(self.params())?);
+        self.platform = Some(Platform::new(self.vars.p.clone())?);
         self.warned_hopping = false;
         self.hopping = false;
         Ok(())
@@ -149,7 +109,7 @@ impl FmuModel for PlatformFmu {
     }
 
     fn check_step(&self, h: f64) -> Result<(), String> {
-        super::check_substeps(h, self.vars.solver_step)
+        super::check_substeps(h, self.vars.p.solver_step)
     }
 
     fn do_step(&mut self, time: f64, h: f64, messages: &mut Messages) -> Result<(), String> {
@@ -173,33 +133,3 @@ impl FmuModel for PlatformFmu {
     }
 }
 
-const DOC: &str = r#"
-<h2>Equations</h2>
-<p>Body frame B: origin at the centroid of the support triangle, z up; H = l sqrt(3)/2, legs 1 (-H/3, -l/2), 2 (2H/3, 0),
-3 (-H/3, +l/2); motor D at (0, +d, h_o), E at (0, -d, h_o). Inputs are eq (2)'s forces and moments of the two motors.</p>
-<ul>
-<li>Normal forces N_1..N_3: quasi-static balance of vertical force, roll and pitch (the planar reduction of eqs 3a-3b), with gravity M g at the CM,
-each motor's f_z at its axis point, the moments n_y and the pitch moment h_o f_x. A 3x3 linear system, factored once.</li>
-<li>Eq (4): lumped masses M_i = N_i,static / g at the legs (they sum to M + m_d + m_e).</li>
-<li>Eq (5): M x'' = A x + f_a + f_f for the six in-plane coordinates of the three masses, joined by three springs of stiffness k along the
-triangle's sides, with a dashpot in parallel. The motors' f_x (rotated by theta into the inertial frame) are shared between the masses with
-the barycentric weights of the motor points, which preserves the resultant and the z-moment.</li>
-<li>Friction per mass: Coulomb, magnitude mu N_i(t), exact stick-slip: a stuck mass stays exactly still while the force needed to hold it is
-within mu_s N_i; a sliding one feels mu_k N_i (or the Stribeck mu(v)) against its velocity; a velocity reversal inside a step sticks it.</li>
-<li>Pose: x, y = mean of the three leg points; theta = best-fit (least-squares) rotation of the leg triangle.</li>
-</ul>
-<h2>Assumptions beyond the paper</h2>
-<ul>
-<li>Geometry and default parameters of NOTES.md: d = 0.01 m, k = 1e7 N/m, damping ratio 0.1 (dashpot c_ij = 2 zeta sqrt(k M_i M_j/(M_i+M_j))),
-mu_s = mu_k = 0.4, M = 0.12 kg, l = 0.03 m, h_o = 4 mm, m_d = m_e = 0.21 g.</li>
-<li>Eq (4)'s printed term -(m_d - m_e) d has the sign of motor D at -y; with NOTES.md's layout (D at +y) the quasi-static solve gives
-+(m_d - m_e) d. The two agree for m_d = m_e (the default).</li>
-<li>Springs: the small-strain force k/(2L^2)(|r|^2 - L^2) r along the current side, which is exactly unaffected by rigid rotation.</li>
-<li>A leg whose N_i would be negative has lifted: N_i = 0 and no friction, reported by lifted_i and hopping, warned once under
-logStatusWarning and then logged under logEvents. The model has no vertical (flight) dynamics.</li>
-<li>The motors' loads are held constant over each communication step (zero-order hold); normal forces and the rotation of the loads into the
-inertial frame are evaluated once per step. Integration: leapfrog (symplectic Euler) with sub-steps of at most solver_step, stick and
-break-away instants resolved inside a sub-step, and the remaining sub-steps skipped while all legs stick (exact).</li>
-<li>Sign convention: eq (2) as printed; the translation phase omega_e = -omega_d with omega_d &gt; 0 moves the robot in -x.</li>
-</ul>
-"#;

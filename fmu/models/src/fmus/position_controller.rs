@@ -6,24 +6,13 @@ use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Me
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
-fn defaults() -> PositionControllerParams {
-    PositionControllerParams::default()
-}
+/// The description and documentation, in `doc/PositionController.html`.
+const DOC: super::Doc = super::Doc::new(include_str!("doc/PositionController.html"));
 
 fmu_variables! {
     /// The PositionController's variables: the single place they are declared.
     pub struct PositionControllerVariables {
-        parameter k_x: f64 = defaults().k_x, "rad/(s.m)", "Gain k_x of e_x on both speed magnitudes (eq 11)";
-        parameter k_ix: f64 = defaults().k_ix, "rad/(s2.m)", "Integral gain on e_x (0 = the paper's P law)";
-        parameter k_theta_d_pos: f64 = defaults().k_theta_d_pos, "rad/s", "Gain k_theta_d of e_theta on |omega_d| when e_theta >= 0 (eq 11), per rad";
-        parameter k_theta_d_neg: f64 = defaults().k_theta_d_neg, "rad/s", "Gain k_theta_d of e_theta on |omega_d| when e_theta < 0 (eq 11), per rad";
-        parameter k_theta_e_pos: f64 = defaults().k_theta_e_pos, "rad/s", "Gain k_theta_e of e_theta on |omega_e| when e_theta >= 0 (eq 11), per rad";
-        parameter k_theta_e_neg: f64 = defaults().k_theta_e_neg, "rad/s", "Gain k_theta_e of e_theta on |omega_e| when e_theta < 0 (eq 11), per rad";
-        parameter offset: f64 = defaults().offset, "rad/s", "Constant speed offset |omega_d| - |omega_e| that keeps the asynchronous (beat) regime";
-        parameter omega_min: f64 = defaults().omega_min, "rad/s", "Lower limit of each speed magnitude";
-        parameter omega_max: f64 = defaults().omega_max, "rad/s", "Upper limit of each speed magnitude";
-        parameter spin_sign_d: f64 = defaults().spin_sign_d, "1", "Spin sign of motor D (+1 or -1)";
-        parameter spin_sign_e: f64 = defaults().spin_sign_e, "1", "Spin sign of motor E (+1 or -1)";
+        #[parameters] p: PositionControllerParams;
         parameter feedforward_table: String = "feedforward.csv", "", "Feed-forward map (CSV omega_rad_per_s,velocity_m_per_s): a file in the FMU's resources folder, or an absolute path";
         input x: f64 = 0.0, "m", "Platform x in the inertial frame";
         input y: f64 = 0.0, "m", "Platform y in the inertial frame";
@@ -49,23 +38,6 @@ pub struct PositionControllerFmu {
 }
 
 impl PositionControllerFmu {
-    fn params(&self) -> PositionControllerParams {
-        let v = &self.vars;
-        PositionControllerParams {
-            k_x: v.k_x,
-            k_ix: v.k_ix,
-            k_theta_d_pos: v.k_theta_d_pos,
-            k_theta_d_neg: v.k_theta_d_neg,
-            k_theta_e_pos: v.k_theta_e_pos,
-            k_theta_e_neg: v.k_theta_e_neg,
-            offset: v.offset,
-            omega_min: v.omega_min,
-            omega_max: v.omega_max,
-            spin_sign_d: v.spin_sign_d,
-            spin_sign_e: v.spin_sign_e,
-        }
-    }
-
     fn inputs(&self) -> PositionControllerInputs {
         let v = &self.vars;
         PositionControllerInputs { x: v.x, y: v.y, theta: v.theta, x_des: v.x_des, v_des: v.v_des, theta_des: v.theta_des }
@@ -92,9 +64,9 @@ impl FmuModel for PositionControllerFmu {
     fn info() -> ModelInfo {
         ModelInfo {
             model_identifier: "PositionController",
-            description: "Robot position controller: eq (11) as P/PI on the two motor speed references, with feed-forward from the open-loop map",
+            description: DOC.description,
             default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-5 },
-            documentation_html: DOC,
+            documentation_html: DOC.body,
         }
     }
 
@@ -117,7 +89,7 @@ impl FmuModel for PositionControllerFmu {
     fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         let path = self.table_path()?;
         let table = FeedforwardTable::from_file(&path)?;
-        self.controller = Some(PositionController::new(self.params(), table)?);
+        self.controller = Some(PositionController::new(self.vars.p.clone(), table)?);
         Ok(())
     }
 
@@ -141,27 +113,3 @@ impl FmuModel for PositionControllerFmu {
     }
 }
 
-const DOC: &str = r#"
-<h2>Equations</h2>
-<p>Eq (11), in the paper's convention (omega_d &gt; 0, omega_e &lt; 0):</p>
-<pre>d omega_d/dt =  k_x e_x - k_theta_d e_theta
-d omega_e/dt = -k_x e_x - k_theta_e e_theta                                                   (11)</pre>
-<p>Read literally eq (11) integrates; as NOTES.md section 4 suggests, this FMU applies it as a P (or PI) law on the speed
-magnitudes, adds the feed-forward speed omega_ff(v_des) of the open-loop map, and keeps the beat regime with a constant offset:</p>
-<pre>e_x     = x_des - (x cos(theta) + y sin(theta))
-e_theta = theta_des - theta
-|omega_d| = clamp(omega_ff + k_x e_x + k_ix int(e_x) + offset/2 - k_theta_d(sign e_theta) e_theta, omega_min, omega_max)
-|omega_e| = clamp(omega_ff + k_x e_x + k_ix int(e_x) - offset/2 + k_theta_e(sign e_theta) e_theta, omega_min, omega_max)
-omega_ref_d = spin_sign_d |omega_d|,   omega_ref_e = spin_sign_e |omega_e|</pre>
-<h2>Assumptions beyond the paper</h2>
-<ul>
-<li>P/PI on the references instead of the literal integrator of eq (11); feed-forward from the plant's open-loop velocity-vs-speed map
-(the paper says a feed-forward is computed "using the dynamic analysis").</li>
-<li>The map is <code>resources/feedforward.csv</code> (columns omega_rad_per_s, velocity_m_per_s), read through fmuResourceLocation at
-fmi2ExitInitializationMode; the parameter feedforward_table may name another file in resources/ or an absolute path. A missing or
-garbled table is refused with fmi2Error and a message naming the path. Only |v_des| is looked up; direction comes from the spin signs.</li>
-<li>Sign convention: eq (2) as printed, under which the paper's spins (+, -) move the robot in -x; the defaults spin_sign_d = -1,
-spin_sign_e = +1 move it in +x.</li>
-<li>Anti-windup of the optional integral by conditional integration at the speed limits.</li>
-</ul>
-"#;
