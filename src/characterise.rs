@@ -4,7 +4,7 @@
 //! Files (each written to a temporary file in `out_dir` and renamed into place):
 //! - `creep_map.csv`: steady creep v_x in translation phase (w_e = -w_d, eccentrics in phase)
 //!   for positive (w_d = +w) and negative (w_d = -w) spin, w = 800..=1300 rad/s in steps of
-//!   10, NOTES.md's default robot (M = 0.12 kg, CM at the origin), plus whether a leg lifted.
+//!   10, the default robot of docs/paper-reading.md (M = 0.12 kg, CM at the origin), plus whether a leg lifted.
 //! - `creep_map.png`: the same as a line plot (mm/s against rad/s).
 //! - `speed_range.csv`: per platform mass, the first grid speeds with |v_x| >= 0.5 mm/s and
 //!   with |v_x| >= 1.5 mm/s (the paper's range), the first speed at which a leg lifts (hop onset), and the
@@ -69,7 +69,7 @@ const RANGE_START: f64 = 700.0;
 const RANGE_STEP: f64 = 10.0;
 const RANGE_END: f64 = 2000.0;
 
-/// The speed-range row for platform mass `mass` (other parameters NOTES.md defaults, positive
+/// The speed-range row for platform mass `mass` (other parameters docs/paper-reading.md defaults, positive
 /// spin, translation phase). Stops searching once all three speeds are found.
 pub fn speed_range(mass: f64) -> SpeedRange {
     let params = PlatformParams { mass, ..PlatformParams::default() };

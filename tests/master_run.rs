@@ -97,7 +97,7 @@ fn speed_loop(method: Method) -> (Vec<String>, Vec<Vec<f64>>) {
 }
 
 /// Jacobi hands the motor the voltage of t_n where Gauss-Seidel hands it that of t_n+1, a
-/// delay of one step h = 1e-5 s in a loop whose time constant is about 15 ms (NOTES.md
+/// delay of one step h = 1e-5 s in a loop whose time constant is about 15 ms (docs/paper-reading.md
 /// section 4). The difference in omega is then of order h * |d omega/dt|: at most about
 /// 1e-5 s * 1e5 rad/s^2 = 1 rad/s during the spin-up (the motor accelerates at well under
 /// 1e5 rad/s^2), and it decays with the loop. Tolerances: 2 rad/s anywhere (0.2 % of the

@@ -39,7 +39,7 @@ impl PrescribedDrive {
         }
     }
 
-    /// Translation phase (NOTES.md section 2): omega_e = -omega_d, theta_e = -theta_d.
+    /// Translation phase (docs/paper-reading.md section 2): omega_e = -omega_d, theta_e = -theta_d.
     pub fn translation(params: &PlatformParams, omega_d: f64) -> Self {
         Self::new(params, omega_d, -omega_d, 0.0, 0.0)
     }

@@ -1,4 +1,4 @@
-//! The physics of the vibration-driven micro-robot (paper in `shared/paper`, read as in its NOTES.md)
+//! The physics of the vibration-driven micro-robot (paper in `shared/paper`, read as in docs/paper-reading.md)
 //! and its controllers, as plain Rust data plus equations. No FFI here: the FMU crates under
 //! `fmu/` wrap these types through `fmi-export`.
 //!
@@ -8,7 +8,6 @@
 
 pub mod characterise;
 pub mod closed_loop;
-pub mod fmus;
 pub mod motor;
 pub mod one_dof;
 pub mod platform;
@@ -16,5 +15,5 @@ pub mod position_controller;
 pub mod speed_controller;
 pub mod trajectory;
 
-/// Standard gravity used throughout, m/s^2 (NOTES.md section 1).
+/// Standard gravity used throughout, m/s^2 (docs/paper-reading.md section 1).
 pub const GRAVITY: f64 = 9.81;

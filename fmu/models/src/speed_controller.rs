@@ -1,5 +1,5 @@
 //! Motor speed controller: inverse dynamics of eq (6) plus a PI law, eq (10) as corrected in
-//! NOTES.md section 4:
+//! docs/paper-reading.md section 4:
 //!
 //! V_s = [(k_T^2 + R b) w + R m g r sin(theta) + c R sign(w)] / k_T + d + u,
 //! u   = K_P (w_ref - w) + K_I * integral(w_ref - w) dt,

@@ -1,5 +1,5 @@
 //! Desired trajectory: the paper's "second order blended polynomials" time law, read as a
-//! linear segment with parabolic blends (LSPB, NOTES.md section 4).
+//! linear segment with parabolic blends (LSPB, docs/paper-reading.md section 4).
 //!
 //! From q_0 at t = 0 to q_f at t = t_f with cruise speed |v_c|: blend time
 //! t_b = (|v_c| t_f - |q_f - q_0|) / |v_c| (the paper's (q_0 - q_f + v_c t_f)/v_c for q_f > q_0),

@@ -1,2 +1,2 @@
 //! The OneDof shared library: the FMI 2.0 co-simulation API over the model.
-fmi_export::export_fmu!(microrobot_models::fmus::one_dof::OneDofFmu);
+fmi_export::export_fmu!(microrobot_fmus::one_dof::OneDofFmu);

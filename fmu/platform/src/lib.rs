@@ -1,2 +1,2 @@
 //! The Platform shared library: the FMI 2.0 co-simulation API over the model.
-fmi_export::export_fmu!(microrobot_models::fmus::platform::PlatformFmu);
+fmi_export::export_fmu!(microrobot_fmus::platform::PlatformFmu);

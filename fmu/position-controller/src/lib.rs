@@ -1,2 +1,2 @@
 //! The PositionController shared library: the FMI 2.0 co-simulation API over the model.
-fmi_export::export_fmu!(microrobot_models::fmus::position_controller::PositionControllerFmu);
+fmi_export::export_fmu!(microrobot_fmus::position_controller::PositionControllerFmu);

@@ -1,2 +1,2 @@
 //! The TrajectoryGenerator shared library: the FMI 2.0 co-simulation API over the model.
-fmi_export::export_fmu!(microrobot_models::fmus::trajectory::TrajectoryFmu);
+fmi_export::export_fmu!(microrobot_fmus::trajectory::TrajectoryFmu);

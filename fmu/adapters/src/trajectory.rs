@@ -1,11 +1,11 @@
 //! The TrajectoryGenerator FMU: the LSPB time law ("second order blended polynomials") of section VI.
 
-use crate::trajectory::{Trajectory, TrajectoryParams};
+use microrobot_models::trajectory::{Trajectory, TrajectoryParams};
 use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
 use serde::{Deserialize, Serialize};
 
 /// The description and documentation, in `doc/TrajectoryGenerator.html`.
-const DOC: super::Doc = super::Doc::new(include_str!("doc/TrajectoryGenerator.html"));
+const DOC: crate::Doc = crate::Doc::new(include_str!("../doc/TrajectoryGenerator.html"));
 
 fmu_variables! {
     /// The TrajectoryGenerator's variables: the single place they are declared.

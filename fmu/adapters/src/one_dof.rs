@@ -1,13 +1,13 @@
 //! The OneDof FMU: the paper's 1-dof example (Figs. 1-2), a block on a line driven by one
 //! VibrationMotor FMU.
 
-use crate::motor::MotorForces;
-use crate::one_dof::{OneDof, OneDofParams};
+use microrobot_models::motor::MotorForces;
+use microrobot_models::one_dof::{OneDof, OneDofParams};
 use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
 use serde::{Deserialize, Serialize};
 
 /// The description and documentation, in `doc/OneDof.html`.
-const DOC: super::Doc = super::Doc::new(include_str!("doc/OneDof.html"));
+const DOC: crate::Doc = crate::Doc::new(include_str!("../doc/OneDof.html"));
 
 const DEFAULTS: OneDofParams = OneDofParams::DEFAULT;
 
@@ -70,7 +70,7 @@ impl FmuModel for OneDofFmu {
     }
 
     fn check_step(&self, h: f64) -> Result<(), String> {
-        super::check_substeps(h, self.vars.p.solver_step)
+        crate::check_substeps(h, self.vars.p.solver_step)
     }
 
     fn do_step(&mut self, time: f64, h: f64, messages: &mut Messages) -> Result<(), String> {

@@ -1,5 +1,6 @@
-//! The FMU adapters: each maps one model's physics onto its declared FMI variables. The cdylib
-//! crates under `fmu/` export them with `fmi_export::export_fmu!`.
+//! The FMU adapters: each maps one model of `microrobot-models` (the plain physics, no FFI)
+//! onto its declared FMI variables. The cdylib crates under `fmu/` export them with
+//! `fmi_export::export_fmu!`.
 
 pub mod motor;
 pub mod one_dof;
@@ -118,7 +119,7 @@ mod tests {
         assert_eq!(e, "parameter mu_k = 0.5 must not exceed mu_s = 0.4");
         let e = init_error::<Platform>("c_x", 0.02).unwrap();
         assert!(e.contains("outside the support triangle"), "{e}");
-        let p = crate::position_controller::PositionControllerParams { spin_sign_d: 0.5, ..Default::default() };
+        let p = microrobot_models::position_controller::PositionControllerParams { spin_sign_d: 0.5, ..Default::default() };
         assert_eq!(p.validate().unwrap_err(), "parameter spin_sign_d = 0.5 must be +1 or -1");
     }
 
@@ -132,11 +133,11 @@ mod tests {
                 assert_eq!(M::new(&InstanceContext::default()).vars().get_real(i as u32), Some(p.default), "{}", p.name);
             }
         }
-        same::<motor::VibrationMotorFmu, crate::motor::MotorParams>();
-        same::<platform::PlatformFmu, crate::platform::PlatformParams>();
-        same::<speed_controller::SpeedControllerFmu, crate::speed_controller::SpeedControllerParams>();
-        same::<position_controller::PositionControllerFmu, crate::position_controller::PositionControllerParams>();
-        same::<trajectory::TrajectoryFmu, crate::trajectory::TrajectoryParams>();
-        same::<one_dof::OneDofFmu, crate::one_dof::OneDofParams>();
+        same::<motor::VibrationMotorFmu, microrobot_models::motor::MotorParams>();
+        same::<platform::PlatformFmu, microrobot_models::platform::PlatformParams>();
+        same::<speed_controller::SpeedControllerFmu, microrobot_models::speed_controller::SpeedControllerParams>();
+        same::<position_controller::PositionControllerFmu, microrobot_models::position_controller::PositionControllerParams>();
+        same::<trajectory::TrajectoryFmu, microrobot_models::trajectory::TrajectoryParams>();
+        same::<one_dof::OneDofFmu, microrobot_models::one_dof::OneDofParams>();
     }
 }

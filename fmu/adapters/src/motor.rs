@@ -1,12 +1,12 @@
 //! The VibrationMotor FMU: one motor with its eccentric (eq 6), applying eq (2)'s force and
 //! moment to the platform. The mount angle phi makes the same FMU serve motor D and motor E.
 
-use crate::motor::{Motor, MotorParams, MotorState};
+use microrobot_models::motor::{Motor, MotorParams, MotorState};
 use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
 use serde::{Deserialize, Serialize};
 
 /// The description and documentation, in `doc/VibrationMotor.html`.
-const DOC: super::Doc = super::Doc::new(include_str!("doc/VibrationMotor.html"));
+const DOC: crate::Doc = crate::Doc::new(include_str!("../doc/VibrationMotor.html"));
 
 fmu_variables! {
     /// The VibrationMotor's variables: the single place they are declared.
@@ -73,7 +73,7 @@ impl FmuModel for VibrationMotorFmu {
     }
 
     fn check_step(&self, h: f64) -> Result<(), String> {
-        super::check_substeps(h, self.vars.p.solver_step)
+        crate::check_substeps(h, self.vars.p.solver_step)
     }
 
     fn do_step(&mut self, _time: f64, h: f64, _messages: &mut Messages) -> Result<(), String> {

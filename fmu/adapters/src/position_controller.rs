@@ -1,13 +1,13 @@
 //! The PositionController FMU: eq (11) as a P/PI law on the two speed references, plus the
 //! feed-forward speed read from the plant's open-loop map in the FMU's `resources/` folder.
 
-use crate::position_controller::{FeedforwardTable, PositionController, PositionControllerInputs, PositionControllerParams};
+use microrobot_models::position_controller::{FeedforwardTable, PositionController, PositionControllerInputs, PositionControllerParams};
 use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
 /// The description and documentation, in `doc/PositionController.html`.
-const DOC: super::Doc = super::Doc::new(include_str!("doc/PositionController.html"));
+const DOC: crate::Doc = crate::Doc::new(include_str!("../doc/PositionController.html"));
 
 fmu_variables! {
     /// The PositionController's variables: the single place they are declared.

@@ -1,13 +1,13 @@
-//! The Platform FMU: the planar robot on three legs, eqs (3)-(5) as NOTES.md section 3 reads
+//! The Platform FMU: the planar robot on three legs, eqs (3)-(5) as docs/paper-reading.md section 3 reads
 //! them, driven by the force outputs of the two VibrationMotor FMUs.
 
-use crate::motor::MotorForces;
-use crate::platform::{ActuatorLoads, Platform, PlatformParams};
+use microrobot_models::motor::MotorForces;
+use microrobot_models::platform::{ActuatorLoads, Platform, PlatformParams};
 use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
 use serde::{Deserialize, Serialize};
 
 /// The description and documentation, in `doc/Platform.html`.
-const DOC: super::Doc = super::Doc::new(include_str!("doc/Platform.html"));
+const DOC: crate::Doc = crate::Doc::new(include_str!("../doc/Platform.html"));
 
 const DEFAULTS: PlatformParams = PlatformParams::DEFAULT;
 
@@ -109,7 +109,7 @@ impl FmuModel for PlatformFmu {
     }
 
     fn check_step(&self, h: f64) -> Result<(), String> {
-        super::check_substeps(h, self.vars.p.solver_step)
+        crate::check_substeps(h, self.vars.p.solver_step)
     }
 
     fn do_step(&mut self, time: f64, h: f64, messages: &mut Messages) -> Result<(), String> {

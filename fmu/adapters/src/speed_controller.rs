@@ -1,11 +1,11 @@
-//! The SpeedController FMU: eq (10) as corrected in NOTES.md section 4, one instance per motor.
+//! The SpeedController FMU: eq (10) as corrected in docs/paper-reading.md section 4, one instance per motor.
 
-use crate::speed_controller::{SpeedController, SpeedControllerInputs, SpeedControllerParams};
+use microrobot_models::speed_controller::{SpeedController, SpeedControllerInputs, SpeedControllerParams};
 use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
 use serde::{Deserialize, Serialize};
 
 /// The description and documentation, in `doc/SpeedController.html`.
-const DOC: super::Doc = super::Doc::new(include_str!("doc/SpeedController.html"));
+const DOC: crate::Doc = crate::Doc::new(include_str!("../doc/SpeedController.html"));
 
 fmu_variables! {
     /// The SpeedController's variables: the single place they are declared.
