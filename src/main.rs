@@ -72,6 +72,14 @@ enum Cmd {
         #[arg(long, default_value = "out/paper")]
         out: PathBuf,
     },
+    /// List the FMUs the workspace builds (build.rs's registry): one model identifier a line,
+    /// or JSON (for tests/python/conftest.py), or the README's Markdown table.
+    ListFmus {
+        #[arg(long, conflicts_with = "markdown")]
+        json: bool,
+        #[arg(long)]
+        markdown: bool,
+    },
     /// The open-loop characterisation of the platform (creep map, speed range).
     Characterise {
         #[arg(long, default_value = "out/characterise")]
@@ -191,6 +199,15 @@ fn main() -> ExitCode {
         })(),
         Cmd::Paper { out } => paper(&out),
         Cmd::Characterise { out } => microrobot::characterise::write_all(&out),
+        Cmd::ListFmus { json, markdown } => {
+            use microrobot::registry;
+            match (json, markdown) {
+                (true, _) => println!("{}", registry::json()),
+                (_, true) => print!("{}", registry::markdown_table()),
+                _ => registry::FMUS.iter().for_each(|e| println!("{}", (e.model_identifier)())),
+            }
+            Ok(())
+        }
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -21,3 +21,30 @@ include!(concat!(env!("OUT_DIR"), "/registry.rs"));
 pub fn find(id: &str) -> Option<&'static FmuEntry> {
     FMUS.iter().find(|e| (e.model_identifier)() == id)
 }
+
+/// The registry as JSON, for tools outside Rust (tests/python/conftest.py): per FMU its
+/// model identifier, Cargo package, crate folder and description.
+pub fn json() -> String {
+    let fmus: Vec<serde_json::Value> = FMUS
+        .iter()
+        .map(|e| {
+            serde_json::json!({
+                "model_identifier": (e.model_identifier)(),
+                "package": e.package,
+                "crate_dir": e.crate_dir,
+                "description": (e.description)().description,
+            })
+        })
+        .collect();
+    serde_json::to_string_pretty(&fmus).expect("plain JSON values")
+}
+
+/// The README's table of FMUs (README.md shows exactly this; a test keeps them equal).
+pub fn markdown_table() -> String {
+    let mut table = String::from("| FMU (`out/fmus/*.fmu`) | crate | what it is |\n|---|---|---|\n");
+    for e in FMUS {
+        let description = (e.description)().description.unwrap_or_default();
+        table.push_str(&format!("| `{}` | `{}/` | {} |\n", (e.model_identifier)(), e.crate_dir, description.replace('|', "\\|")));
+    }
+    table
+}

@@ -4,6 +4,9 @@ Run from the repository root:  $VENV/bin/python -m pytest tests/python -q
 (scripts/python-env.sh creates $VENV).  The FMUs must have been built with
 `cargo fmus` into out/fmus/; a missing build is a failure, never a skip."""
 
+import functools
+import json
+import subprocess
 import sys
 from pathlib import Path
 
@@ -16,12 +19,29 @@ sys.path.insert(0, str(HERE.parents[1] / "examples"))
 from fmu_helpers import FMU_DIR, MISSING_FMUS  # noqa: E402
 
 
+@functools.cache
+def registry():
+    """The FMUs build.rs registered, as `cargo microrobot list-fmus --json` lists them."""
+    command = ["cargo", "run", "--release", "--quiet", "-p", "microrobot", "--bin",
+               "microrobot", "--", "list-fmus", "--json"]
+    run = subprocess.run(command, cwd=HERE.parents[1], capture_output=True, text=True)
+    if run.returncode != 0:
+        raise RuntimeError(f"{' '.join(command)} failed: {run.stderr.strip()}")
+    return json.loads(run.stdout)
+
+
+def registered_ids():
+    return [fmu["model_identifier"] for fmu in registry()]
+
+
 def all_fmus():
-    return sorted(FMU_DIR.glob("*.fmu")) if FMU_DIR.is_dir() else []
+    """The .fmu file of every registered FMU that was built into FMU_DIR."""
+    paths = [FMU_DIR / f"{name}.fmu" for name in registered_ids()]
+    return [p for p in paths if p.is_file()]
 
 
 def pytest_generate_tests(metafunc):
-    # Every .fmu in out/fmus, found by glob so that new FMUs are covered.
+    # Every registered FMU (build.rs's list), so that new FMUs are covered.
     # An empty list would make pytest skip silently; parametrize with a
     # sentinel instead so that the test fails with the build hint.
     if "any_fmu" in metafunc.fixturenames:
@@ -41,7 +61,6 @@ def any_fmu(request):
 def require_fmus():
     if not all_fmus():
         pytest.fail(MISSING_FMUS)
-    for name in ("VibrationMotor", "Platform", "OneDof", "SpeedController",
-                 "PositionController", "TrajectoryGenerator"):
+    for name in registered_ids():
         if not (FMU_DIR / f"{name}.fmu").is_file():
             pytest.fail(f"{FMU_DIR / (name + '.fmu')} is missing: run cargo fmus first")
