@@ -163,14 +163,8 @@ impl SpeedController {
     pub fn advance(&mut self, inputs: &SpeedControllerInputs, h: f64) {
         let error = inputs.omega_ref - inputs.omega;
         let v_max = self.params.v_max;
-        let within = |v: f64| (-v_max..=v_max).contains(&v);
-        // The rounded eq (10) is monotone in sin(theta) (each operation is), so being within the
-        // limits at sin = -1 and +1 means being within them at sin(theta): no sine needed.
-        let surely_within = within(self.unsaturated(inputs, -1.0)) && within(self.unsaturated(inputs, 1.0));
-        let winding_up = !surely_within && {
-            let raw = self.unsaturated(inputs, inputs.theta.sin());
-            (raw > v_max && error > 0.0) || (raw < -v_max && error < 0.0)
-        };
+        let raw = self.unsaturated(inputs, inputs.theta.sin());
+        let winding_up = (raw > v_max && error > 0.0) || (raw < -v_max && error < 0.0);
         if !winding_up {
             self.state.integral += error * h;
         }
@@ -406,9 +400,8 @@ mod tests {
     }
 
     #[test]
-    fn advance_skipping_the_sine_integrates_as_the_full_check() {
-        // Near, inside and beyond both limits, moving out and in: the bound at sin = +-1 must
-        // never change the anti-windup decision.
+    fn advance_freezes_the_integral_exactly_when_winding_up() {
+        // Near, inside and beyond both limits, moving out and in.
         let mut ctrl = SpeedController::new(SpeedControllerParams::default()).unwrap();
         let (mut frozen, mut near_limit) = (0, 0);
         // Eq (10) reaches 3 V at about 3430 rad/s; its gravity term spans +-0.055 V.
