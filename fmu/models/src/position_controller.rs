@@ -37,150 +37,62 @@ pub const BUNDLED_FEEDFORWARD_CSV: &str = include_str!("../data/feedforward.csv"
 ///
 /// The velocity column may be signed (the direction depends on the spin signs), but all rows
 /// must share one sign (zeros allowed) and |v| must not decrease with omega. Only |v| is used.
-///
-/// Serialized as the two columns only (the same form as before the index existed);
-/// deserialization goes through `FeedforwardColumns`, which rebuilds the index.
-#[derive(Clone, Serialize, Deserialize)]
-#[serde(from = "FeedforwardColumns")]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FeedforwardTable {
     /// Spin-speed magnitudes, rad/s, strictly increasing, >= 0.
     omega: Vec<f64>,
     /// |v| at each omega, m/s, non-decreasing.
     speed: Vec<f64>,
-    /// Derived from `speed`, never state: rebuilt on deserialization, so not serialized.
-    #[serde(skip)]
-    index: SpeedIndex,
-}
-
-/// The serialized form of `FeedforwardTable` (same name and fields), for deserialization.
-#[derive(Deserialize)]
-#[serde(rename = "FeedforwardTable")]
-struct FeedforwardColumns {
-    omega: Vec<f64>,
-    speed: Vec<f64>,
-}
-
-impl From<FeedforwardColumns> for FeedforwardTable {
-    /// A deserialized table is not re-validated (a saved state is taken as it was); the index
-    /// declines anything unsorted and the lookup then falls back to the binary search.
-    fn from(c: FeedforwardColumns) -> Self {
-        Self::from_columns(c.omega, c.speed)
-    }
-}
-
-/// Equal columns; the index only holds values derived from them.
-impl PartialEq for FeedforwardTable {
-    fn eq(&self, other: &Self) -> bool {
-        self.omega == other.omega && self.speed == other.speed
-    }
-}
-
-/// The columns only, as the derived `Debug` printed before the index existed.
-impl std::fmt::Debug for FeedforwardTable {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.debug_struct("FeedforwardTable").field("omega", &self.omega).field("speed", &self.speed).finish()
-    }
-}
-
-/// Buckets up to this many rows wide are scanned linearly, wider ones binary-searched.
-const LINEAR_SCAN_MAX: usize = 8;
-
-/// A uniform bucket grid over [s_min, s_max] of a sorted speed column, so that
-/// `omega_for_velocity` finds its segment in O(1) instead of by binary search.
-///
-/// With bucket(s) = floor((s - s_min) * scale) clamped to the last bucket, which is
-/// non-decreasing in s (floating-point subtraction, multiplication by a positive constant and
-/// the saturating cast all preserve order), a row i with bucket(speed[i]) < bucket(s) has
-/// speed[i] < s, and a row with bucket(speed[i]) > bucket(s) has speed[i] > s. So the first
-/// row with speed >= s lies in `rows[bucket(s)]`, whatever rounding does near bucket edges: the
-/// search stays exact without reasoning about the edges.
-#[derive(Clone, Default)]
-struct SpeedIndex {
-    /// Per bucket b, [lo, hi]: lo = max(1, number of rows whose bucket is below b), hi = number
-    /// of rows whose bucket is at most b. Empty = no index (unsorted or degenerate columns):
-    /// use the binary search.
-    rows: Vec<[usize; 2]>,
-    /// speed[0] and speed[n - 1].
-    s_min: f64,
-    s_max: f64,
-    /// buckets / (s_max - s_min).
-    scale: f64,
-    /// The lookup's answers at and beyond the ends, which the binary search recomputed on every
-    /// call.
-    omega_low: f64,
-    omega_high: f64,
-}
-
-impl SpeedIndex {
-    fn build(omega: &[f64], speed: &[f64]) -> Self {
-        let n = speed.len();
-        // Anything parse() rejects but a deserialized state could hold (NaN, unsorted, too
-        // short, mismatched columns) keeps the binary search, whose behaviour it then keeps.
-        let usable = n >= 2
-            && omega.len() == n
-            && speed.iter().all(|s| s.is_finite())
-            && speed.windows(2).all(|w| w[0] <= w[1]);
-        if !usable {
-            return Self::default();
-        }
-        let (s_min, s_max) = (speed[0], speed[n - 1]);
-        // About 4 buckets per row: on the bundled map almost every bucket holds at most one row.
-        let buckets = (4 * n).clamp(8, 1 << 16);
-        let scale = buckets as f64 / (s_max - s_min);
-        if !(scale.is_finite() && scale > 0.0) {
-            return Self::default(); // s_min == s_max, or a span that overflows
-        }
-        let mut index = Self {
-            rows: Vec::with_capacity(buckets),
-            s_min,
-            s_max,
-            scale,
-            // The same expressions as the binary search's end branches.
-            omega_low: omega[speed.partition_point(|x| *x <= s_min).saturating_sub(1)],
-            omega_high: omega[speed.partition_point(|x| *x < s_max).min(n - 1)],
-        };
-        // The rows' buckets are non-decreasing down the column. Lookups inside the table have
-        // s > speed[0], so the answer is never row 0: lo starts at 1.
-        let (mut lo, mut hi) = (0, 0);
-        for b in 0..buckets {
-            while lo < n && index.bucket(speed[lo], buckets - 1) < b {
-                lo += 1;
-            }
-            while hi < n && index.bucket(speed[hi], buckets - 1) <= b {
-                hi += 1;
-            }
-            index.rows.push([lo.max(1), hi]);
-        }
-        index
-    }
-
-    /// The bucket of speed s >= s_min; the same function for the rows (at build) and the
-    /// lookups. The u32 cast saturates (monotone) and is cheaper than one to usize; the clamp
-    /// keeps it within `last` = buckets - 1.
-    fn bucket(&self, s: f64, last: usize) -> usize {
-        (((s - self.s_min) * self.scale) as u32 as usize).min(last)
-    }
 }
 
 impl FeedforwardTable {
-    /// Parses `omega_rad_per_s,velocity_m_per_s` CSV. `#` starts a comment (whole line or the
-    /// rest of a line); blank lines are skipped; the first other line must be the header.
-    /// Errors name the 1-based line and what is wrong.
+    /// Parses `omega_rad_per_s,velocity_m_per_s` CSV (with the `csv` crate). `#` starts a
+    /// comment (whole line or the rest of a line); blank lines are skipped; the first other
+    /// line must be the header. Errors name the 1-based line and what is wrong.
     pub fn parse(text: &str) -> Result<Self, String> {
+        let mut reader = csv::ReaderBuilder::new()
+            .has_headers(false)
+            .flexible(true)
+            .comment(Some(b'#'))
+            .trim(csv::Trim::All)
+            .from_reader(text.as_bytes());
         let mut header_seen = false;
         let mut omega: Vec<f64> = Vec::new();
         let mut speed: Vec<f64> = Vec::new();
         let mut lines_of_rows: Vec<usize> = Vec::new();
         let mut sign = 0.0; // sign of the first nonzero velocity
-        let mut last_line = 0;
-        for (index, raw) in text.lines().enumerate() {
-            let line_no = index + 1;
-            last_line = line_no;
-            let content = raw.split('#').next().unwrap_or("").trim();
-            if content.is_empty() {
+        for record in reader.records() {
+            let record = record.map_err(|e| format!("{e}"))?;
+            // The 1-based line the record starts on (from its byte offset: the reader's own line
+            // count leaves out blank lines).
+            let mut start = record.position().map_or(0, |p| p.byte() as usize).min(text.len());
+            // The reported start may lie before blank or comment lines the reader skipped.
+            while let Some(line) = text[start..].split_inclusive('\n').next() {
+                let content = line.trim();
+                if !(content.is_empty() || content.starts_with('#')) {
+                    break;
+                }
+                start += line.len();
+            }
+            let line_no = 1 + text.as_bytes()[..start].iter().filter(|&&b| b == b'\n').count();
+            // A comment after the values: the fields up to the first '#', that one cut there.
+            let mut fields: Vec<&str> = Vec::with_capacity(2);
+            for field in record.iter() {
+                match field.split_once('#') {
+                    Some((before, _)) => {
+                        fields.push(before.trim());
+                        break;
+                    }
+                    None => fields.push(field),
+                }
+            }
+            while fields.last() == Some(&"") && fields.len() == 1 {
+                fields.pop();
+            }
+            if fields.is_empty() {
                 continue;
             }
-            let fields: Vec<&str> = content.split(',').map(str::trim).collect();
+            let content = fields.join(",");
             if !header_seen {
                 let expected: Vec<&str> = FEEDFORWARD_HEADER.split(',').collect();
                 if fields != expected {
@@ -249,7 +161,7 @@ impl FeedforwardTable {
             speed.push(v.abs());
             lines_of_rows.push(line_no);
         }
-        let end = last_line + 1;
+        let end = text.lines().count() + 1;
         if !header_seen {
             return Err(format!("line {end} (end of input): missing header '{FEEDFORWARD_HEADER}'"));
         }
@@ -264,13 +176,7 @@ impl FeedforwardTable {
                 "line {end} (end of input): the velocity is the same on every row, the map cannot be inverted"
             ));
         }
-        Ok(Self::from_columns(omega, speed))
-    }
-
-    /// The table with its lookup index.
-    fn from_columns(omega: Vec<f64>, speed: Vec<f64>) -> Self {
-        let index = SpeedIndex::build(&omega, &speed);
-        Self { omega, speed, index }
+        Ok(Self { omega, speed })
     }
 
     /// Reads and parses a CSV file; errors include the path.
@@ -303,43 +209,7 @@ impl FeedforwardTable {
     /// error term moves the robot at once; |v| at or above the highest velocity gives the lowest
     /// omega reaching it. Inside a flat stretch the inverse jumps from its lowest to its highest omega.
     ///
-    /// Bit-identical to the binary search (`omega_for_velocity_by_search`): the index only finds
-    /// the same row faster.
     pub fn omega_for_velocity(&self, v: f64) -> f64 {
-        let ix = &self.index;
-        if ix.rows.is_empty() {
-            return self.omega_for_velocity_by_search(v);
-        }
-        if v.is_nan() {
-            return f64::NAN; // no speed gives it; the caller's finiteness checks report it
-        }
-        let s = v.abs();
-        if s <= ix.s_min {
-            return ix.omega_low;
-        }
-        if s >= ix.s_max {
-            return ix.omega_high;
-        }
-        // First row with speed >= s, which lies in [lo, hi] (see `SpeedIndex`); it is >= 1
-        // and <= n - 1 as speed[0] = s_min < s < s_max = speed[n - 1].
-        let [lo, hi] = ix.rows[ix.bucket(s, ix.rows.len() - 1)];
-        let j = if hi - lo <= LINEAR_SCAN_MAX {
-            let mut j = lo;
-            while self.speed[j] < s {
-                j += 1;
-            }
-            j
-        } else {
-            lo + self.speed[lo..hi].partition_point(|x| *x < s)
-        };
-        // The binary search's interpolation, operation for operation.
-        let (w0, w1, s0, s1) = (self.omega[j - 1], self.omega[j], self.speed[j - 1], self.speed[j]);
-        w0 + (s - s0) / (s1 - s0) * (w1 - w0)
-    }
-
-    /// `omega_for_velocity` by binary searches, as it was before the index: the fallback when
-    /// there is no index, and the reference the tests compare the index against.
-    fn omega_for_velocity_by_search(&self, v: f64) -> f64 {
         if v.is_nan() {
             return f64::NAN; // no speed gives it; the caller's finiteness checks report it
         }
