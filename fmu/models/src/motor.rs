@@ -112,6 +112,30 @@ impl SinCos {
     }
 }
 
+/// Largest |d| (rad) for which `sin_of_sum` uses its polynomials: 0.05 rad covers
+/// |omega| <= 5000 rad/s at the default 1e-5 s solver step.
+const SMALL_ANGLE: f64 = 0.05;
+
+/// sin(theta + d) for the RK4 stages of eq (6), from sin(theta) and cos(theta) by angle addition:
+/// sin(theta) + (sin(theta) (cos d - 1) + cos(theta) sin d), with Taylor polynomials for sin d
+/// (to d^9) and cos d - 1 (to d^8; adding the small part to sin(theta) last saves a rounding).
+/// For |d| <= 0.05 the first terms left out, d^11/11! < 1.3e-22 and d^10/10! < 2.7e-20, are
+/// far below rounding: the result is within 4e-16 of libm's sine of the exact theta + d (libm's
+/// `(theta + d).sin()` rounds the angle first: up to 0.5 ulp more, 9e-13 at 1e4 rad).
+/// Larger or non-finite d: libm.
+#[inline]
+fn sin_of_sum(theta: f64, sin_theta: f64, cos_theta: f64, d: f64) -> f64 {
+    if d.abs() <= SMALL_ANGLE {
+        let d2 = d * d;
+        let sin_d =
+            d + d * d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 + d2 * (-1.0 / 5040.0 + d2 / 362880.0)));
+        let cos_d_m1 = d2 * (-0.5 + d2 * (1.0 / 24.0 + d2 * (-1.0 / 720.0 + d2 / 40320.0)));
+        sin_theta + (sin_theta * cos_d_m1 + cos_theta * sin_d)
+    } else {
+        (theta + d).sin()
+    }
+}
+
 /// One motor: parameters plus rotor state.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 #[serde(from = "MotorData")]
@@ -175,7 +199,10 @@ impl Motor {
 
     fn sub_step(&mut self, voltage: f64, dt: f64) {
         let MotorState { theta, omega } = self.state;
-        let (sin_theta, _) = self.theta_trig.at(theta);
+        // Stages 2-4 get sin(theta + d) from this pair by angle addition (`sin_of_sum`, within
+        // 4e-16 of libm) instead of three libm calls. Not bit-identical to libm stages, and the
+        // closed loop is chaotic: x(0.9 s) moves by ~1e-5 relative, far inside the targets.
+        let (sin_theta, cos_theta) = self.theta_trig.at(theta);
         let p = &self.params;
         let gain = p.torque_constant / p.resistance;
         let weight = p.eccentric_mass * p.gravity * p.eccentricity;
@@ -197,9 +224,10 @@ impl Motor {
             (om, (drive_torque(sin_th) - damping * om - p.coulomb_friction * dir) / p.inertia)
         };
         let (k1t, k1w) = f(sin_theta, omega);
-        let (k2t, k2w) = f((theta + 0.5 * dt * k1t).sin(), omega + 0.5 * dt * k1w);
-        let (k3t, k3w) = f((theta + 0.5 * dt * k2t).sin(), omega + 0.5 * dt * k2w);
-        let (k4t, k4w) = f((theta + dt * k3t).sin(), omega + dt * k3w);
+        let sin_at = |d: f64| sin_of_sum(theta, sin_theta, cos_theta, d);
+        let (k2t, k2w) = f(sin_at(0.5 * dt * k1t), omega + 0.5 * dt * k1w);
+        let (k3t, k3w) = f(sin_at(0.5 * dt * k2t), omega + 0.5 * dt * k2w);
+        let (k4t, k4w) = f(sin_at(dt * k3t), omega + dt * k3w);
         let new_theta = theta + dt / 6.0 * (k1t + 2.0 * k2t + 2.0 * k3t + k4t);
         let new_omega = omega + dt / 6.0 * (k1w + 2.0 * k2w + 2.0 * k3w + k4w);
         self.state.theta = new_theta;
@@ -348,6 +376,62 @@ mod tests {
         let centripetal = p.eccentric_mass * p.eccentricity * 1e6;
         assert_eq!(f.f_x, -centripetal * (-0.7f64).sin() * 0.3f64.sin());
         assert_eq!(f.f_z, -p.eccentric_mass * p.gravity - centripetal * 0.3f64.cos());
+    }
+
+    #[test]
+    fn sin_of_sum_matches_libm() {
+        // Knuth's two-sum: theta + d = t + err exactly, with t the rounded sum libm sees.
+        let two_sum = |a: f64, b: f64| {
+            let t = a + b;
+            let bb = t - a;
+            (t, (a - (t - bb)) + (b - bb))
+        };
+        // The full circle twice over, both signs, and far out (the rotor angle is never wrapped).
+        let mut thetas = vec![0.0, -0.0];
+        for k in 0..=1400 {
+            let x = -7.0 + 0.01 * k as f64;
+            thetas.extend([x, 1e4 + x, -1e4 + x, 1234.5678 + x]);
+        }
+        let mut small = vec![0.0, -0.0, SMALL_ANGLE, -SMALL_ANGLE];
+        for k in 0..=100 {
+            small.push(-SMALL_ANGLE + 0.001 * k as f64);
+        }
+        for x in [1e-300, 1e-12, 1e-8, 1e-4, 0.006, 0.013, 0.0499999] {
+            small.extend([x, -x]);
+        }
+        let above = f64::from_bits(SMALL_ANGLE.to_bits() + 1);
+        let inf = f64::INFINITY;
+        let large = [above, -above, 0.06, -0.1, 1.0, -3.0, 100.0, f64::NAN, inf, -inf];
+        let (mut worst, mut cases) = (0.0f64, 0);
+        for &theta in &thetas {
+            let (s, c) = theta.sin_cos();
+            for &d in &small {
+                let got = sin_of_sum(theta, s, c, d);
+                // libm at the rounded angle t, and corrected to the exact theta + d: |err| is up
+                // to 0.5 ulp(t), 9e-13 at 1e4 rad, which the angle addition does not suffer.
+                let (t, err) = two_sum(theta, d);
+                let (sin_t, cos_t) = t.sin_cos();
+                let exact = sin_t + cos_t * err;
+                // libm's error in sin(theta) and in `exact` (< 1 ulp each) plus the last rounding
+                // (0.5 ulp): < 3e-16.
+                assert!((got - exact).abs() <= 4e-16, "theta {theta}, d {d}: {got} vs {exact}");
+                let plain = (got - sin_t).abs();
+                assert!(plain <= 4e-16 + err.abs(), "theta {theta}, d {d}: {got} vs {sin_t}");
+                worst = worst.max((got - exact).abs());
+                cases += 1;
+            }
+            for &d in &large {
+                let (got, want) = (sin_of_sum(theta, s, c, d), (theta + d).sin());
+                let same = got.to_bits() == want.to_bits() || (got.is_nan() && want.is_nan());
+                assert!(same, "theta {theta}, d {d}: {got} vs {want}");
+            }
+        }
+        eprintln!("sin_of_sum: {cases} small-angle cases, worst |error| {worst:.2e}");
+        // A non-finite angle stays NaN on both branches.
+        for theta in [f64::NAN, f64::INFINITY] {
+            let (s, c) = theta.sin_cos();
+            assert!(sin_of_sum(theta, s, c, 0.01).is_nan() && sin_of_sum(theta, s, c, 1.0).is_nan());
+        }
     }
 
     #[test]
