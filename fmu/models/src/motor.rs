@@ -80,6 +80,38 @@ pub struct MotorForces {
     pub n_y: f64,
 }
 
+/// sin and cos of one angle, kept with the angle so that a stale pair is never used (callers
+/// may set `Motor::state` or `Motor::params` directly).
+#[derive(Clone, Copy, Debug)]
+struct SinCos {
+    angle: f64,
+    sin: f64,
+    cos: f64,
+}
+
+impl Default for SinCos {
+    /// Matches no angle but the NaN it holds, whose sin and cos are NaN anyway.
+    fn default() -> Self {
+        Self { angle: f64::NAN, sin: f64::NAN, cos: f64::NAN }
+    }
+}
+
+impl SinCos {
+    fn of(angle: f64) -> Self {
+        let (sin, cos) = angle.sin_cos();
+        Self { angle, sin, cos }
+    }
+
+    /// (sin, cos) of `angle`: the stored pair if it is for exactly this angle.
+    fn at(&self, angle: f64) -> (f64, f64) {
+        if angle.to_bits() == self.angle.to_bits() {
+            (self.sin, self.cos)
+        } else {
+            angle.sin_cos()
+        }
+    }
+}
+
 /// Largest |d| (rad) for which `sin_of_sum` uses its polynomials: 0.05 rad covers
 /// |omega| <= 5000 rad/s at the default 1e-5 s solver step.
 const SMALL_ANGLE: f64 = 0.05;
@@ -105,15 +137,46 @@ fn sin_of_sum(theta: f64, sin_theta: f64, cos_theta: f64, d: f64) -> f64 {
 }
 
 /// One motor: parameters plus rotor state.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
+#[serde(from = "MotorData")]
 pub struct Motor {
     pub params: MotorParams,
     pub state: MotorState,
+    /// sin/cos of `state.theta`, refreshed by every sub-step: eq (6) and eq (2) both need them.
+    #[serde(skip)]
+    theta_trig: SinCos,
+    /// sin/cos of `params.mount_angle` (eq 2).
+    #[serde(skip)]
+    mount_trig: SinCos,
+}
+
+/// The serialized form of `Motor` (its caches are not state): deserializing goes through
+/// `Motor::new`, which fills them.
+#[derive(Deserialize)]
+#[serde(rename = "Motor")]
+struct MotorData {
+    params: MotorParams,
+    state: MotorState,
+}
+
+impl From<MotorData> for Motor {
+    fn from(d: MotorData) -> Self {
+        Motor::new(d.params, d.state)
+    }
+}
+
+/// Equal parameters and state; the caches only hold values derived from them.
+impl PartialEq for Motor {
+    fn eq(&self, other: &Self) -> bool {
+        self.params == other.params && self.state == other.state
+    }
 }
 
 impl Motor {
     pub fn new(params: MotorParams, state: MotorState) -> Self {
-        Self { params, state }
+        let theta_trig = SinCos::of(state.theta);
+        let mount_trig = SinCos::of(params.mount_angle);
+        Self { params, state, theta_trig, mount_trig }
     }
 
     /// Advances the rotor by `h` seconds at constant voltage, in equal sub-steps no longer
@@ -139,7 +202,7 @@ impl Motor {
         // Stages 2-4 get sin(theta + d) from this pair by angle addition (`sin_of_sum`, within
         // 4e-16 of libm) instead of three libm calls. Not bit-identical to libm stages, and the
         // closed loop is chaotic: x(0.9 s) moves by ~1e-5 relative, far inside the targets.
-        let (sin_theta, cos_theta) = theta.sin_cos();
+        let (sin_theta, cos_theta) = self.theta_trig.at(theta);
         let p = &self.params;
         let gain = p.torque_constant / p.resistance;
         let weight = p.eccentric_mass * p.gravity * p.eccentricity;
@@ -170,6 +233,8 @@ impl Motor {
         self.state.theta = new_theta;
         // A speed reversal inside the step means friction stopped the rotor: stick.
         self.state.omega = if new_omega * dir <= 0.0 { 0.0 } else { new_omega };
+        // For the next sub-step's first stage and for `forces`.
+        self.theta_trig = SinCos::of(new_theta);
     }
 
     /// Forces and moment on the platform in the body frame, eq (2).
@@ -177,8 +242,8 @@ impl Motor {
         let p = &self.params;
         let MotorState { theta, omega } = self.state;
         let centripetal = p.eccentric_mass * p.eccentricity * omega * omega;
-        let sin_phi = p.mount_angle.sin();
-        let (sin_theta, cos_theta) = theta.sin_cos();
+        let (sin_phi, _) = self.mount_trig.at(p.mount_angle);
+        let (sin_theta, cos_theta) = self.theta_trig.at(theta);
         MotorForces {
             f_x: -centripetal * sin_phi * sin_theta,
             f_z: -p.eccentric_mass * p.gravity - centripetal * cos_theta,
@@ -280,12 +345,37 @@ mod tests {
     }
 
     #[test]
-    fn motor_round_trips_through_postcard() {
+    fn deserialized_motor_has_its_caches() {
         let mut motor = Motor::new(MotorParams { mount_angle: 0.4, ..MotorParams::default() }, MotorState::default());
-        motor.advance(1.2, 1e-3);
+        motor.advance(1.0, 1e-3);
         let back: Motor = postcard::from_bytes(&postcard::to_allocvec(&motor).unwrap()).unwrap();
         assert_eq!(back, motor);
+        assert_eq!(back.mount_trig.angle.to_bits(), 0.4f64.to_bits());
+        assert_eq!(back.theta_trig.angle.to_bits(), motor.state.theta.to_bits());
         assert_eq!(back.forces(), motor.forces());
+    }
+
+    #[test]
+    fn sin_cos_caches_never_change_results() {
+        let mut motor = Motor::new(MotorParams::default(), MotorState { theta: 0.0, omega: 900.0 });
+        for _ in 0..1000 {
+            motor.advance(0.8, 1e-5);
+        }
+        // A fresh motor from the same state (no cache hits at first) matches bit for bit.
+        let mut fresh = Motor::new(motor.params.clone(), motor.state);
+        assert_eq!(fresh, motor);
+        assert_eq!(fresh.forces(), motor.forces());
+        fresh.advance(0.8, 1e-5);
+        motor.advance(0.8, 1e-5);
+        assert_eq!(fresh.state, motor.state);
+        // State and parameters set directly are seen at once.
+        motor.state = MotorState { theta: 0.3, omega: 1000.0 };
+        motor.params.mount_angle = -0.7;
+        let p = &motor.params;
+        let f = motor.forces();
+        let centripetal = p.eccentric_mass * p.eccentricity * 1e6;
+        assert_eq!(f.f_x, -centripetal * (-0.7f64).sin() * 0.3f64.sin());
+        assert_eq!(f.f_z, -p.eccentric_mass * p.gravity - centripetal * 0.3f64.cos());
     }
 
     #[test]
