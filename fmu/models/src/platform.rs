@@ -114,7 +114,6 @@ struct StepLoads {
 /// `Platform::leg` result flags: the mass moved at the start or end of the sub-step (or stopped in
 /// it); it is in contact and moving at the end (the next sub-step takes the sliding branch).
 const CHANGED: u8 = 1;
-const SLIDING: u8 = 2;
 
 /// The masses' positions, velocities, held forces and friction during the sub-steps of one
 /// `advance` (locals: the fields of `Platform` are written once at the end).
@@ -301,31 +300,13 @@ impl Platform {
             held_f2: self.held_f2,
             friction: self.friction,
         };
-        // While all three masses slide (in contact, v != 0) the sub-step can skip the lifted and
-        // stuck tests. `first.lifted` is a subset of `step.lifted`, so no lift in `step` means none.
-        let contact = !step.lifted.iter().any(|&l| l);
         let kick = Kick::new(first, dt_first, dt, &self.inv_masses);
-        let mut sliding = contact && m.v.iter().all(|v| v[0] != 0.0 || v[1] != 0.0);
-        let mut changed = true;
-        if sliding {
-            sliding = self.sub_step_sliding::<STRIBECK>(&mut m, &kick);
-        } else {
-            let r = self.sub_step::<STRIBECK>(&mut m, &kick);
-            changed = r & CHANGED != 0;
-            sliding = contact && r & SLIDING != 0;
-        }
+        let mut changed = self.sub_step::<STRIBECK>(&mut m, &kick);
         let kick = Kick::new(step, dt, dt, &self.inv_masses);
         for _ in 1..n {
-            if sliding {
-                sliding = self.sub_step_sliding::<STRIBECK>(&mut m, &kick);
-            } else {
-                let r = self.sub_step::<STRIBECK>(&mut m, &kick);
-                if r & CHANGED == 0 {
-                    // Everything at rest and held: the state is a fixed point for the rest of h.
-                    break;
-                }
-                // (SLIDING for all three implies none is lifted under `step`.)
-                sliding = r & SLIDING != 0;
+            if !self.sub_step::<STRIBECK>(&mut m, &kick) {
+                // Everything at rest and held: the state is a fixed point for the rest of h.
+                break;
             }
             changed = true;
         }
@@ -394,27 +375,15 @@ impl Platform {
 
     /// One leapfrog (symplectic Euler) sub-step of eq (5) with exact stick-slip: a kick of the
     /// half-step velocities by `kick.dt` (forces at the current positions), then a drift of the
-    /// positions by `kick.drift`. Returns `CHANGED` unless the state did not change (all masses
-    /// at rest before and after), so that further sub-steps with the same loads would not change
-    /// it either; `SLIDING` if all three masses end up sliding.
+    /// positions by `kick.drift`. Returns whether the state changed: if not (all masses at rest
+    /// before and after), further sub-steps with the same loads would not change it either.
     #[inline(always)]
-    fn sub_step<const STRIBECK: bool>(&self, m: &mut Masses, kick: &Kick) -> u8 {
+    fn sub_step<const STRIBECK: bool>(&self, m: &mut Masses, kick: &Kick) -> bool {
         let (fx, fy) = self.forces(m, kick.loads);
         let a = self.leg::<STRIBECK>(m, 0, fx[0], fy[0], kick);
         let b = self.leg::<STRIBECK>(m, 1, fx[1], fy[1], kick);
         let c = self.leg::<STRIBECK>(m, 2, fx[2], fy[2], kick);
-        ((a | b | c) & CHANGED) | (a & b & c & SLIDING)
-    }
-
-    /// `sub_step` when all three masses are in contact and moving (so the state changes).
-    /// Returns whether they all still slide.
-    #[inline(always)]
-    fn sub_step_sliding<const STRIBECK: bool>(&self, m: &mut Masses, kick: &Kick) -> bool {
-        let (fx, fy) = self.forces(m, kick.loads);
-        let a = self.slide::<STRIBECK>(m, 0, fx[0], fy[0], kick);
-        let b = self.slide::<STRIBECK>(m, 1, fx[1], fy[1], kick);
-        let c = self.slide::<STRIBECK>(m, 2, fx[2], fy[2], kick);
-        a & b & c & SLIDING != 0
+        (a | b | c) & CHANGED != 0
     }
 
     /// Stick-slip of mass `i` under the net non-friction force (f_x, f_y) for one sub-step.
@@ -445,7 +414,7 @@ impl Platform {
             self.break_away(m, i, f_x, f_y, f2, prev, ld, dt, dt);
             m.q[i][0] += kick.drift * m.v[i][0];
             m.q[i][1] += kick.drift * m.v[i][1];
-            return if m.v[i][0] != 0.0 || m.v[i][1] != 0.0 { CHANGED | SLIDING } else { 0 };
+            return if m.v[i][0] != 0.0 || m.v[i][1] != 0.0 { CHANGED } else { 0 };
         }
         self.slide::<STRIBECK>(m, i, f_x, f_y, kick)
     }
@@ -475,7 +444,7 @@ impl Platform {
         m.v[i] = [nvx, nvy];
         m.q[i][0] += kick.drift * nvx;
         m.q[i][1] += kick.drift * nvy;
-        CHANGED | SLIDING
+        CHANGED
     }
 
     /// Velocity reversal inside the step: friction stopped the sliding mass `i` (speed `speed`,
@@ -508,7 +477,7 @@ impl Platform {
         m.q[i][0] += kick.drift * m.v[i][0];
         m.q[i][1] += kick.drift * m.v[i][1];
         if m.v[i][0] != 0.0 || m.v[i][1] != 0.0 {
-            CHANGED | SLIDING
+            CHANGED
         } else {
             CHANGED
         }
