@@ -550,6 +550,11 @@ impl Platform {
             delta += TAU;
         }
         self.theta += delta;
+        // The rotation's sine and cosine are S/r and C/r: no libm sin_cos for the next advance.
+        let r = (s * s + cc * cc).sqrt();
+        if r > 0.0 && r.is_finite() {
+            self.trig = (self.theta, s / r, cc / r);
+        }
     }
 
     pub fn outputs(&self) -> PlatformOutputs {

@@ -183,6 +183,27 @@ fn normal_forces_balance_weight_and_actuator_vertical_forces() {
 }
 
 #[test]
+fn rotation_trig_from_procrustes_matches_libm() {
+    // Unequal speeds turn the robot; the rotation's sin/cos then come from the Procrustes
+    // sums, which must agree with libm at the unwrapped theta to rounding.
+    let params = PlatformParams { cm_x: 1e-3, cm_y: 2e-3, ..PlatformParams::default() };
+    let mut p = Platform::new(params.clone()).unwrap();
+    let mut drive = PrescribedDrive::new(&params, 1250.0, -700.0, 0.0, 0.4);
+    let (mut checked, mut worst) = (0, 0.0f64);
+    for k in 0..20_000 {
+        p.advance(&drive.loads((k as f64 + 0.5) * 1e-5), 1e-5);
+        let (theta, s, c) = p.trig;
+        if theta == p.theta {
+            let (ls, lc) = p.theta.sin_cos();
+            worst = worst.max((s - ls).abs()).max((c - lc).abs());
+            checked += 1;
+        }
+    }
+    assert!(checked > 10_000 && p.theta.abs() > 1e-3, "{checked} checks, theta {}", p.theta);
+    assert!(worst <= 1e-15, "worst |trig - libm| {worst:e}");
+}
+
+#[test]
 fn static_lumped_masses_match_eq4() {
     for (cx, cy, md, me) in [(0.0, 0.0, 0.21e-3, 0.21e-3), (2e-3, 2e-3, 0.21e-3, 0.21e-3), (-1e-3, 3e-3, 0.5e-3, 0.1e-3)] {
         let p = PlatformParams { cm_x: cx, cm_y: cy, eccentric_mass_d: md, eccentric_mass_e: me, ..PlatformParams::default() };
