@@ -13,7 +13,7 @@
 use fmi_export::ffi::{self, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate, fmi2Status, fmi2String};
 use fmi_export::FmuModel;
 use libfuzzer_sys::fuzz_target;
-use microrobot_models::fmus;
+use microrobot_fmus as fmus;
 use std::ffi::{c_char, c_void, CString};
 
 unsafe extern "C" fn logger(_: *mut c_void, _: fmi2String, _: fmi2Status, _: fmi2String, _: fmi2String, _args: ...) {}

@@ -8,7 +8,9 @@ use super::types::{fmi2Byte, fmi2Component, fmi2FMUstate, fmi2Status, OK};
 use crate::{description, FmuModel};
 
 // Version 2: the PositionController state no longer holds its resources folder.
-const STATE_MAGIC: &[u8; 8] = b"MRFMUst\x02";
+// Version 3: the VibrationMotor's model holds its start values (theta_start, omega_start), and
+// the PositionController's holds the phase-locked law's parameters and state.
+const STATE_MAGIC: &[u8; 8] = b"MRFMUst\x03";
 
 /// A state pointer this instance allocated and still owns.
 fn owned_state<'a, M: FmuModel>(

@@ -194,7 +194,7 @@ pub unsafe fn exit_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Sta
             return inst.fail(&format!("fmi2ExitInitializationMode: {kind} {name} is NaN or infinite"));
         }
         let mut messages = Messages::default();
-        if let Err(e) = inst.live.model.initialize(inst.live.time, &mut messages) {
+        if let Err(e) = inst.live.model.initialize_checked(inst.live.time, &mut messages) {
             inst.pass_on(messages);
             return inst.fail(&format!("fmi2ExitInitializationMode: {e}"));
         }

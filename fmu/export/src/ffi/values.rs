@@ -137,7 +137,7 @@ impl<M: FmuModel> Instance<M> {
         }
         if self.live.machine == Machine::InitializationMode {
             let mut messages = Messages::default();
-            if let Err(e) = self.live.model.initialize(self.live.time, &mut messages) {
+            if let Err(e) = self.live.model.initialize_checked(self.live.time, &mut messages) {
                 return Err(self.error(&format!("{call}: outputs cannot be computed: {e}")));
             }
         }

@@ -5,7 +5,7 @@
 //! times (a hang) while the variable said 1e-6 s.
 
 use fmi_export::{FmuModel, InstanceContext, Messages};
-use microrobot_models::fmus::{motor::VibrationMotorFmu, one_dof::OneDofFmu, platform::PlatformFmu, speed_controller::SpeedControllerFmu};
+use microrobot_fmus::{motor::VibrationMotorFmu, one_dof::OneDofFmu, platform::PlatformFmu, speed_controller::SpeedControllerFmu};
 
 fn initialized<M: FmuModel>() -> M {
     let mut m = M::new(&InstanceContext::default());
@@ -43,7 +43,7 @@ fn motor_with_a_forged_internal_solver_step_refuses_the_step() {
 fn one_dof_with_a_forged_internal_solver_step_refuses_the_step() {
     let m: OneDofFmu = initialized();
     assert!(m.check_step(1e-3).is_ok());
-    let forged: OneDofFmu = forge(&m, m.vars.solver_step);
+    let forged: OneDofFmu = forge(&m, m.vars.p.solver_step);
     refused(forged.check_step(1e-3));
 }
 
@@ -51,7 +51,7 @@ fn one_dof_with_a_forged_internal_solver_step_refuses_the_step() {
 fn platform_with_a_forged_internal_solver_step_refuses_the_step() {
     let m: PlatformFmu = initialized();
     assert!(m.check_step(1e-3).is_ok());
-    let forged: PlatformFmu = forge(&m, m.vars.solver_step);
+    let forged: PlatformFmu = forge(&m, m.vars.p.solver_step);
     refused(forged.check_step(1e-3));
 }
 
@@ -92,7 +92,7 @@ fn platform_with_a_forged_huge_or_infinite_theta_steps_in_bounded_time() {
     use fmi_export::FmuModel;
     for forged_theta in [1e300, f64::INFINITY, f64::NAN] {
         let mut m = PlatformFmu::new(&InstanceContext::default());
-        m.vars.theta_start = 0.123456789;
+        m.vars.p.theta0 = 0.123456789;
         m.initialize(0.0, &mut Messages::default()).unwrap();
         let mut bytes = postcard::to_allocvec(&m).unwrap();
         let needle = 0.123456789f64.to_le_bytes();
@@ -117,7 +117,7 @@ fn platform_with_a_forged_huge_or_infinite_theta_steps_in_bounded_time() {
 fn position_controller_with_forged_crossed_speed_limits_does_not_panic() {
     // Found by the fmu_state target: omega_max < omega_min in a deserialized state made f64::clamp
     // panic in calculate_outputs (caught by the export layer as fmi2Fatal).
-    use microrobot_models::fmus::position_controller::PositionControllerFmu;
+    use microrobot_fmus::position_controller::PositionControllerFmu;
     let resources = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../position-controller/resources");
     let context = InstanceContext { instance_name: "t".into(), resource_dir: Some(resources) };
     let mut m = PositionControllerFmu::new(&context);

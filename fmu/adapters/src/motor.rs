@@ -1,0 +1,109 @@
+//! The VibrationMotor FMU: one motor with its eccentric (eq 6), applying eq (2)'s force and
+//! moment to the platform. The mount angle phi makes the same FMU serve motor D and motor E.
+
+use microrobot_models::motor::{Motor, MotorParams, MotorState};
+use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
+use serde::{Deserialize, Serialize};
+
+/// The description and documentation, in `doc/VibrationMotor.html`.
+const DOC: crate::Doc = crate::Doc::new(include_str!("../doc/VibrationMotor.html"));
+
+fmu_variables! {
+    /// The VibrationMotor's variables: the single place they are declared.
+    pub struct MotorVariables {
+        #[parameters] p: MotorParams;
+        input V_s: f64 = 0.0, "V", "Supply voltage V_s (eq 6)";
+        output theta: f64 = 0.0, "rad", "Eccentric angle theta from the downward vertical", depends();
+        output omega: f64 = 0.0, "rad/s", "Rotor speed omega = dtheta/dt", depends();
+        output f_x: f64 = 0.0, "N", "Force on the platform along body x, eq (2) f_x = -m r omega^2 sin(phi) sin(theta)", depends();
+        output f_z: f64 = 0.0, "N", "Force on the platform along body z, eq (2) f_z = -m g - m r omega^2 cos(theta)", depends();
+        output n_y: f64 = 0.0, "N.m", "Moment on the platform about body y, eq (2) n_y = -m g r sin(phi) sin(theta)", depends();
+        output current: f64 = 0.0, "A", "Armature current (V_s - k_T omega)/R", depends(V_s);
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct VibrationMotorFmu {
+    pub vars: MotorVariables,
+    pub motor: Motor,
+}
+
+impl FmuModel for VibrationMotorFmu {
+    type Vars = MotorVariables;
+
+    fn info() -> ModelInfo {
+        ModelInfo {
+            model_identifier: "VibrationMotor",
+            description: DOC.description,
+            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 0.2, step_size: 1e-5 },
+            documentation_html: DOC.body,
+        }
+    }
+
+    fn new(_context: &InstanceContext) -> Self {
+        let vars = MotorVariables::default();
+        let motor = Motor::new(MotorParams::default(), MotorState::default());
+        Self { vars, motor }
+    }
+
+    fn vars(&self) -> &MotorVariables {
+        &self.vars
+    }
+
+    fn vars_mut(&mut self) -> &mut MotorVariables {
+        &mut self.vars
+    }
+
+    fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
+        let params = self.vars.p.clone();
+        params.validate()?;
+        self.motor = Motor::new(params.clone(), params.initial_state());
+        Ok(())
+    }
+
+    fn calculate_outputs(&mut self) {
+        let forces = self.motor.forces();
+        let v = &mut self.vars;
+        v.theta = self.motor.state.theta;
+        v.omega = self.motor.state.omega;
+        v.f_x = forces.f_x;
+        v.f_z = forces.f_z;
+        v.n_y = forces.n_y;
+        v.current = self.motor.current(v.V_s);
+    }
+
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        // The motor's own copy too: a state from fmi2DeSerializeFMUstate may set it apart.
+        crate::check_substeps(h, self.vars.p.solver_step)?;
+        crate::check_substeps(h, self.motor.params.solver_step)
+    }
+
+    fn do_step(&mut self, _time: f64, h: f64, _messages: &mut Messages) -> Result<(), String> {
+        self.motor.advance(self.vars.V_s, h);
+        self.calculate_outputs();
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use fmi_export::Variables;
+
+    #[test]
+    fn declarations_are_consistent() {
+        fmi_export::check_declarations::<VibrationMotorFmu>().unwrap();
+        assert_eq!(MotorVariables::declaration(MotorVariables::V_s).unwrap().name, "V_s");
+    }
+
+    #[test]
+    fn bad_parameters_are_refused_at_initialization() {
+        let mut fmu = VibrationMotorFmu::new(&InstanceContext::default());
+        fmu.vars.p.inertia = 0.0;
+        let err = fmu.initialize(0.0, &mut Messages::default()).unwrap_err();
+        assert!(err.contains("J"), "{err}");
+        fmu.vars.p.inertia = 1e-9;
+        fmu.vars.p.theta0 = f64::NAN;
+        assert!(fmu.initialize(0.0, &mut Messages::default()).unwrap_err().contains("theta_start"));
+    }
+}

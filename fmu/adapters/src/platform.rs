@@ -1,0 +1,137 @@
+//! The Platform FMU: the planar robot on three legs, eqs (3)-(5) as docs/paper-reading.md section 3 reads
+//! them, driven by the force outputs of the two VibrationMotor FMUs.
+
+use microrobot_models::motor::MotorForces;
+use microrobot_models::platform::{ActuatorLoads, Platform, PlatformParams};
+use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
+use serde::{Deserialize, Serialize};
+
+/// The description and documentation, in `doc/Platform.html`.
+const DOC: crate::Doc = crate::Doc::new(include_str!("../doc/Platform.html"));
+
+const DEFAULTS: PlatformParams = PlatformParams::DEFAULT;
+
+fmu_variables! {
+    /// The Platform's variables: the single place they are declared.
+    pub struct PlatformVariables {
+        #[parameters] p: PlatformParams;
+        input f_x_d: f64 = 0.0, "N", "Force of motor D along body x (eq 2)";
+        input f_z_d: f64 = -DEFAULTS.eccentric_mass_d * DEFAULTS.gravity, "N", "Force of motor D along body z (eq 2)";
+        input n_y_d: f64 = 0.0, "N.m", "Moment of motor D about body y (eq 2)";
+        input f_x_e: f64 = 0.0, "N", "Force of motor E along body x (eq 2)";
+        input f_z_e: f64 = -DEFAULTS.eccentric_mass_e * DEFAULTS.gravity, "N", "Force of motor E along body z (eq 2)";
+        input n_y_e: f64 = 0.0, "N.m", "Moment of motor E about body y (eq 2)";
+        output x: f64 = 0.0, "m", "x of the body origin (mean of the three legs), inertial frame", depends();
+        output y: f64 = 0.0, "m", "y of the body origin (mean of the three legs), inertial frame", depends();
+        output theta: f64 = 0.0, "rad", "Rotation about z: best-fit rotation of the leg triangle", depends();
+        output v_x: f64 = 0.0, "m/s", "Velocity of the body origin along inertial x", depends();
+        output v_y: f64 = 0.0, "m/s", "Velocity of the body origin along inertial y", depends();
+        output omega_z: f64 = 0.0, "rad/s", "Rotation rate about z", depends();
+        output N_1: f64 = 0.0, "N", "Normal force at leg 1 (-H/3, -l/2)", depends();
+        output N_2: f64 = 0.0, "N", "Normal force at leg 2 (2H/3, 0)", depends();
+        output N_3: f64 = 0.0, "N", "Normal force at leg 3 (-H/3, +l/2)", depends();
+        output F_1x: f64 = 0.0, "N", "Friction force at leg 1, inertial x", depends();
+        output F_1y: f64 = 0.0, "N", "Friction force at leg 1, inertial y", depends();
+        output F_2x: f64 = 0.0, "N", "Friction force at leg 2, inertial x", depends();
+        output F_2y: f64 = 0.0, "N", "Friction force at leg 2, inertial y", depends();
+        output F_3x: f64 = 0.0, "N", "Friction force at leg 3, inertial x", depends();
+        output F_3y: f64 = 0.0, "N", "Friction force at leg 3, inertial y", depends();
+        output stuck_1: bool = true, "", "Leg 1 is held by static friction", depends();
+        output stuck_2: bool = true, "", "Leg 2 is held by static friction", depends();
+        output stuck_3: bool = true, "", "Leg 3 is held by static friction", depends();
+        output lifted_1: bool = false, "", "Leg 1 would need a negative normal force: it has lifted off", depends();
+        output lifted_2: bool = false, "", "Leg 2 would need a negative normal force: it has lifted off", depends();
+        output lifted_3: bool = false, "", "Leg 3 would need a negative normal force: it has lifted off", depends();
+        output hopping: bool = false, "", "At least one leg lifted off during the last step", depends();
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PlatformFmu {
+    pub vars: PlatformVariables,
+    pub platform: Option<Platform>,
+    /// Whether this run already warned about hopping (warned once, then logged as events).
+    pub warned_hopping: bool,
+    pub hopping: bool,
+}
+
+impl PlatformFmu {
+    fn loads(&self) -> ActuatorLoads {
+        let v = &self.vars;
+        ActuatorLoads {
+            d: MotorForces { f_x: v.f_x_d, f_z: v.f_z_d, n_y: v.n_y_d },
+            e: MotorForces { f_x: v.f_x_e, f_z: v.f_z_e, n_y: v.n_y_e },
+        }
+    }
+}
+
+impl FmuModel for PlatformFmu {
+    type Vars = PlatformVariables;
+
+    fn info() -> ModelInfo {
+        ModelInfo {
+            model_identifier: "Platform",
+            description: DOC.description,
+            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 0.5, step_size: 1e-5 },
+            documentation_html: DOC.body,
+        }
+    }
+
+    fn new(_context: &InstanceContext) -> Self {
+        Self { vars: PlatformVariables::default(), platform: None, warned_hopping: false, hopping: false }
+    }
+
+    fn vars(&self) -> &PlatformVariables {
+        &self.vars
+    }
+
+    fn vars_mut(&mut self) -> &mut PlatformVariables {
+        &mut self.vars
+    }
+
+    fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
+        self.platform = Some(Platform::new(self.vars.p.clone())?);
+        self.warned_hopping = false;
+        self.hopping = false;
+        Ok(())
+    }
+
+    fn calculate_outputs(&mut self) {
+        let Some(platform) = &self.platform else { return };
+        let o = platform.outputs();
+        let v = &mut self.vars;
+        (v.x, v.y, v.theta, v.v_x, v.v_y, v.omega_z) = (o.x, o.y, o.theta, o.vx, o.vy, o.omega_z);
+        [v.N_1, v.N_2, v.N_3] = o.normal;
+        [[v.F_1x, v.F_1y], [v.F_2x, v.F_2y], [v.F_3x, v.F_3y]] = o.friction;
+        [v.stuck_1, v.stuck_2, v.stuck_3] = o.stuck;
+        [v.lifted_1, v.lifted_2, v.lifted_3] = o.lifted;
+        v.hopping = self.hopping;
+    }
+
+    fn check_step(&self, h: f64) -> Result<(), String> {
+        // The platform's own copy too: a state from fmi2DeSerializeFMUstate may set it apart.
+        crate::check_substeps(h, self.vars.p.solver_step)?;
+        self.platform.as_ref().map_or(Ok(()), |p| crate::check_substeps(h, p.solver_step()))
+    }
+
+    fn do_step(&mut self, time: f64, h: f64, messages: &mut Messages) -> Result<(), String> {
+        let loads = self.loads();
+        let platform = self.platform.as_mut().ok_or("the platform was not initialized")?;
+        let report = platform.advance(&loads, h);
+        self.hopping = report.lifted_any;
+        if report.new_lift_off {
+            let lifted = platform.outputs().lifted;
+            let legs: Vec<String> = (1..=3).filter(|i| lifted[i - 1]).map(|i| i.to_string()).collect();
+            let text = format!("t = {time:.6} s: leg(s) {} lifted off (the robot hops); no friction there", legs.join(", "));
+            if !self.warned_hopping {
+                self.warned_hopping = true;
+                messages.warning(format!("{text}. Further lift-offs are logged under logEvents only."));
+            } else {
+                messages.event(text);
+            }
+        }
+        self.calculate_outputs();
+        Ok(())
+    }
+}
+

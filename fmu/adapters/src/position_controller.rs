@@ -1,0 +1,123 @@
+//! The PositionController FMU: eq (11) as a P/PI law on the two speed references, plus the
+//! feed-forward speed read from the plant's open-loop map in the FMU's `resources/` folder.
+
+use microrobot_models::phase_control::MotorAngles;
+use microrobot_models::position_controller::{FeedforwardTable, PositionController, PositionControllerInputs, PositionControllerParams};
+use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// The description and documentation, in `doc/PositionController.html`.
+const DOC: crate::Doc = crate::Doc::new(include_str!("../doc/PositionController.html"));
+
+fmu_variables! {
+    /// The PositionController's variables: the single place they are declared.
+    pub struct PositionControllerVariables {
+        #[parameters] p: PositionControllerParams;
+        parameter feedforward_table: String = "feedforward.csv", "", "Feed-forward map (CSV omega_rad_per_s,velocity_m_per_s): a file in the FMU's resources folder, or an absolute path";
+        input x: f64 = 0.0, "m", "Platform x in the inertial frame";
+        input y: f64 = 0.0, "m", "Platform y in the inertial frame";
+        input theta: f64 = 0.0, "rad", "Platform angle theta";
+        input x_des: f64 = 0.0, "m", "Desired position along body x";
+        input v_des: f64 = 0.0, "m/s", "Desired velocity along body x (selects the feed-forward speed)";
+        input theta_des: f64 = 0.0, "rad", "Desired angle";
+        input theta_d: f64 = 0.0, "rad", "Angle of eccentric D (only the phase law uses it)";
+        input theta_e: f64 = 0.0, "rad", "Angle of eccentric E (only the phase law uses it)";
+        output omega_ref_d: f64 = 0.0, "rad/s", "Speed reference of motor D", depends(x, y, theta, x_des, v_des, theta_des, theta_d, theta_e);
+        output omega_ref_e: f64 = 0.0, "rad/s", "Speed reference of motor E", depends(x, y, theta, x_des, v_des, theta_des, theta_d, theta_e);
+        output e_x: f64 = 0.0, "m", "e_x = x_des - (x cos(theta) + y sin(theta)): error along the body x axis", depends(x, y, theta, x_des);
+        output e_theta: f64 = 0.0, "rad", "e_theta = theta_des - theta", depends(theta, theta_des);
+        output omega_ff: f64 = 0.0, "rad/s", "Feed-forward speed magnitude for v_des from the map", depends(v_des);
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct PositionControllerFmu {
+    pub vars: PositionControllerVariables,
+    pub controller: Option<PositionController>,
+    /// This instance's resources folder: not part of a (portable) FMU state.
+    #[serde(skip)]
+    pub resource_dir: Option<PathBuf>,
+}
+
+impl PositionControllerFmu {
+    fn inputs(&self) -> PositionControllerInputs {
+        let v = &self.vars;
+        PositionControllerInputs { x: v.x, y: v.y, theta: v.theta, x_des: v.x_des, v_des: v.v_des, theta_des: v.theta_des }
+    }
+
+    fn angles(&self) -> MotorAngles {
+        MotorAngles { theta_d: self.vars.theta_d, theta_e: self.vars.theta_e }
+    }
+
+    /// The table's path: absolute as given, else inside the resources folder.
+    fn table_path(&self) -> Result<PathBuf, String> {
+        let name = PathBuf::from(&self.vars.feedforward_table);
+        if name.is_absolute() {
+            return Ok(name);
+        }
+        match &self.resource_dir {
+            Some(dir) => Ok(dir.join(name)),
+            None => Err(format!(
+                "feed-forward table {name:?} cannot be found: the host gave no (valid) fmuResourceLocation"
+            )),
+        }
+    }
+}
+
+impl FmuModel for PositionControllerFmu {
+    type Vars = PositionControllerVariables;
+
+    fn info() -> ModelInfo {
+        ModelInfo {
+            model_identifier: "PositionController",
+            description: DOC.description,
+            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-5 },
+            documentation_html: DOC.body,
+        }
+    }
+
+    fn new(context: &InstanceContext) -> Self {
+        Self { vars: PositionControllerVariables::default(), controller: None, resource_dir: context.resource_dir.clone() }
+    }
+
+    fn adopt_context(&mut self, context: &InstanceContext) {
+        self.resource_dir = context.resource_dir.clone();
+    }
+
+    fn vars(&self) -> &PositionControllerVariables {
+        &self.vars
+    }
+
+    fn vars_mut(&mut self) -> &mut PositionControllerVariables {
+        &mut self.vars
+    }
+
+    fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
+        let path = self.table_path()?;
+        let table = FeedforwardTable::from_file(&path)?;
+        self.controller = Some(PositionController::new(self.vars.p.clone(), table)?);
+        Ok(())
+    }
+
+    fn calculate_outputs(&mut self) {
+        let Some(controller) = &self.controller else { return };
+        let out = controller.output_with_angles(&self.inputs(), &self.angles());
+        let v = &mut self.vars;
+        v.omega_ref_d = out.omega_ref_d;
+        v.omega_ref_e = out.omega_ref_e;
+        v.e_x = out.e_x;
+        v.e_theta = out.e_theta;
+        v.omega_ff = out.omega_ff;
+    }
+
+    fn do_step(&mut self, _time: f64, h: f64, _messages: &mut Messages) -> Result<(), String> {
+        let inputs = self.inputs();
+        let angles = self.angles();
+        let controller = self.controller.as_mut().ok_or("the controller was not initialized")?;
+        controller.advance_with_angles(&inputs, &angles, h);
+        self.calculate_outputs();
+        Ok(())
+    }
+}
+
