@@ -35,7 +35,8 @@ fn main() {
             lib = name.replace('-', "_"),
         ));
     }
-    let code = format!("/// Every FMU crate of the workspace.\npub static FMUS: &[FmuEntry] = &[\n{}];\n", entries.concat());
+    let code =
+        format!("/// Every FMU crate of the workspace.\npub static FMUS: &[FmuEntry] = &[\n{}];\n", entries.concat());
     let out = Path::new(&env::var("OUT_DIR").unwrap()).join("registry.rs");
     fs::write(out, code).unwrap();
 }

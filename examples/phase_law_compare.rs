@@ -22,7 +22,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
         root.fill(&WHITE)?;
-        let root = root.titled("Scenario (c): eq (11) (red) vs the phase-locked law (blue), in-process", ("sans-serif", 24))?;
+        let root =
+            root.titled("Scenario (c): eq (11) (red) vs the phase-locked law (blue), in-process", ("sans-serif", 24))?;
         let rows = root.split_evenly((3, 1));
         let runs = [(&eq11, RGBColor(200, 30, 30), "eq (11)"), (&phase, RGBColor(30, 60, 200), "phase law")];
         let panels: [Panel; 3] = [
@@ -31,7 +32,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             ("|omega_d| (solid), |omega_e| (thin) [rad/s]", |s| s.w_d.abs(), None),
         ];
         for (area, (caption, f, band)) in rows.iter().zip(panels) {
-            let all = runs.iter().flat_map(|(r, _, _)| r.iter().map(f).chain(r.iter().map(|s| s.w_e.abs()).filter(|_| band.is_none() && caption.starts_with('|'))));
+            let all = runs.iter().flat_map(|(r, _, _)| {
+                r.iter()
+                    .map(f)
+                    .chain(r.iter().map(|s| s.w_e.abs()).filter(|_| band.is_none() && caption.starts_with('|')))
+            });
             let (mut lo, mut hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
             if let Some(b) = band {
                 (lo, hi) = (lo.min(-b), hi.max(b));
@@ -57,10 +62,18 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .label(*label)
                     .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
                 if caption.starts_with('|') {
-                    chart.draw_series(LineSeries::new(r.iter().step_by(10).map(|s| (s.time, s.w_e.abs())), colour.stroke_width(1)))?;
+                    chart.draw_series(LineSeries::new(
+                        r.iter().step_by(10).map(|s| (s.time, s.w_e.abs())),
+                        colour.stroke_width(1),
+                    ))?;
                 }
             }
-            chart.configure_series_labels().position(SeriesLabelPosition::UpperRight).background_style(WHITE.mix(0.8)).border_style(BLACK).draw()?;
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::UpperRight)
+                .background_style(WHITE.mix(0.8))
+                .border_style(BLACK)
+                .draw()?;
         }
         root.present()?;
     }

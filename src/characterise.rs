@@ -74,8 +74,7 @@ const RANGE_END: f64 = 2000.0;
 pub fn speed_range(mass: f64) -> SpeedRange {
     let params = PlatformParams { mass, ..PlatformParams::default() };
     let m = microrobot_models::motor::MotorParams::default();
-    let lift_off =
-        (params.total_mass() * params.gravity / (2.0 * params.eccentric_mass_d * m.eccentricity)).sqrt();
+    let lift_off = (params.total_mass() * params.gravity / (2.0 * params.eccentric_mass_d * m.eccentricity)).sqrt();
     let mut row = SpeedRange { mass, omega_0_5: f64::NAN, omega_1_5: f64::NAN, hop_onset: f64::NAN, lift_off };
     let mut w = RANGE_START;
     while w <= RANGE_END + 1e-9 {
@@ -252,11 +251,12 @@ fn render(series: &[(&str, Vec<(f64, f64)>)], with_text: bool) -> Result<Vec<u8>
         }
         for (k, (name, pts)) in series.iter().enumerate() {
             let color = colors[k % colors.len()];
-            let drawn = chart
-                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
-                .map_err(|e| err(&e))?;
+            let drawn =
+                chart.draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2))).map_err(|e| err(&e))?;
             if with_text {
-                drawn.label(*name).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(2)));
+                drawn
+                    .label(*name)
+                    .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 25, y)], color.stroke_width(2)));
             }
         }
         if with_text {
@@ -332,11 +332,14 @@ mod tests {
             let meta = std::fs::metadata(dir.path().join(name)).unwrap();
             assert!(meta.len() > 100, "{name}");
         }
-        let mut present: Vec<String> =
-            std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        let mut present: Vec<String> = std::fs::read_dir(dir.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
         present.sort();
         assert_eq!(present, names, "no temporary file is left");
-        let shipped = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/fmu/models/data/feedforward.csv")).unwrap();
+        let shipped =
+            std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/fmu/models/data/feedforward.csv")).unwrap();
         let written = std::fs::read_to_string(dir.path().join("feedforward.csv")).unwrap();
         assert_eq!(written, shipped, "regenerate: microrobot characterise --out DIR, copy DIR/feedforward.csv");
         let map = std::fs::read_to_string(dir.path().join("creep_map.csv")).unwrap();

@@ -140,7 +140,8 @@ pub fn write_fmu(fmu: &Path, dir: &Path) -> Result<PathBuf, String> {
     let every = ((OUTPUT_INTERVAL / h).round() as u64).max(1);
     let n = (stop / h).round() as u64;
     let vars = &md.model_variables.variables;
-    let inputs: Vec<&str> = vars.iter().filter(|v| v.causality() == Causality::Input).map(|v| v.name.as_str()).collect();
+    let inputs: Vec<&str> =
+        vars.iter().filter(|v| v.causality() == Causality::Input).map(|v| v.name.as_str()).collect();
     let outputs: Vec<String> = vars
         .iter()
         .filter(|v| v.causality() == Causality::Output && matches!(v.type_name(), "Real" | "Boolean"))
@@ -149,8 +150,9 @@ pub fn write_fmu(fmu: &Path, dir: &Path) -> Result<PathBuf, String> {
         .collect();
     let mut profiles = Vec::new();
     for &i in &inputs {
-        let rows = profile(&id, i, stop, h)
-            .ok_or_else(|| format!("{}: no cross-check input profile for {id}.{i}: add one to src/crosscheck.rs", fmu.display()))?;
+        let rows = profile(&id, i, stop, h).ok_or_else(|| {
+            format!("{}: no cross-check input profile for {id}.{i}: add one to src/crosscheck.rs", fmu.display())
+        })?;
         profiles.push(rows);
     }
     let out = dir.join(&id);
@@ -211,7 +213,12 @@ pub fn write_fmu(fmu: &Path, dir: &Path) -> Result<PathBuf, String> {
     let name = id.clone();
     let spec = SystemSpec {
         name: format!("crosscheck {id}"),
-        components: vec![ComponentSpec { name: name.clone(), source: fmu.display().to_string(), fmu: fmu.to_path_buf(), connectors: vec![] }],
+        components: vec![ComponentSpec {
+            name: name.clone(),
+            source: fmu.display().to_string(),
+            fmu: fmu.to_path_buf(),
+            connectors: vec![],
+        }],
         connections: vec![],
         parameters: inputs
             .iter()

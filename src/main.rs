@@ -194,13 +194,21 @@ fn paper(out: &Path) -> Result<(), String> {
     // Fig. 10 as the paper draws it (replaces the master's generic plot); zoom on a few beats.
     if report.failure.is_none() {
         let png = out.join("plot.png");
-        master::output::plot_fig10(rec, &png, "Fig. 10: closed loop, eq (11) (scenarios/fig10_closed_loop)", (0.40, 0.50))
-            .map_err(|e| e.to_string())?;
+        master::output::plot_fig10(
+            rec,
+            &png,
+            "Fig. 10: closed loop, eq (11) (scenarios/fig10_closed_loop)",
+            (0.40, 0.50),
+        )
+        .map_err(|e| e.to_string())?;
         println!("Fig. 10 plot -> {}", png.display());
     }
     // Ours beside the paper's claims (section VI).
     println!("x(0.9 s)      = {:.2} um (paper: \"approximately 100 um\")", x_end * 1e6);
-    println!("max |e_x|     = {:.2} um (paper: \"sub-micrometer positioning accuracy\", no figure for the transient)", max_abs(e_x) * 1e6);
+    println!(
+        "max |e_x|     = {:.2} um (paper: \"sub-micrometer positioning accuracy\", no figure for the transient)",
+        max_abs(e_x) * 1e6
+    );
     println!("e_x(0.9 s)    = {:+.2} um at t = {} s (paper: sub-micrometre, |e_x| < 1 um)", e_x[at] * 1e6, time[at]);
     println!(
         "max |theta|   = {:.1} urad (paper: +-{:.0} urad); docs/angle-bound.md says what limits it",
@@ -208,7 +216,11 @@ fn paper(out: &Path) -> Result<(), String> {
         master::output::PAPER_THETA_BOUND * 1e6
     );
     println!("hopping       = {hops} of {} recorded rows (paper: none reported)", time.len());
-    println!("wall time     = {:.3} s (initialization + steps; loading {:.3} s)", report.wall.as_secs_f64(), report.load.as_secs_f64());
+    println!(
+        "wall time     = {:.3} s (initialization + steps; loading {:.3} s)",
+        report.wall.as_secs_f64(),
+        report.load.as_secs_f64()
+    );
     report.into_result().map(|_| ()).map_err(|e| e.to_string())
 }
 
@@ -240,11 +252,16 @@ fn main() -> ExitCode {
             };
             let report = master::run_scenario(&scenario, &opts).map_err(|e| e.to_string())?;
             print_report(&report);
-            report.into_result().map(|_| ()).map_err(|e| format!("{e}\n(results up to the failure are kept in the CSV)"))
+            report
+                .into_result()
+                .map(|_| ())
+                .map_err(|e| format!("{e}\n(results up to the failure are kept in the CSV)"))
         })(),
         Cmd::Paper { out } => paper(&out),
         Cmd::Characterise { out } => microrobot::characterise::write_all(&out),
-        Cmd::Crosscheck { out, fmus } => crosscheck::write_all(&fmus, &out).map(|dirs| dirs.iter().for_each(|d| println!("{}", d.display()))),
+        Cmd::Crosscheck { out, fmus } => {
+            crosscheck::write_all(&fmus, &out).map(|dirs| dirs.iter().for_each(|d| println!("{}", d.display())))
+        }
         Cmd::ListFmus { json, markdown } => {
             use microrobot::registry;
             match (json, markdown) {

@@ -257,6 +257,9 @@ mod tests {
         let t = target_dir();
         assert_eq!(Platform::Linux64.built_library("one_dof", "fmu"), t.join("fmu/libone_dof.so"));
         assert_eq!(Platform::Linux64.built_library("one_dof", "dev"), t.join("debug/libone_dof.so"));
-        assert_eq!(Platform::Win64.built_library("one_dof", "release"), t.join("x86_64-pc-windows-gnu/release/one_dof.dll"));
+        assert_eq!(
+            Platform::Win64.built_library("one_dof", "release"),
+            t.join("x86_64-pc-windows-gnu/release/one_dof.dll")
+        );
     }
 }

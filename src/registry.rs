@@ -44,7 +44,12 @@ pub fn markdown_table() -> String {
     let mut table = String::from("| FMU (`out/fmus/*.fmu`) | crate | what it is |\n|---|---|---|\n");
     for e in FMUS {
         let description = (e.description)().description.unwrap_or_default();
-        table.push_str(&format!("| `{}` | `{}/` | {} |\n", (e.model_identifier)(), e.crate_dir, description.replace('|', "\\|")));
+        table.push_str(&format!(
+            "| `{}` | `{}/` | {} |\n",
+            (e.model_identifier)(),
+            e.crate_dir,
+            description.replace('|', "\\|")
+        ));
     }
     table
 }

@@ -10,13 +10,40 @@ use std::ptr::{null, null_mut};
 
 /// Common and co-simulation functions of FMI 2.0 (sections 2.1 and 4.2): all must be exported.
 const API: [&str; 34] = [
-    "fmi2GetTypesPlatform", "fmi2GetVersion", "fmi2SetDebugLogging", "fmi2Instantiate", "fmi2FreeInstance",
-    "fmi2SetupExperiment", "fmi2EnterInitializationMode", "fmi2ExitInitializationMode", "fmi2Terminate", "fmi2Reset",
-    "fmi2GetReal", "fmi2GetInteger", "fmi2GetBoolean", "fmi2GetString", "fmi2SetReal", "fmi2SetInteger",
-    "fmi2SetBoolean", "fmi2SetString", "fmi2GetFMUstate", "fmi2SetFMUstate", "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize", "fmi2SerializeFMUstate", "fmi2DeSerializeFMUstate", "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives", "fmi2GetRealOutputDerivatives", "fmi2DoStep", "fmi2CancelStep", "fmi2GetStatus",
-    "fmi2GetRealStatus", "fmi2GetIntegerStatus", "fmi2GetBooleanStatus", "fmi2GetStringStatus",
+    "fmi2GetTypesPlatform",
+    "fmi2GetVersion",
+    "fmi2SetDebugLogging",
+    "fmi2Instantiate",
+    "fmi2FreeInstance",
+    "fmi2SetupExperiment",
+    "fmi2EnterInitializationMode",
+    "fmi2ExitInitializationMode",
+    "fmi2Terminate",
+    "fmi2Reset",
+    "fmi2GetReal",
+    "fmi2GetInteger",
+    "fmi2GetBoolean",
+    "fmi2GetString",
+    "fmi2SetReal",
+    "fmi2SetInteger",
+    "fmi2SetBoolean",
+    "fmi2SetString",
+    "fmi2GetFMUstate",
+    "fmi2SetFMUstate",
+    "fmi2FreeFMUstate",
+    "fmi2SerializedFMUstateSize",
+    "fmi2SerializeFMUstate",
+    "fmi2DeSerializeFMUstate",
+    "fmi2GetDirectionalDerivative",
+    "fmi2SetRealInputDerivatives",
+    "fmi2GetRealOutputDerivatives",
+    "fmi2DoStep",
+    "fmi2CancelStep",
+    "fmi2GetStatus",
+    "fmi2GetRealStatus",
+    "fmi2GetIntegerStatus",
+    "fmi2GetBooleanStatus",
+    "fmi2GetStringStatus",
 ];
 
 #[test]
@@ -147,12 +174,19 @@ fn illegal_call_orders_are_refused_and_change_nothing() {
             let log = inst.take_log();
             assert_eq!(status, ERROR, "{}: {name} in {state:?} returned {}", fmu.id, status_name(status));
             assert!(
-                log.iter().any(|e| e.status == ERROR && e.message.contains("illegal call sequence") && e.message.contains(name)),
+                log.iter().any(|e| e.status == ERROR
+                    && e.message.contains("illegal call sequence")
+                    && e.message.contains(name)),
                 "{}: {name} in {state:?}: no 'illegal call sequence' message naming the call: {log:?}",
                 fmu.id
             );
             assert!(log.iter().all(|e| e.format_is_percent_s && e.instance == "illegal"), "{log:?}");
-            assert_eq!(inst.snapshot_bytes(), before, "{}: the refused {name} in {state:?} changed the FMU state", fmu.id);
+            assert_eq!(
+                inst.snapshot_bytes(),
+                before,
+                "{}: the refused {name} in {state:?} changed the FMU state",
+                fmu.id
+            );
             assert_eq!(probe(&inst), Some(state), "{}: {name} in {state:?}", fmu.id);
             continue_works(&mut inst, state);
             cases += 1;
@@ -203,7 +237,11 @@ fn fixed_parameter_after_initialization_is_refused() {
 fn refused(inst: &Instance, before: &[u8], what: &str, status: fmi2Status) {
     assert_eq!(status, ERROR, "{}: {what} returned {}", inst.fmu.id, status_name(status));
     let log = inst.take_log();
-    assert!(log.iter().any(|e| e.status == ERROR && !e.message.is_empty()), "{}: {what}: no message: {log:?}", inst.fmu.id);
+    assert!(
+        log.iter().any(|e| e.status == ERROR && !e.message.is_empty()),
+        "{}: {what}: no message: {log:?}",
+        inst.fmu.id
+    );
     assert_eq!(inst.snapshot_bytes(), before, "{}: {what} changed the FMU state", inst.fmu.id);
 }
 
@@ -242,9 +280,15 @@ fn null_instance_is_refused_everywhere() {
                 ("SerializedFMUstateSize", l.fmi2SerializedFMUstateSize(c, st, &mut size)),
                 ("SerializeFMUstate", l.fmi2SerializeFMUstate(c, st, buf.as_mut_ptr(), 16)),
                 ("DeSerializeFMUstate", l.fmi2DeSerializeFMUstate(c, buf.as_ptr(), 16, &mut st)),
-                ("GetDirectionalDerivative", l.fmi2GetDirectionalDerivative(c, vr.as_ptr(), 1, vr.as_ptr(), 1, r.as_ptr(), r.as_mut_ptr())),
+                (
+                    "GetDirectionalDerivative",
+                    l.fmi2GetDirectionalDerivative(c, vr.as_ptr(), 1, vr.as_ptr(), 1, r.as_ptr(), r.as_mut_ptr()),
+                ),
                 ("SetRealInputDerivatives", l.fmi2SetRealInputDerivatives(c, vr.as_ptr(), 1, i.as_ptr(), r.as_ptr())),
-                ("GetRealOutputDerivatives", l.fmi2GetRealOutputDerivatives(c, vr.as_ptr(), 1, i.as_ptr(), r.as_mut_ptr())),
+                (
+                    "GetRealOutputDerivatives",
+                    l.fmi2GetRealOutputDerivatives(c, vr.as_ptr(), 1, i.as_ptr(), r.as_mut_ptr()),
+                ),
                 ("DoStep", l.fmi2DoStep(c, 0.0, 1e-3, 1)),
                 ("CancelStep", l.fmi2CancelStep(c)),
                 ("GetStatus", l.fmi2GetStatus(c, DO_STEP_STATUS, &mut status)),
@@ -281,48 +325,133 @@ fn null_arguments_and_unknown_value_references_are_refused() {
                 refused(&inst, &before, &what("GetReal(vr NULL)"), l.fmi2GetReal(c, null(), 1, r.as_mut_ptr()));
                 refused(&inst, &before, &what("GetReal(value NULL)"), l.fmi2GetReal(c, vr.as_ptr(), 1, null_mut()));
                 refused(&inst, &before, &what("GetInteger(vr NULL)"), l.fmi2GetInteger(c, null(), 1, i.as_mut_ptr()));
-                refused(&inst, &before, &what("GetBoolean(value NULL)"), l.fmi2GetBoolean(c, vr.as_ptr(), 1, null_mut()));
+                refused(
+                    &inst,
+                    &before,
+                    &what("GetBoolean(value NULL)"),
+                    l.fmi2GetBoolean(c, vr.as_ptr(), 1, null_mut()),
+                );
                 refused(&inst, &before, &what("GetString(value NULL)"), l.fmi2GetString(c, vr.as_ptr(), 1, null_mut()));
                 refused(&inst, &before, &what("SetReal(vr NULL)"), l.fmi2SetReal(c, null(), 1, r.as_ptr()));
                 refused(&inst, &before, &what("SetReal(value NULL)"), l.fmi2SetReal(c, vr.as_ptr(), 1, null()));
                 refused(&inst, &before, &what("SetInteger(value NULL)"), l.fmi2SetInteger(c, vr.as_ptr(), 1, null()));
                 refused(&inst, &before, &what("SetBoolean(vr NULL)"), l.fmi2SetBoolean(c, null(), 1, i.as_ptr()));
                 refused(&inst, &before, &what("SetString(value NULL)"), l.fmi2SetString(c, vr.as_ptr(), 1, null()));
-                refused(&inst, &before, &what("SetString(string NULL)"), l.fmi2SetString(c, vr.as_ptr(), 1, s.as_ptr()));
-                refused(&inst, &before, &what("GetReal(unknown vr)"), l.fmi2GetReal(c, bad.as_ptr(), 1, r.as_mut_ptr()));
+                refused(
+                    &inst,
+                    &before,
+                    &what("SetString(string NULL)"),
+                    l.fmi2SetString(c, vr.as_ptr(), 1, s.as_ptr()),
+                );
+                refused(
+                    &inst,
+                    &before,
+                    &what("GetReal(unknown vr)"),
+                    l.fmi2GetReal(c, bad.as_ptr(), 1, r.as_mut_ptr()),
+                );
                 refused(&inst, &before, &what("SetReal(unknown vr)"), l.fmi2SetReal(c, bad.as_ptr(), 1, r.as_ptr()));
-                refused(&inst, &before, &what("GetInteger(unknown vr)"), l.fmi2GetInteger(c, bad.as_ptr(), 1, i.as_mut_ptr()));
-                refused(&inst, &before, &what("GetString(unknown vr)"), l.fmi2GetString(c, bad.as_ptr(), 1, s.as_mut_ptr()));
+                refused(
+                    &inst,
+                    &before,
+                    &what("GetInteger(unknown vr)"),
+                    l.fmi2GetInteger(c, bad.as_ptr(), 1, i.as_mut_ptr()),
+                );
+                refused(
+                    &inst,
+                    &before,
+                    &what("GetString(unknown vr)"),
+                    l.fmi2GetString(c, bad.as_ptr(), 1, s.as_mut_ptr()),
+                );
                 refused(&inst, &before, &what("GetFMUstate(NULL)"), l.fmi2GetFMUstate(c, null_mut()));
                 refused(&inst, &before, &what("SetFMUstate(NULL)"), l.fmi2SetFMUstate(c, null_mut()));
                 refused(&inst, &before, &what("FreeFMUstate(NULL)"), l.fmi2FreeFMUstate(c, null_mut()));
-                refused(&inst, &before, &what("SerializedFMUstateSize(NULL state)"), l.fmi2SerializedFMUstateSize(c, null_mut(), &mut 0));
+                refused(
+                    &inst,
+                    &before,
+                    &what("SerializedFMUstateSize(NULL state)"),
+                    l.fmi2SerializedFMUstateSize(c, null_mut(), &mut 0),
+                );
                 let mut st = null_mut();
                 assert_eq!(l.fmi2GetFMUstate(c, &mut st), OK);
-                refused(&inst, &before, &what("SerializedFMUstateSize(size NULL)"), l.fmi2SerializedFMUstateSize(c, st, null_mut()));
-                refused(&inst, &before, &what("SerializeFMUstate(NULL buffer)"), l.fmi2SerializeFMUstate(c, st, null_mut(), 100000));
-                refused(&inst, &before, &what("DeSerializeFMUstate(NULL bytes)"), l.fmi2DeSerializeFMUstate(c, null(), 100, &mut st));
+                refused(
+                    &inst,
+                    &before,
+                    &what("SerializedFMUstateSize(size NULL)"),
+                    l.fmi2SerializedFMUstateSize(c, st, null_mut()),
+                );
+                refused(
+                    &inst,
+                    &before,
+                    &what("SerializeFMUstate(NULL buffer)"),
+                    l.fmi2SerializeFMUstate(c, st, null_mut(), 100000),
+                );
+                refused(
+                    &inst,
+                    &before,
+                    &what("DeSerializeFMUstate(NULL bytes)"),
+                    l.fmi2DeSerializeFMUstate(c, null(), 100, &mut st),
+                );
                 let bytes = inst.serialize(st).unwrap();
-                refused(&inst, &before, &what("DeSerializeFMUstate(NULL out)"), l.fmi2DeSerializeFMUstate(c, bytes.as_ptr() as *const c_char, bytes.len(), null_mut()));
+                refused(
+                    &inst,
+                    &before,
+                    &what("DeSerializeFMUstate(NULL out)"),
+                    l.fmi2DeSerializeFMUstate(c, bytes.as_ptr() as *const c_char, bytes.len(), null_mut()),
+                );
                 assert_eq!(l.fmi2FreeFMUstate(c, &mut st), OK);
-                refused(&inst, &before, &what("SetDebugLogging(categories NULL)"), l.fmi2SetDebugLogging(c, 1, 2, null()));
+                refused(
+                    &inst,
+                    &before,
+                    &what("SetDebugLogging(categories NULL)"),
+                    l.fmi2SetDebugLogging(c, 1, 2, null()),
+                );
                 let cats = [null::<c_char>()];
-                refused(&inst, &before, &what("SetDebugLogging(category NULL)"), l.fmi2SetDebugLogging(c, 1, 1, cats.as_ptr()));
+                refused(
+                    &inst,
+                    &before,
+                    &what("SetDebugLogging(category NULL)"),
+                    l.fmi2SetDebugLogging(c, 1, 1, cats.as_ptr()),
+                );
                 if matches!(state, State::StepComplete | State::Terminated) {
-                    refused(&inst, &before, &what("GetRealStatus(value NULL)"), l.fmi2GetRealStatus(c, LAST_SUCCESSFUL_TIME, null_mut()));
-                    refused(&inst, &before, &what("GetBooleanStatus(value NULL)"), l.fmi2GetBooleanStatus(c, TERMINATED, null_mut()));
-                    refused(&inst, &before, &what("GetStatus(value NULL)"), l.fmi2GetStatus(c, DO_STEP_STATUS, null_mut()));
+                    refused(
+                        &inst,
+                        &before,
+                        &what("GetRealStatus(value NULL)"),
+                        l.fmi2GetRealStatus(c, LAST_SUCCESSFUL_TIME, null_mut()),
+                    );
+                    refused(
+                        &inst,
+                        &before,
+                        &what("GetBooleanStatus(value NULL)"),
+                        l.fmi2GetBooleanStatus(c, TERMINATED, null_mut()),
+                    );
+                    refused(
+                        &inst,
+                        &before,
+                        &what("GetStatus(value NULL)"),
+                        l.fmi2GetStatus(c, DO_STEP_STATUS, null_mut()),
+                    );
                 }
                 // A partly valid request is refused whole.
                 if state != State::Instantiated {
                     let mixed = [vr[0], bad[0]];
                     let mut out = [-1.5f64, -2.5];
-                    refused(&inst, &before, &what("GetReal(valid + unknown)"), l.fmi2GetReal(c, mixed.as_ptr(), 2, out.as_mut_ptr()));
+                    refused(
+                        &inst,
+                        &before,
+                        &what("GetReal(valid + unknown)"),
+                        l.fmi2GetReal(c, mixed.as_ptr(), 2, out.as_mut_ptr()),
+                    );
                 }
                 let settable = fmu.inputs().into_iter().chain(fmu.parameters()).find(|v| v.ty == Ty::Real);
                 if let (Some(v), State::Instantiated | State::InitializationMode) = (settable, state) {
                     let mixed = [v.vr, bad[0]];
-                    refused(&inst, &before, &what("SetReal(valid + unknown)"), l.fmi2SetReal(c, mixed.as_ptr(), 2, [0.25, 0.5].as_ptr()));
+                    refused(
+                        &inst,
+                        &before,
+                        &what("SetReal(valid + unknown)"),
+                        l.fmi2SetReal(c, mixed.as_ptr(), 2, [0.25, 0.5].as_ptr()),
+                    );
                 }
             }
             assert_eq!(probe(&inst), Some(state));
@@ -362,7 +491,11 @@ fn instantiate_refuses_bad_arguments() {
             let c = try_instantiate(&fmu, n, kind, guid, res, &*cb);
             assert!(c.is_null(), "{}: fmi2Instantiate with {what} returned an instance", fmu.id);
             let log = take();
-            assert!(log.iter().any(|e| e.status == ERROR && !e.message.is_empty()), "{}: {what}: no message: {log:?}", fmu.id);
+            assert!(
+                log.iter().any(|e| e.status == ERROR && !e.message.is_empty()),
+                "{}: {what}: no message: {log:?}",
+                fmu.id
+            );
             if what.contains("GUID") {
                 assert!(log.iter().any(|e| e.message.contains("GUID")), "{}: {what}: {log:?}", fmu.id);
             }
@@ -653,7 +786,12 @@ fn reset_returns_to_start_values() {
             }
             assert_eq!(inst.reset(), OK, "{}: reset in {from:?}: {}", fmu.id, inst.messages());
             assert_eq!(probe(&inst), Some(State::Instantiated));
-            assert_eq!(inst.snapshot_bytes(), fresh_instantiated, "{}: reset from {from:?} != a fresh instance", fmu.id);
+            assert_eq!(
+                inst.snapshot_bytes(),
+                fresh_instantiated,
+                "{}: reset from {from:?} != a fresh instance",
+                fmu.id
+            );
             inst.init();
             assert_eq!(bits(&inst.reals(&reals)), bits(&fresh_values), "{}: values after reset from {from:?}", fmu.id);
         }
@@ -663,8 +801,12 @@ fn reset_returns_to_start_values() {
 #[test]
 fn debug_logging_categories() {
     for fmu in Fmu::all() {
-        let declared: Vec<String> =
-            fmu.md.log_categories.as_ref().map(|l| l.categories.iter().map(|c| c.name.clone()).collect()).unwrap_or_default();
+        let declared: Vec<String> = fmu
+            .md
+            .log_categories
+            .as_ref()
+            .map(|l| l.categories.iter().map(|c| c.name.clone()).collect())
+            .unwrap_or_default();
         assert_eq!(declared, CATEGORIES, "{}: log categories of the XML", fmu.id);
         let inst = Instance::new(&fmu, "dbg");
         let before = inst.snapshot_bytes();
@@ -685,7 +827,11 @@ fn debug_logging_categories() {
         inst.clear_log();
         assert_eq!(inst.exit_init(), OK);
         let log = inst.take_log();
-        assert!(log.iter().any(|e| e.category == "logAll" && e.message.contains("fmi2ExitInitializationMode")), "{}: {log:?}", fmu.id);
+        assert!(
+            log.iter().any(|e| e.category == "logAll" && e.message.contains("fmi2ExitInitializationMode")),
+            "{}: {log:?}",
+            fmu.id
+        );
         assert_eq!(inst.set_debug_logging(false, &[]), OK);
         inst.clear_log();
         assert_eq!(unsafe { fmu.lib.fmi2GetString(inst.c, null(), 0, null_mut()) }, OK);
@@ -746,20 +892,35 @@ fn do_step_arguments_are_checked() {
         assert_eq!(stop.exit_init(), OK);
         stop.step(2.0 * h);
         let before = stop.snapshot_bytes();
-        { let st = stop.do_step(2.0 * h, 2.0 * h); refused(&stop, &before, "fmi2DoStep past stopTime", st); }
+        {
+            let st = stop.do_step(2.0 * h, 2.0 * h);
+            refused(&stop, &before, "fmi2DoStep past stopTime", st);
+        }
         stop.step(h);
         // SetupExperiment arguments.
         let mut s = Instance::new(&fmu, "setup");
         let before = s.snapshot_bytes();
-        { let st = s.setup(f64::NAN, None); refused(&s, &before, "SetupExperiment(start NaN)", st); }
-        { let st = s.setup(1.0, Some(0.5)); refused(&s, &before, "SetupExperiment(stop < start)", st); }
-        { let st = s.setup(0.0, Some(f64::NAN)); refused(&s, &before, "SetupExperiment(stop NaN)", st); }
+        {
+            let st = s.setup(f64::NAN, None);
+            refused(&s, &before, "SetupExperiment(start NaN)", st);
+        }
+        {
+            let st = s.setup(1.0, Some(0.5));
+            refused(&s, &before, "SetupExperiment(stop < start)", st);
+        }
+        {
+            let st = s.setup(0.0, Some(f64::NAN));
+            refused(&s, &before, "SetupExperiment(stop NaN)", st);
+        }
         // A start time other than 0.
         assert_eq!(s.setup(2.5, None), OK);
         assert_eq!(s.enter_init(), OK);
         assert_eq!(s.exit_init(), OK);
         let before = s.snapshot_bytes();
-        { let st = s.do_step(0.0, h); refused(&s, &before, "fmi2DoStep(t = 0 with startTime 2.5)", st); }
+        {
+            let st = s.do_step(0.0, h);
+            refused(&s, &before, "fmi2DoStep(t = 0 with startTime 2.5)", st);
+        }
         s.step(h);
         assert_eq!(s.real_status(LAST_SUCCESSFUL_TIME), (OK, 2.5 + h));
     }
@@ -926,7 +1087,9 @@ fn logging_on_still_passes_warnings_of_do_step() {
         }
         assert_eq!(status, WARNING, "trace {trace}: no lift-off warning within 1000 steps: {}", inst.messages());
         let log = inst.take_log();
-        let warned = log.iter().any(|e| e.status == WARNING && e.category == "logStatusWarning" && e.message.contains("lifted off"));
+        let warned = log
+            .iter()
+            .any(|e| e.status == WARNING && e.category == "logStatusWarning" && e.message.contains("lifted off"));
         assert!(warned, "trace {trace}: {log:?}");
         let traced = log.iter().filter(|e| e.category == "logAll" && e.message.contains("fmi2DoStep")).count();
         if trace {
@@ -944,7 +1107,9 @@ fn max_output_derivative_order(fmu: &Fmu) -> u32 {
 fn output_derivatives(inst: &Instance, vrs: &[u32], order: i32) -> (fmi2Status, Vec<f64>) {
     let orders = vec![order; vrs.len()];
     let mut v = vec![f64::NAN; vrs.len()];
-    let s = unsafe { inst.fmu.lib.fmi2GetRealOutputDerivatives(inst.c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), v.as_mut_ptr()) };
+    let s = unsafe {
+        inst.fmu.lib.fmi2GetRealOutputDerivatives(inst.c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), v.as_mut_ptr())
+    };
     (s, v)
 }
 
@@ -1011,12 +1176,19 @@ fn output_derivatives_match_finite_differences() {
             let after = inst.reals(&outs);
             for (j, &vr) in outs.iter().enumerate() {
                 let name = &fmu.by_vr(vr, Ty::Real).unwrap().name;
-                let fd = [(after[j] - before[j]) / (2.0 * delta), (after[j] - 2.0 * now[j] + before[j]) / (delta * delta)];
+                let fd =
+                    [(after[j] - before[j]) / (2.0 * delta), (after[j] - 2.0 * now[j] + before[j]) / (delta * delta)];
                 for (k, fd_k) in fd.iter().enumerate().take(max as usize) {
                     if let Some(x) = d[k][j] {
                         given += 1;
                         let tol = 1e-6 * (x.abs() + fd_k.abs()) + 1e-12;
-                        assert!((x - fd_k).abs() <= tol, "{}: d^{}({name})/dt^{} at t = {t}: {x} against finite differences {fd_k}", fmu.id, k + 1, k + 1);
+                        assert!(
+                            (x - fd_k).abs() <= tol,
+                            "{}: d^{}({name})/dt^{} at t = {t}: {x} against finite differences {fd_k}",
+                            fmu.id,
+                            k + 1,
+                            k + 1
+                        );
                     }
                 }
             }

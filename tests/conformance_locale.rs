@@ -59,7 +59,11 @@ fn decimal_comma_locale_gives_identical_bits() {
     let c = run("C");
     let de = run("de_DE.UTF-8");
     assert!(c.starts_with("<<POINT .>>"), "{}", &c[..20.min(c.len())]);
-    assert!(de.starts_with("<<POINT ,>>"), "de_DE.UTF-8 is not a decimal-comma locale here: {}", &de[..20.min(de.len())]);
+    assert!(
+        de.starts_with("<<POINT ,>>"),
+        "de_DE.UTF-8 is not a decimal-comma locale here: {}",
+        &de[..20.min(de.len())]
+    );
     let strip = |s: &str| s.split_once(">>").unwrap().1.to_string();
     assert_eq!(strip(&c), strip(&de), "outputs or FMU states differ under de_DE.UTF-8");
     println!("locale: {} FMUs bit-identical under C and de_DE.UTF-8", model_ids().len());

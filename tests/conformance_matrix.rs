@@ -55,11 +55,39 @@ use Func::*;
 
 /// Every exported function but fmi2Instantiate, in the order of `fmi_export::ALLOWED_STATES`.
 const FUNCS: [Func; 33] = [
-    GetTypesPlatform, GetVersion, SetDebugLogging, FreeInstance, SetupExperiment, EnterInitializationMode,
-    ExitInitializationMode, Terminate, Reset, GetReal, GetInteger, GetBoolean, GetString, SetReal, SetInteger,
-    SetBoolean, SetString, GetFMUstate, SetFMUstate, FreeFMUstate, SerializedFMUstateSize, SerializeFMUstate,
-    DeSerializeFMUstate, GetDirectionalDerivative, SetRealInputDerivatives, GetRealOutputDerivatives, DoStep,
-    CancelStep, GetStatus, GetRealStatus, GetIntegerStatus, GetBooleanStatus, GetStringStatus,
+    GetTypesPlatform,
+    GetVersion,
+    SetDebugLogging,
+    FreeInstance,
+    SetupExperiment,
+    EnterInitializationMode,
+    ExitInitializationMode,
+    Terminate,
+    Reset,
+    GetReal,
+    GetInteger,
+    GetBoolean,
+    GetString,
+    SetReal,
+    SetInteger,
+    SetBoolean,
+    SetString,
+    GetFMUstate,
+    SetFMUstate,
+    FreeFMUstate,
+    SerializedFMUstateSize,
+    SerializeFMUstate,
+    DeSerializeFMUstate,
+    GetDirectionalDerivative,
+    SetRealInputDerivatives,
+    GetRealOutputDerivatives,
+    DoStep,
+    CancelStep,
+    GetStatus,
+    GetRealStatus,
+    GetIntegerStatus,
+    GetBooleanStatus,
+    GetStringStatus,
 ];
 
 /// The states in which `f` may be called: the FFI layer's own table (FMI 2.0 section 4.2.4,
@@ -155,7 +183,9 @@ fn with_state(i: &mut Instance, body: impl FnOnce(&mut Instance, fmi2FMUstate) -
 }
 
 fn set_debug(i: &Instance, on: bool, cats: &[*const c_char]) -> fmi2Status {
-    unsafe { i.fmu.lib.fmi2SetDebugLogging(i.c, on as i32, cats.len(), if cats.is_empty() { null() } else { cats.as_ptr() }) }
+    unsafe {
+        i.fmu.lib.fmi2SetDebugLogging(i.c, on as i32, cats.len(), if cats.is_empty() { null() } else { cats.as_ptr() })
+    }
 }
 
 fn cases() -> Vec<Case> {
@@ -171,13 +201,25 @@ fn cases() -> Vec<Case> {
     vec![
         // fmi2SetDebugLogging
         case!(SetDebugLogging, "all categories on", VALID, |i, _| set_debug(i, true, &[])),
-        case!(SetDebugLogging, "known categories", VALID, |i, _| set_debug(i, true, &[c"logEvents".as_ptr(), c"logStatusError".as_ptr()])),
+        case!(SetDebugLogging, "known categories", VALID, |i, _| set_debug(
+            i,
+            true,
+            &[c"logEvents".as_ptr(), c"logStatusError".as_ptr()]
+        )),
         case!(SetDebugLogging, "all off", VALID, |i, _| set_debug(i, false, &[])),
-        case!(SetDebugLogging, "n = 0, dangling pointer", VALID, |i, _| unsafe { i.fmu.lib.fmi2SetDebugLogging(i.c, 1, 0, dangling()) }),
+        case!(SetDebugLogging, "n = 0, dangling pointer", VALID, |i, _| unsafe {
+            i.fmu.lib.fmi2SetDebugLogging(i.c, 1, 0, dangling())
+        }),
         case!(SetDebugLogging, "unknown category", REFUSED, |i, _| set_debug(i, true, &[c"logBogus".as_ptr()])),
-        case!(SetDebugLogging, "categories NULL, n = 3", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2SetDebugLogging(i.c, 1, 3, null()) }),
+        case!(SetDebugLogging, "categories NULL, n = 3", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2SetDebugLogging(i.c, 1, 3, null())
+        }),
         case!(SetDebugLogging, "a NULL category", REFUSED, |i, _| set_debug(i, true, &[c"logAll".as_ptr(), null()])),
-        case!(SetDebugLogging, "invalid UTF-8 category", REFUSED, |i, _| set_debug(i, true, &[b"\xff\xfe\0".as_ptr() as *const c_char])),
+        case!(SetDebugLogging, "invalid UTF-8 category", REFUSED, |i, _| set_debug(
+            i,
+            true,
+            &[b"\xff\xfe\0".as_ptr() as *const c_char]
+        )),
         // fmi2SetupExperiment
         case!(SetupExperiment, "start 0", VALID, |i, _| i.setup(0.0, None)),
         case!(SetupExperiment, "start 0, stop 10", VALID, |i, _| i.setup(0.0, Some(10.0))),
@@ -204,62 +246,126 @@ fn cases() -> Vec<Case> {
             }
             s
         }),
-        case!(GetReal, "n = 0, NULL arrays", VALID, |i, _| unsafe { i.fmu.lib.fmi2GetReal(i.c, null(), 0, null_mut()) }),
-        case!(GetReal, "n = 0, dangling arrays", VALID, |i, _| unsafe { i.fmu.lib.fmi2GetReal(i.c, dangling(), 0, dangling()) }),
+        case!(GetReal, "n = 0, NULL arrays", VALID, |i, _| unsafe {
+            i.fmu.lib.fmi2GetReal(i.c, null(), 0, null_mut())
+        }),
+        case!(GetReal, "n = 0, dangling arrays", VALID, |i, _| unsafe {
+            i.fmu.lib.fmi2GetReal(i.c, dangling(), 0, dangling())
+        }),
         case!(GetReal, "n = 100000, valid buffers", VALID, |i, _| {
             let vrs = vec![i.fmu.output_vrs()[0]; 100_000];
             i.get_real(&vrs).0
         }),
         case!(GetReal, "vr NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetReal(i.c, null(), 1, [0.0].as_mut_ptr()) }),
-        case!(GetReal, "value NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetReal(i.c, [0u32].as_ptr(), 1, null_mut()) }),
+        case!(GetReal, "value NULL", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetReal(i.c, [0u32].as_ptr(), 1, null_mut())
+        }),
         case!(GetReal, "unknown vr", REFUSED, |i, _| i.get_real(&[i.fmu.unknown_vr()]).0),
         case!(GetReal, "vr u32::MAX", REFUSED, |i, _| i.get_real(&[u32::MAX]).0),
         case!(GetReal, "n = 100000 unknown vrs", REFUSED, |i, _| i.get_real(&vec![u32::MAX - 1; 100_000]).0),
         // fmi2GetInteger / Boolean / String
         case!(GetInteger, "n = 0", VALID, |i, _| unsafe { i.fmu.lib.fmi2GetInteger(i.c, null(), 0, null_mut()) }),
-        case!(GetInteger, "a Real's vr", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetInteger(i.c, [i.fmu.real_vrs()[0]].as_ptr(), 1, [0].as_mut_ptr()) }),
-        case!(GetInteger, "unknown vr", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetInteger(i.c, [u32::MAX].as_ptr(), 1, [0].as_mut_ptr()) }),
-        case!(GetInteger, "value NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetInteger(i.c, [0].as_ptr(), 1, null_mut()) }),
+        case!(GetInteger, "a Real's vr", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetInteger(i.c, [i.fmu.real_vrs()[0]].as_ptr(), 1, [0].as_mut_ptr())
+        }),
+        case!(GetInteger, "unknown vr", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetInteger(i.c, [u32::MAX].as_ptr(), 1, [0].as_mut_ptr())
+        }),
+        case!(GetInteger, "value NULL", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetInteger(i.c, [0].as_ptr(), 1, null_mut())
+        }),
         case!(GetBoolean, "n = 0", VALID, |i, _| unsafe { i.fmu.lib.fmi2GetBoolean(i.c, null(), 0, null_mut()) }),
-        case!(GetBoolean, "a Real's vr", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetBoolean(i.c, [i.fmu.real_vrs()[0]].as_ptr(), 1, [0].as_mut_ptr()) }),
-        case!(GetBoolean, "vr NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetBoolean(i.c, null(), 1, [0].as_mut_ptr()) }),
+        case!(GetBoolean, "a Real's vr", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetBoolean(i.c, [i.fmu.real_vrs()[0]].as_ptr(), 1, [0].as_mut_ptr())
+        }),
+        case!(GetBoolean, "vr NULL", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetBoolean(i.c, null(), 1, [0].as_mut_ptr())
+        }),
         case!(GetString, "n = 0", VALID, |i, _| unsafe { i.fmu.lib.fmi2GetString(i.c, null(), 0, null_mut()) }),
-        case!(GetString, "a Real's vr", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetString(i.c, [i.fmu.real_vrs()[0]].as_ptr(), 1, [null()].as_mut_ptr()) }),
-        case!(GetString, "value NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetString(i.c, [0].as_ptr(), 1, null_mut()) }),
+        case!(GetString, "a Real's vr", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetString(i.c, [i.fmu.real_vrs()[0]].as_ptr(), 1, [null()].as_mut_ptr())
+        }),
+        case!(GetString, "value NULL", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetString(i.c, [0].as_ptr(), 1, null_mut())
+        }),
         // fmi2SetReal, per causality (table footnotes)
-        case!(SetReal, "input = start", VALID, |i, _| {
-            let vr = first(i.fmu, Var::is_input).unwrap();
-            i.set_real(&[vr], &[start_of(i.fmu, vr)])
-        }, |f| first(f, Var::is_input).is_some()),
-        case!(SetReal, "input = NaN (refused at the next doStep)", VALID, |i, _| {
-            let vr = first(i.fmu, Var::is_input).unwrap();
-            i.set_real(&[vr], &[f64::NAN])
-        }, |f| first(f, Var::is_input).is_some()),
-        case!(SetReal, "input = +Inf", VALID, |i, _| {
-            let vr = first(i.fmu, Var::is_input).unwrap();
-            i.set_real(&[vr], &[f64::INFINITY])
-        }, |f| first(f, Var::is_input).is_some()),
-        case!(SetReal, "fixed parameter = start", valid_in(&[Instantiated, InitializationMode]), |i, _| {
-            let vr = first(i.fmu, Var::is_fixed_parameter).unwrap();
-            i.set_real(&[vr], &[start_of(i.fmu, vr)])
-        }, |f| first(f, Var::is_fixed_parameter).is_some()),
-        case!(SetReal, "tunable parameter = start", VALID, |i, _| {
-            let vr = first(i.fmu, Var::is_tunable_parameter).unwrap();
-            i.set_real(&[vr], &[start_of(i.fmu, vr)])
-        }, |f| first(f, Var::is_tunable_parameter).is_some()),
+        case!(
+            SetReal,
+            "input = start",
+            VALID,
+            |i, _| {
+                let vr = first(i.fmu, Var::is_input).unwrap();
+                i.set_real(&[vr], &[start_of(i.fmu, vr)])
+            },
+            |f| first(f, Var::is_input).is_some()
+        ),
+        case!(
+            SetReal,
+            "input = NaN (refused at the next doStep)",
+            VALID,
+            |i, _| {
+                let vr = first(i.fmu, Var::is_input).unwrap();
+                i.set_real(&[vr], &[f64::NAN])
+            },
+            |f| first(f, Var::is_input).is_some()
+        ),
+        case!(
+            SetReal,
+            "input = +Inf",
+            VALID,
+            |i, _| {
+                let vr = first(i.fmu, Var::is_input).unwrap();
+                i.set_real(&[vr], &[f64::INFINITY])
+            },
+            |f| first(f, Var::is_input).is_some()
+        ),
+        case!(
+            SetReal,
+            "fixed parameter = start",
+            valid_in(&[Instantiated, InitializationMode]),
+            |i, _| {
+                let vr = first(i.fmu, Var::is_fixed_parameter).unwrap();
+                i.set_real(&[vr], &[start_of(i.fmu, vr)])
+            },
+            |f| first(f, Var::is_fixed_parameter).is_some()
+        ),
+        case!(
+            SetReal,
+            "tunable parameter = start",
+            VALID,
+            |i, _| {
+                let vr = first(i.fmu, Var::is_tunable_parameter).unwrap();
+                i.set_real(&[vr], &[start_of(i.fmu, vr)])
+            },
+            |f| first(f, Var::is_tunable_parameter).is_some()
+        ),
         case!(SetReal, "output", REFUSED, |i, _| i.set_real(&[i.fmu.output_vrs()[0]], &[0.0])),
-        case!(SetReal, "n = 0, dangling arrays", VALID, |i, _| unsafe { i.fmu.lib.fmi2SetReal(i.c, dangling(), 0, dangling()) }),
+        case!(SetReal, "n = 0, dangling arrays", VALID, |i, _| unsafe {
+            i.fmu.lib.fmi2SetReal(i.c, dangling(), 0, dangling())
+        }),
         case!(SetReal, "unknown vr", REFUSED, |i, _| i.set_real(&[i.fmu.unknown_vr()], &[1.0])),
-        case!(SetReal, "vr NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2SetReal(i.c, null(), 2, [1.0, 2.0].as_ptr()) }),
+        case!(SetReal, "vr NULL", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2SetReal(i.c, null(), 2, [1.0, 2.0].as_ptr())
+        }),
         case!(SetReal, "value NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2SetReal(i.c, [0].as_ptr(), 1, null()) }),
         case!(SetInteger, "n = 0", VALID, |i, _| unsafe { i.fmu.lib.fmi2SetInteger(i.c, null(), 0, null()) }),
-        case!(SetInteger, "a Real's vr", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2SetInteger(i.c, [i.fmu.real_vrs()[0]].as_ptr(), 1, [1].as_ptr()) }),
-        case!(SetInteger, "value NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2SetInteger(i.c, [0].as_ptr(), 1, null()) }),
+        case!(SetInteger, "a Real's vr", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2SetInteger(i.c, [i.fmu.real_vrs()[0]].as_ptr(), 1, [1].as_ptr())
+        }),
+        case!(SetInteger, "value NULL", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2SetInteger(i.c, [0].as_ptr(), 1, null())
+        }),
         case!(SetBoolean, "n = 0", VALID, |i, _| unsafe { i.fmu.lib.fmi2SetBoolean(i.c, null(), 0, null()) }),
-        case!(SetBoolean, "unknown vr", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2SetBoolean(i.c, [u32::MAX].as_ptr(), 1, [1].as_ptr()) }),
+        case!(SetBoolean, "unknown vr", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2SetBoolean(i.c, [u32::MAX].as_ptr(), 1, [1].as_ptr())
+        }),
         case!(SetString, "n = 0", VALID, |i, _| unsafe { i.fmu.lib.fmi2SetString(i.c, null(), 0, null()) }),
-        case!(SetString, "a NULL string", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2SetString(i.c, [0].as_ptr(), 1, [null()].as_ptr()) }),
-        case!(SetString, "a Real's vr", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2SetString(i.c, [i.fmu.real_vrs()[0]].as_ptr(), 1, [c"x".as_ptr()].as_ptr()) }),
+        case!(SetString, "a NULL string", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2SetString(i.c, [0].as_ptr(), 1, [null()].as_ptr())
+        }),
+        case!(SetString, "a Real's vr", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2SetString(i.c, [i.fmu.real_vrs()[0]].as_ptr(), 1, [c"x".as_ptr()].as_ptr())
+        }),
         // FMU state
         case!(GetFMUstate, "into NULL *state", VALID, |i, _| {
             let mut s = null_mut();
@@ -307,7 +413,9 @@ fn cases() -> Vec<Case> {
             st
         }),
         case!(FreeFMUstate, "*state NULL", VALID, |i, _| i.free_fmu_state(&mut null_mut())),
-        case!(FreeFMUstate, "state pointer NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2FreeFMUstate(i.c, null_mut()) }),
+        case!(FreeFMUstate, "state pointer NULL", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2FreeFMUstate(i.c, null_mut())
+        }),
         case!(FreeFMUstate, "not issued", REFUSED, |i, _| i.free_fmu_state(&mut garbage_state())),
         case!(SerializedFMUstateSize, "issued", VALID, |i, _| with_state(i, |i, s| i.serialized_size(s).0)),
         case!(SerializedFMUstateSize, "state NULL", REFUSED, |i, _| i.serialized_size(null_mut()).0),
@@ -315,7 +423,10 @@ fn cases() -> Vec<Case> {
         case!(SerializedFMUstateSize, "size NULL", REFUSED, |i, _| with_state(i, |i, s| unsafe {
             i.fmu.lib.fmi2SerializedFMUstateSize(i.c, s, null_mut())
         })),
-        case!(SerializeFMUstate, "exact buffer", VALID, |i, _| with_state(i, |i, s| i.serialize(s).err().unwrap_or(OK))),
+        case!(SerializeFMUstate, "exact buffer", VALID, |i, _| with_state(i, |i, s| i
+            .serialize(s)
+            .err()
+            .unwrap_or(OK))),
         case!(SerializeFMUstate, "larger buffer", VALID, |i, _| with_state(i, |i, s| {
             let mut buf = vec![0 as c_char; 1 << 16];
             unsafe { i.fmu.lib.fmi2SerializeFMUstate(i.c, s, buf.as_mut_ptr(), buf.len()) }
@@ -390,11 +501,20 @@ fn cases() -> Vec<Case> {
             let b = &ctx.step_complete_bytes;
             i.fmu.lib.fmi2DeSerializeFMUstate(i.c, b.as_ptr() as *const c_char, b.len(), null_mut())
         }),
-        case!(DeSerializeFMUstate, "*state not issued", REFUSED, |i, ctx| i.deserialize(&ctx.step_complete_bytes, &mut garbage_state())),
+        case!(DeSerializeFMUstate, "*state not issued", REFUSED, |i, ctx| i
+            .deserialize(&ctx.step_complete_bytes, &mut garbage_state())),
         // Functions this FMU does not provide (capability flags false): always refused.
         case!(GetDirectionalDerivative, "valid arguments", unsupported, |i, _| unsafe {
             let vr = [i.fmu.output_vrs()[0]];
-            i.fmu.lib.fmi2GetDirectionalDerivative(i.c, vr.as_ptr(), 1, vr.as_ptr(), 1, [1.0].as_ptr(), [0.0].as_mut_ptr())
+            i.fmu.lib.fmi2GetDirectionalDerivative(
+                i.c,
+                vr.as_ptr(),
+                1,
+                vr.as_ptr(),
+                1,
+                [1.0].as_ptr(),
+                [0.0].as_mut_ptr(),
+            )
         }),
         case!(GetDirectionalDerivative, "NULL arrays", unsupported, |i, _| unsafe {
             i.fmu.lib.fmi2GetDirectionalDerivative(i.c, null(), 3, null(), 3, null(), null_mut())
@@ -406,7 +526,13 @@ fn cases() -> Vec<Case> {
             i.fmu.lib.fmi2SetRealInputDerivatives(i.c, null(), 5, null(), null())
         }),
         case!(GetRealOutputDerivatives, "unknown value reference, order 1", unsupported, |i, _| unsafe {
-            i.fmu.lib.fmi2GetRealOutputDerivatives(i.c, [i.fmu.unknown_vr()].as_ptr(), 1, [1].as_ptr(), [0.0].as_mut_ptr())
+            i.fmu.lib.fmi2GetRealOutputDerivatives(
+                i.c,
+                [i.fmu.unknown_vr()].as_ptr(),
+                1,
+                [1].as_ptr(),
+                [0.0].as_mut_ptr(),
+            )
         }),
         case!(GetRealOutputDerivatives, "NULL arrays", unsupported, |i, _| unsafe {
             i.fmu.lib.fmi2GetRealOutputDerivatives(i.c, null(), 5, null(), null_mut())
@@ -414,7 +540,13 @@ fn cases() -> Vec<Case> {
         // Where maxOutputDerivativeOrder > 0 (else refused as not supported, like the above).
         case!(GetRealOutputDerivatives, "first output, order 1", VALID, |i, _| unsafe {
             let mut v = [f64::NAN];
-            let s = i.fmu.lib.fmi2GetRealOutputDerivatives(i.c, [i.fmu.output_vrs()[0]].as_ptr(), 1, [1].as_ptr(), v.as_mut_ptr());
+            let s = i.fmu.lib.fmi2GetRealOutputDerivatives(
+                i.c,
+                [i.fmu.output_vrs()[0]].as_ptr(),
+                1,
+                [1].as_ptr(),
+                v.as_mut_ptr(),
+            );
             if s == OK {
                 assert!(v[0].is_finite(), "{}: {v:?}", i.fmu.id);
             }
@@ -422,10 +554,22 @@ fn cases() -> Vec<Case> {
         }),
         case!(GetRealOutputDerivatives, "order above maxOutputDerivativeOrder", REFUSED, |i, _| unsafe {
             let max = i.fmu.md.co_simulation.as_ref().and_then(|c| c.max_output_derivative_order).unwrap_or(0) as i32;
-            i.fmu.lib.fmi2GetRealOutputDerivatives(i.c, [i.fmu.output_vrs()[0]].as_ptr(), 1, [max + 1].as_ptr(), [0.0].as_mut_ptr())
+            i.fmu.lib.fmi2GetRealOutputDerivatives(
+                i.c,
+                [i.fmu.output_vrs()[0]].as_ptr(),
+                1,
+                [max + 1].as_ptr(),
+                [0.0].as_mut_ptr(),
+            )
         }),
         case!(GetRealOutputDerivatives, "order 0", REFUSED, |i, _| unsafe {
-            i.fmu.lib.fmi2GetRealOutputDerivatives(i.c, [i.fmu.output_vrs()[0]].as_ptr(), 1, [0].as_ptr(), [0.0].as_mut_ptr())
+            i.fmu.lib.fmi2GetRealOutputDerivatives(
+                i.c,
+                [i.fmu.output_vrs()[0]].as_ptr(),
+                1,
+                [0].as_ptr(),
+                [0.0].as_mut_ptr(),
+            )
         }),
         case!(GetRealOutputDerivatives, "first output, order 1, value NULL", REFUSED, |i, _| unsafe {
             i.fmu.lib.fmi2GetRealOutputDerivatives(i.c, [i.fmu.output_vrs()[0]].as_ptr(), 1, [1].as_ptr(), null_mut())
@@ -465,9 +609,15 @@ fn cases() -> Vec<Case> {
         case!(DoStep, "t = NaN", REFUSED, |i, _| i.do_step(f64::NAN, 1e-4)),
         case!(DoStep, "t = -Inf", REFUSED, |i, _| i.do_step(f64::NEG_INFINITY, 1e-4)),
         // Status queries
-        case!(GetStatus, "fmi2DoStepStatus", UNAVAILABLE, |i, _| unsafe { i.fmu.lib.fmi2GetStatus(i.c, DO_STEP_STATUS, &mut 0) }),
-        case!(GetStatus, "unknown kind 12345", UNAVAILABLE, |i, _| unsafe { i.fmu.lib.fmi2GetStatus(i.c, 12345, &mut 0) }),
-        case!(GetStatus, "value NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetStatus(i.c, DO_STEP_STATUS, null_mut()) }),
+        case!(GetStatus, "fmi2DoStepStatus", UNAVAILABLE, |i, _| unsafe {
+            i.fmu.lib.fmi2GetStatus(i.c, DO_STEP_STATUS, &mut 0)
+        }),
+        case!(GetStatus, "unknown kind 12345", UNAVAILABLE, |i, _| unsafe {
+            i.fmu.lib.fmi2GetStatus(i.c, 12345, &mut 0)
+        }),
+        case!(GetStatus, "value NULL", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetStatus(i.c, DO_STEP_STATUS, null_mut())
+        }),
         case!(GetRealStatus, "fmi2LastSuccessfulTime", VALID, |i, _| {
             let (s, t) = i.real_status(LAST_SUCCESSFUL_TIME);
             if s == OK {
@@ -477,9 +627,15 @@ fn cases() -> Vec<Case> {
         }),
         case!(GetRealStatus, "fmi2Terminated (not a Real)", UNAVAILABLE, |i, _| i.real_status(TERMINATED).0),
         case!(GetRealStatus, "unknown kind u32::MAX", UNAVAILABLE, |i, _| i.real_status(u32::MAX as _).0),
-        case!(GetRealStatus, "value NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetRealStatus(i.c, LAST_SUCCESSFUL_TIME, null_mut()) }),
-        case!(GetIntegerStatus, "fmi2DoStepStatus", UNAVAILABLE, |i, _| unsafe { i.fmu.lib.fmi2GetIntegerStatus(i.c, DO_STEP_STATUS, &mut 0) }),
-        case!(GetIntegerStatus, "value NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetIntegerStatus(i.c, DO_STEP_STATUS, null_mut()) }),
+        case!(GetRealStatus, "value NULL", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetRealStatus(i.c, LAST_SUCCESSFUL_TIME, null_mut())
+        }),
+        case!(GetIntegerStatus, "fmi2DoStepStatus", UNAVAILABLE, |i, _| unsafe {
+            i.fmu.lib.fmi2GetIntegerStatus(i.c, DO_STEP_STATUS, &mut 0)
+        }),
+        case!(GetIntegerStatus, "value NULL", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetIntegerStatus(i.c, DO_STEP_STATUS, null_mut())
+        }),
         case!(GetBooleanStatus, "fmi2Terminated", VALID, |i, _| {
             let (s, v) = i.boolean_status(TERMINATED);
             if s == OK {
@@ -487,10 +643,18 @@ fn cases() -> Vec<Case> {
             }
             s
         }),
-        case!(GetBooleanStatus, "fmi2LastSuccessfulTime (not a Boolean)", UNAVAILABLE, |i, _| i.boolean_status(LAST_SUCCESSFUL_TIME).0),
-        case!(GetBooleanStatus, "value NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetBooleanStatus(i.c, TERMINATED, null_mut()) }),
-        case!(GetStringStatus, "fmi2PendingStatus", UNAVAILABLE, |i, _| unsafe { i.fmu.lib.fmi2GetStringStatus(i.c, PENDING_STATUS, &mut null()) }),
-        case!(GetStringStatus, "value NULL", REFUSED, |i, _| unsafe { i.fmu.lib.fmi2GetStringStatus(i.c, PENDING_STATUS, null_mut()) }),
+        case!(GetBooleanStatus, "fmi2LastSuccessfulTime (not a Boolean)", UNAVAILABLE, |i, _| i
+            .boolean_status(LAST_SUCCESSFUL_TIME)
+            .0),
+        case!(GetBooleanStatus, "value NULL", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetBooleanStatus(i.c, TERMINATED, null_mut())
+        }),
+        case!(GetStringStatus, "fmi2PendingStatus", UNAVAILABLE, |i, _| unsafe {
+            i.fmu.lib.fmi2GetStringStatus(i.c, PENDING_STATUS, &mut null())
+        }),
+        case!(GetStringStatus, "value NULL", REFUSED, |i, _| unsafe {
+            i.fmu.lib.fmi2GetStringStatus(i.c, PENDING_STATUS, null_mut())
+        }),
     ]
 }
 
@@ -498,7 +662,9 @@ fn capability_allows(fmu: &Fmu, f: Func) -> bool {
     match f {
         GetDirectionalDerivative => fmu.cap(|c| c.provides_directional_derivative),
         SetRealInputDerivatives => fmu.cap(|c| c.can_interpolate_inputs),
-        GetRealOutputDerivatives => fmu.md.co_simulation.as_ref().and_then(|c| c.max_output_derivative_order).unwrap_or(0) > 0,
+        GetRealOutputDerivatives => {
+            fmu.md.co_simulation.as_ref().and_then(|c| c.max_output_derivative_order).unwrap_or(0) > 0
+        }
         GetFMUstate | SetFMUstate | FreeFMUstate => fmu.cap(|c| c.can_get_and_set_fmu_state),
         SerializedFMUstateSize | SerializeFMUstate | DeSerializeFMUstate => fmu.cap(|c| c.can_serialize_fmu_state),
         _ => true,
@@ -546,13 +712,17 @@ fn state_function_matrix() {
                 let before = inst.snapshot_bytes();
                 let state_ok = allowed(case.func).contains(&state);
                 let unsupported = !capability_allows(fmu, case.func) || case.func == CancelStep;
-                let in_table =
-                    state_ok && case.expect.only_in.is_none_or(|o| o.contains(&state)) && capability_allows(fmu, case.func);
+                let in_table = state_ok
+                    && case.expect.only_in.is_none_or(|o| o.contains(&state))
+                    && capability_allows(fmu, case.func);
                 let (want, next) = if in_table {
-                    (case.expect.status, match case.expect.next {
-                        Next::Same => state,
-                        Next::To(s) => s,
-                    })
+                    (
+                        case.expect.status,
+                        match case.expect.next {
+                            Next::Same => state,
+                            Next::To(s) => s,
+                        },
+                    )
                 } else {
                     (ERROR, state)
                 };
@@ -561,7 +731,11 @@ fn state_function_matrix() {
                 let label = format!("{}: fmi2{:?}({}) in {state:?}", fmu.id, case.func, case.what);
                 n += 1;
                 if got != want {
-                    failures.push(format!("{label}: returned {}, the table says {}; log: {log:?}", status_name(got), status_name(want)));
+                    failures.push(format!(
+                        "{label}: returned {}, the table says {}; log: {log:?}",
+                        status_name(got),
+                        status_name(want)
+                    ));
                     continue;
                 }
                 if want == ERROR {
@@ -569,7 +743,8 @@ fn state_function_matrix() {
                         failures.push(format!("{label}: fmi2Error without a message"));
                     }
                     let says_why = |e: &LogEntry| {
-                        e.message.contains("illegal call sequence") || (unsupported && e.message.contains("not supported"))
+                        e.message.contains("illegal call sequence")
+                            || (unsupported && e.message.contains("not supported"))
                     };
                     if !state_ok && !log.iter().any(says_why) {
                         failures.push(format!("{label}: refused without saying 'illegal call sequence': {log:?}"));
@@ -620,7 +795,8 @@ fn state_function_matrix() {
             }
             n += 1;
         }
-        let c = unsafe { fmu.lib.fmi2Instantiate(c"m".as_ptr(), CO_SIMULATION, fmu.guid.as_ptr(), null(), null(), 0, 0) };
+        let c =
+            unsafe { fmu.lib.fmi2Instantiate(c"m".as_ptr(), CO_SIMULATION, fmu.guid.as_ptr(), null(), null(), 0, 0) };
         assert!(c.is_null(), "{}: fmi2Instantiate without callbacks", fmu.id);
         n += 1;
         println!("{}: {n} matrix cases", fmu.id);

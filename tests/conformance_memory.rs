@@ -41,7 +41,9 @@ fn cycle(fmu: &Fmu, k: usize) {
     inst.free();
     // And an instantiation refused.
     let cb = callbacks(std::ptr::null());
-    let c = unsafe { fmu.lib.fmi2Instantiate(c"x".as_ptr(), MODEL_EXCHANGE, fmu.guid.as_ptr(), std::ptr::null(), &*cb, 0, 0) };
+    let c = unsafe {
+        fmu.lib.fmi2Instantiate(c"x".as_ptr(), MODEL_EXCHANGE, fmu.guid.as_ptr(), std::ptr::null(), &*cb, 0, 0)
+    };
     assert!(c.is_null());
 }
 

@@ -79,7 +79,8 @@ impl View {
 
 const READ: &[State] = &[State::InitializationMode, State::StepComplete, State::Terminated, State::Error];
 const WRITE: &[State] = &[State::Instantiated, State::InitializationMode, State::StepComplete];
-const ALL: &[State] = &[State::Instantiated, State::InitializationMode, State::StepComplete, State::Terminated, State::Error];
+const ALL: &[State] =
+    &[State::Instantiated, State::InitializationMode, State::StepComplete, State::Terminated, State::Error];
 const STATUS: &[State] = &[State::StepComplete, State::Terminated];
 
 struct Stats {
@@ -154,7 +155,8 @@ impl<'a> Driver<'a> {
     }
 
     fn pick_real_var(&mut self, c: &[Causality]) -> Option<Var> {
-        let vars: Vec<Var> = self.fmu.vars.iter().filter(|v| v.ty == Ty::Real && c.contains(&v.causality)).cloned().collect();
+        let vars: Vec<Var> =
+            self.fmu.vars.iter().filter(|v| v.ty == Ty::Real && c.contains(&v.causality)).cloned().collect();
         if vars.is_empty() {
             None
         } else {
@@ -197,18 +199,19 @@ impl<'a> Driver<'a> {
                     1 if in_setup => f64::INFINITY,
                     _ => v.start_real().unwrap(),
                 };
-                let allowed: &[State] = if v.is_fixed_parameter() {
-                    &[State::Instantiated, State::InitializationMode]
-                } else {
-                    WRITE
-                };
+                let allowed: &[State] =
+                    if v.is_fixed_parameter() { &[State::Instantiated, State::InitializationMode] } else { WRITE };
                 let s = self.inst.set_real(&[v.vr], &[x]);
                 if self.expect(&format!("SetReal(parameter {} = {x})", v.name), s, allowed, OK) {
                     self.model.now.values.insert(v.vr, x);
                 }
             }
             240..=249 => {
-                let vr = if self.rng.gen_bool(0.5) { fmu.unknown_vr() + self.rng.gen_range(0..1000) } else { fmu.output_vrs()[0] };
+                let vr = if self.rng.gen_bool(0.5) {
+                    fmu.unknown_vr() + self.rng.gen_range(0..1000)
+                } else {
+                    fmu.output_vrs()[0]
+                };
                 let s = self.inst.set_real(&[vr], &[1.0]);
                 self.check(&format!("SetReal(unsettable vr {vr})"), s, &[ERROR]);
             }
@@ -367,8 +370,15 @@ impl<'a> Driver<'a> {
                 }
             }
             720..=744 => {
-                let pick = if self.model.states.is_empty() || self.rng.gen_range(0..10) == 0 { None } else { Some(self.rng.gen_range(0..self.model.states.len())) };
-                let p = pick.map_or_else(|| if self.rng.gen_bool(0.5) { null_mut() } else { garbage_state() }, |i| self.model.states[i].0);
+                let pick = if self.model.states.is_empty() || self.rng.gen_range(0..10) == 0 {
+                    None
+                } else {
+                    Some(self.rng.gen_range(0..self.model.states.len()))
+                };
+                let p = pick.map_or_else(
+                    || if self.rng.gen_bool(0.5) { null_mut() } else { garbage_state() },
+                    |i| self.model.states[i].0,
+                );
                 let st = self.inst.set_fmu_state(p);
                 let want = if pick.is_some() { OK } else { ERROR };
                 if self.expect("SetFMUstate", st, ALL, want) {
@@ -424,7 +434,12 @@ impl<'a> Driver<'a> {
                 let mut s = null_mut();
                 let st = self.inst.deserialize(&bytes, &mut s);
                 let want = if corrupt { ERROR } else { OK };
-                if self.expect(if corrupt { "DeSerializeFMUstate(corrupt)" } else { "DeSerializeFMUstate" }, st, ALL, want) {
+                if self.expect(
+                    if corrupt { "DeSerializeFMUstate(corrupt)" } else { "DeSerializeFMUstate" },
+                    st,
+                    ALL,
+                    want,
+                ) {
                     self.model.states.push((s, snap));
                 }
             }
@@ -456,19 +471,29 @@ impl<'a> Driver<'a> {
             }
             885..=904 => {
                 let k = self.rng.gen_range(0..6);
-                let derivatives = fmu.md.co_simulation.as_ref().and_then(|c| c.max_output_derivative_order).unwrap_or(0) > 0;
+                let derivatives =
+                    fmu.md.co_simulation.as_ref().and_then(|c| c.max_output_derivative_order).unwrap_or(0) > 0;
                 if k == 3 && derivatives {
                     // An FMU with output derivatives answers an empty request where its row allows the call.
                     let s = unsafe { fmu.lib.fmi2GetRealOutputDerivatives(self.inst.c, null(), 0, null(), null_mut()) };
-                    self.expect("GetRealOutputDerivatives(n = 0)", s, &[State::StepComplete, State::Terminated, State::Error], OK);
+                    self.expect(
+                        "GetRealOutputDerivatives(n = 0)",
+                        s,
+                        &[State::StepComplete, State::Terminated, State::Error],
+                        OK,
+                    );
                     return;
                 }
                 let s = match k {
                     0 => unsafe { fmu.lib.fmi2CancelStep(self.inst.c) },
-                    1 => unsafe { fmu.lib.fmi2GetDirectionalDerivative(self.inst.c, null(), 0, null(), 0, null(), null_mut()) },
+                    1 => unsafe {
+                        fmu.lib.fmi2GetDirectionalDerivative(self.inst.c, null(), 0, null(), 0, null(), null_mut())
+                    },
                     2 => unsafe { fmu.lib.fmi2SetRealInputDerivatives(self.inst.c, null(), 0, null(), null()) },
                     3 => unsafe { fmu.lib.fmi2GetRealOutputDerivatives(self.inst.c, null(), 0, null(), null_mut()) },
-                    4 => unsafe { fmu.lib.fmi2GetInteger(self.inst.c, [fmu.real_vrs()[0]].as_ptr(), 1, [0].as_mut_ptr()) },
+                    4 => unsafe {
+                        fmu.lib.fmi2GetInteger(self.inst.c, [fmu.real_vrs()[0]].as_ptr(), 1, [0].as_mut_ptr())
+                    },
                     _ => unsafe { fmu.lib.fmi2SetBoolean(self.inst.c, [u32::MAX].as_ptr(), 1, [1].as_ptr()) },
                 };
                 self.check("unsupported or ill-typed call", s, &[ERROR]);
@@ -487,7 +512,9 @@ impl<'a> Driver<'a> {
             925..=934 => {
                 // fmi2Instantiate with a bad argument: NULL.
                 let cb = callbacks(&*self.inst.sink);
-                let c = unsafe { fmu.lib.fmi2Instantiate(c"r".as_ptr(), MODEL_EXCHANGE, fmu.guid.as_ptr(), null(), &*cb, 0, 0) };
+                let c = unsafe {
+                    fmu.lib.fmi2Instantiate(c"r".as_ptr(), MODEL_EXCHANGE, fmu.guid.as_ptr(), null(), &*cb, 0, 0)
+                };
                 self.stats.calls += 1;
                 if !c.is_null() {
                     self.mismatch("fmi2Instantiate(model exchange) returned an instance".into());
@@ -552,13 +579,17 @@ fn random_call_sequences_agree_with_the_model() {
     println!("random call sequences: seed {seed:#x} (CONFORMANCE_SEED), {calls} calls per FMU (CONFORMANCE_CALLS)");
     let ids = model_ids();
     let results: Vec<(String, Stats)> = std::thread::scope(|scope| {
-        let handles: Vec<_> = ids.iter().map(|id| (id.to_string(), scope.spawn(move || run(id, seed, calls)))).collect();
+        let handles: Vec<_> =
+            ids.iter().map(|id| (id.to_string(), scope.spawn(move || run(id, seed, calls)))).collect();
         handles.into_iter().map(|(id, h)| (id, h.join().expect("random sequence thread panicked"))).collect()
     });
     let mut total = 0;
     let mut failures = Vec::new();
     for (id, s) in &results {
-        println!("{id}: {} calls, {} mismatches, {} OK answers with a NaN output", s.calls, s.mismatches, s.ok_nan_outputs);
+        println!(
+            "{id}: {} calls, {} mismatches, {} OK answers with a NaN output",
+            s.calls, s.mismatches, s.ok_nan_outputs
+        );
         total += s.calls;
         if s.mismatches > 0 {
             failures.push(format!("{id}: {} mismatches, e.g.\n  {}", s.mismatches, s.examples.join("\n  ")));

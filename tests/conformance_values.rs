@@ -72,7 +72,10 @@ fn non_finite_inputs_never_leave_as_outputs_or_panic() {
                         let log = inst.take_log();
                         cases += 1;
                         if s == FATAL || log.iter().any(|e| e.status == FATAL) {
-                            failures.push(format!("{}: {} = {x}: fmi2ExitInitializationMode: fmi2Fatal: {log:?}", fmu.id, v.name));
+                            failures.push(format!(
+                                "{}: {} = {x}: fmi2ExitInitializationMode: fmi2Fatal: {log:?}",
+                                fmu.id, v.name
+                            ));
                         }
                     }
                 }
@@ -97,9 +100,17 @@ fn non_finite_parameters_are_refused_at_exit_initialization_mode() {
                 let m = inst.messages();
                 cases += 1;
                 if s != ERROR {
-                    failures.push(format!("{}: ExitInitializationMode with {} = {x}: {}", fmu.id, p.name, status_name(s)));
+                    failures.push(format!(
+                        "{}: ExitInitializationMode with {} = {x}: {}",
+                        fmu.id,
+                        p.name,
+                        status_name(s)
+                    ));
                 } else if !m.split(|c: char| !(c.is_alphanumeric() || c == '_')).any(|w| w == p.name) {
-                    failures.push(format!("{}: {} = {x}: the message does not name the variable {}: {m}", fmu.id, p.name, p.name));
+                    failures.push(format!(
+                        "{}: {} = {x}: the message does not name the variable {}: {m}",
+                        fmu.id, p.name, p.name
+                    ));
                 } else if probe(&inst) != Some(State::Error) {
                     failures.push(format!("{}: {} = {x}: not in Error after the refusal", fmu.id, p.name));
                 }
@@ -136,7 +147,9 @@ fn out_of_range_parameters_are_refused_at_exit_initialization_mode() {
     let mut cases = 0;
     for fmu in Fmu::all() {
         for (name, x) in rules {
-            let Some(p) = fmu.vars.iter().find(|v| v.name == *name && v.is_parameter() && v.ty == Ty::Real) else { continue };
+            let Some(p) = fmu.vars.iter().find(|v| v.name == *name && v.is_parameter() && v.ty == Ty::Real) else {
+                continue;
+            };
             let mut inst = Instance::new(&fmu, "range");
             drive(&mut inst, State::InitializationMode);
             assert_eq!(inst.set_real(&[p.vr], &[*x]), OK);

@@ -58,10 +58,16 @@ fn missing_fmu() {
 
 #[test]
 fn connector_type_mismatch() {
-    let ssd = two_motors("1", "1", 0.01)
-        .replacen("<ssd:Connector name=\"omega\" kind=\"output\"><ssc:Real/>", "<ssd:Connector name=\"omega\" kind=\"output\"><ssc:Boolean/>", 1);
+    let ssd = two_motors("1", "1", 0.01).replacen(
+        "<ssd:Connector name=\"omega\" kind=\"output\"><ssc:Real/>",
+        "<ssd:Connector name=\"omega\" kind=\"output\"><ssc:Boolean/>",
+        1,
+    );
     let e = config_error(&ssd);
-    assert!(e.contains("type mismatch") && e.contains("MotorD.omega") && e.contains("Boolean") && e.contains("Real"), "{e}");
+    assert!(
+        e.contains("type mismatch") && e.contains("MotorD.omega") && e.contains("Boolean") && e.contains("Real"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -76,7 +82,11 @@ fn parameter_type_mismatch() {
 
 #[test]
 fn connector_kind_mismatch() {
-    let ssd = two_motors("1", "1", 0.01).replacen("<ssd:Connector name=\"omega\" kind=\"output\"", "<ssd:Connector name=\"omega\" kind=\"input\"", 1);
+    let ssd = two_motors("1", "1", 0.01).replacen(
+        "<ssd:Connector name=\"omega\" kind=\"output\"",
+        "<ssd:Connector name=\"omega\" kind=\"input\"",
+        1,
+    );
     let e = config_error(&ssd);
     assert!(e.contains("MotorD.omega") && e.contains("causality"), "{e}");
 }
@@ -87,7 +97,10 @@ fn connector_kind_mismatch() {
 fn algebraic_loop() {
     let ssd = two_motors("1", "1", 0.01).replace(
         "  </ssd:System>",
-        &format!("{}  </ssd:System>", connections(&[("MotorD.current", "MotorE.V_s"), ("MotorE.current", "MotorD.V_s")])),
+        &format!(
+            "{}  </ssd:System>",
+            connections(&[("MotorD.current", "MotorE.V_s"), ("MotorE.current", "MotorD.V_s")])
+        ),
     );
     let ssd = ssd.replace(
         "<ssd:Connector name=\"theta\" kind=\"output\"><ssc:Real/></ssd:Connector>",
@@ -131,7 +144,14 @@ fn missing_fmi2_functions_are_reported_not_panicked() {
     std::fs::write(work.path().join("SystemStructure.ssd"), two_motors("1", "1", 0.01)).unwrap();
     let out = work.path().join("res");
     let opts = RunOptions { out_dir: out.clone(), ..Default::default() };
-    let Err(Error::Config(e)) = master::run_scenario(work.path(), &opts) else { panic!("expected a configuration error") };
-    assert!(e.contains("does not export the required function(s)") && e.contains("fmi2DoStep") && e.contains("fmi2Instantiate"), "{e}");
+    let Err(Error::Config(e)) = master::run_scenario(work.path(), &opts) else {
+        panic!("expected a configuration error")
+    };
+    assert!(
+        e.contains("does not export the required function(s)")
+            && e.contains("fmi2DoStep")
+            && e.contains("fmi2Instantiate"),
+        "{e}"
+    );
     assert!(!out.exists());
 }

@@ -48,7 +48,10 @@ fn two_motor_ssd() -> String {
 
 /// An .ssp of the two-motor system holding `fmu` as resources/VibrationMotor.fmu, plus `extra`.
 fn ssp(fmu: Vec<u8>, extra: Vec<(String, Vec<u8>)>) -> Vec<u8> {
-    let mut e = vec![("SystemStructure.ssd".to_string(), two_motor_ssd().into_bytes()), ("resources/VibrationMotor.fmu".to_string(), fmu)];
+    let mut e = vec![
+        ("SystemStructure.ssd".to_string(), two_motor_ssd().into_bytes()),
+        ("resources/VibrationMotor.fmu".to_string(), fmu),
+    ];
     e.extend(extra);
     zip_bytes(&e)
 }
@@ -89,8 +92,10 @@ impl Case {
         let left: Vec<_> = std::fs::read_dir(self.path("tmp")).unwrap().map(|e| e.unwrap().path()).collect();
         assert!(left.is_empty(), "temp folders left behind: {left:?}");
         assert!(!self.path("out").exists(), "an output folder was created");
-        let mut beside: Vec<String> =
-            std::fs::read_dir(self.work.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        let mut beside: Vec<String> = std::fs::read_dir(self.work.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
         beside.sort();
         let mut expected = vec!["tmp".to_string(), what.split('/').next().unwrap().to_string()];
         expected.sort();
@@ -183,7 +188,9 @@ fn bomb_zip() -> &'static [u8] {
         let mut z = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
         z.start_file("SystemStructure.ssd", SimpleFileOptions::default()).unwrap();
         z.write_all(two_motor_ssd().as_bytes()).unwrap();
-        let o = SimpleFileOptions::default().compression_method(zip::CompressionMethod::Deflated).compression_level(Some(1));
+        let o = SimpleFileOptions::default()
+            .compression_method(zip::CompressionMethod::Deflated)
+            .compression_level(Some(1));
         z.start_file("resources/bomb.bin", o).unwrap();
         let zeros = vec![0u8; 1 << 20];
         for _ in 0..300 {
@@ -276,9 +283,14 @@ fn duplicate_value_references_are_refused() {
     let fmu = motor_with_md(|md| {
         // A second Real variable with the value reference of the first Real.
         let vr = md.split("valueReference=\"").nth(1).unwrap().split('"').next().unwrap().to_string();
-        let var = format!("<ScalarVariable name=\"impostor\" valueReference=\"{vr}\" causality=\"output\"><Real/></ScalarVariable>\n");
+        let var = format!(
+            "<ScalarVariable name=\"impostor\" valueReference=\"{vr}\" causality=\"output\"><Real/></ScalarVariable>\n"
+        );
         let first_real_var = md.find("<ScalarVariable").unwrap();
-        assert!(md[first_real_var..].split("</ScalarVariable>").next().unwrap().contains("<Real"), "first variable is not a Real");
+        assert!(
+            md[first_real_var..].split("</ScalarVariable>").next().unwrap().contains("<Real"),
+            "first variable is not a Real"
+        );
         md.replacen("</ModelVariables>", &format!("{var}</ModelVariables>"), 1)
     });
     let e = c.run_ssp(&ssp(fmu, vec![]));

@@ -90,7 +90,13 @@ fn speed_loop(method: Method) -> (Vec<String>, Vec<Vec<f64>>) {
     );
     let dir = scenario(&ssd);
     let out = tempfile::tempdir().unwrap();
-    let opts = RunOptions { fmu_dir: Some(fmus), out_dir: out.path().to_path_buf(), method: Some(method), no_plot: true, ..Default::default() };
+    let opts = RunOptions {
+        fmu_dir: Some(fmus),
+        out_dir: out.path().to_path_buf(),
+        method: Some(method),
+        no_plot: true,
+        ..Default::default()
+    };
     let r = master::run_scenario(dir.path(), &opts).unwrap().into_result().unwrap();
     assert_eq!(r.order, vec!["Speed", "Motor"]);
     read_csv(&r.csv)
@@ -141,7 +147,14 @@ fn closed_loop_scenario_runs_from_a_packaged_ssp_and_its_csv_parses_back() {
 
 #[test]
 fn every_repository_scenario_runs_briefly() {
-    let fmus = fmu_dir(&["TrajectoryGenerator", "PositionController", "SpeedController", "VibrationMotor", "Platform", "OneDof"]);
+    let fmus = fmu_dir(&[
+        "TrajectoryGenerator",
+        "PositionController",
+        "SpeedController",
+        "VibrationMotor",
+        "Platform",
+        "OneDof",
+    ]);
     let mut names: Vec<String> = std::fs::read_dir(root().join("scenarios"))
         .unwrap()
         .flatten()
@@ -152,7 +165,12 @@ fn every_repository_scenario_runs_briefly() {
     assert!(names.len() >= 4, "scenarios found: {names:?}");
     for name in &names {
         let out = tempfile::tempdir().unwrap();
-        let opts = RunOptions { fmu_dir: Some(fmus.clone()), out_dir: out.path().to_path_buf(), stop: Some(0.002), ..Default::default() };
+        let opts = RunOptions {
+            fmu_dir: Some(fmus.clone()),
+            out_dir: out.path().to_path_buf(),
+            stop: Some(0.002),
+            ..Default::default()
+        };
         let r = master::run_scenario(&root().join("scenarios").join(name), &opts)
             .unwrap_or_else(|e| panic!("{name}: {e}"))
             .into_result()

@@ -9,8 +9,8 @@
 //! angle by more than a factor 3.
 
 use microrobot::master::{self, RunOptions};
-use std::path::PathBuf;
 use microrobot_models::closed_loop::{run_config, ClosedLoopConfig, Summary};
+use std::path::PathBuf;
 
 /// The phase law's figures on scenario (c) (docs/angle-bound.md: 25.0 urad, 4.54 um, -1.64 um).
 const MAX_THETA: f64 = 30e-6;

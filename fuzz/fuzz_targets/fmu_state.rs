@@ -84,7 +84,8 @@ fn write_seeds<M: FmuModel>(dir: &std::path::Path, selector: u8) {
             let bytes = serialize::<M>(c);
             let id = M::info().model_identifier;
             std::fs::write(dir.join(format!("{id}-{k}-whole")), [&[selector | 0x80][..], &bytes].concat()).unwrap();
-            std::fs::write(dir.join(format!("{id}-{k}-payload")), [&[selector][..], &bytes[header.len()..]].concat()).unwrap();
+            std::fs::write(dir.join(format!("{id}-{k}-payload")), [&[selector][..], &bytes[header.len()..]].concat())
+                .unwrap();
         }
         ffi::free_instance::<M>(c);
     }

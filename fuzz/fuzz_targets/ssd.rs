@@ -11,7 +11,9 @@ fn base() -> &'static Path {
     DIR.get_or_init(|| {
         let dir = std::env::temp_dir().join(format!("microrobot-fuzz-ssd-{}", std::process::id()));
         std::fs::create_dir_all(dir.join("resources")).unwrap();
-        for id in ["VibrationMotor", "OneDof", "Platform", "PositionController", "SpeedController", "TrajectoryGenerator"] {
+        for id in
+            ["VibrationMotor", "OneDof", "Platform", "PositionController", "SpeedController", "TrajectoryGenerator"]
+        {
             std::fs::write(dir.join(format!("resources/{id}.fmu")), b"").unwrap();
         }
         std::fs::write(dir.join("x.ssv"), SSV).unwrap();

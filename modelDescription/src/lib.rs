@@ -391,7 +391,10 @@ mod tests {
             guid: "{0}".into(),
             co_simulation: Some(CoSimulation { model_identifier: "Sample".into(), ..Default::default() }),
             unit_definitions: Some(UnitDefinitions {
-                units: vec![Unit { name: "m/s".into(), base_unit: Some(BaseUnit { m: 1, s: -1, ..Default::default() }) }],
+                units: vec![Unit {
+                    name: "m/s".into(),
+                    base_unit: Some(BaseUnit { m: 1, s: -1, ..Default::default() }),
+                }],
             }),
             model_variables: ModelVariables {
                 variables: vec![
@@ -399,7 +402,11 @@ mod tests {
                         name: "v".into(),
                         value_reference: 0,
                         causality: Some(Causality::Input),
-                        kind: VariableKind::Real(RealType { unit: Some("m/s".into()), start: Some("0.5".into()), ..Default::default() }),
+                        kind: VariableKind::Real(RealType {
+                            unit: Some("m/s".into()),
+                            start: Some("0.5".into()),
+                            ..Default::default()
+                        }),
                         ..Default::default()
                     },
                     ScalarVariable {
@@ -475,7 +482,10 @@ mod tests {
         let xml = sample().to_xml().unwrap();
         let back = ModelDescription::from_xml(&xml).unwrap();
         let on = back.variable("on").unwrap();
-        assert_eq!((on.causality(), on.variability(), on.base_type()), (Causality::Output, Variability::Discrete, BaseType::Boolean));
+        assert_eq!(
+            (on.causality(), on.variability(), on.base_type()),
+            (Causality::Output, Variability::Discrete, BaseType::Boolean)
+        );
         let v = back.variable("v").unwrap();
         assert_eq!((v.variability(), v.initial, v.base_type()), (Variability::Continuous, None, BaseType::Real));
         assert_eq!("calculatedParameter".parse::<Causality>(), Ok(Causality::CalculatedParameter));

@@ -48,7 +48,9 @@ fn to_value(name: &str, v: &Bound<'_, PyAny>) -> PyResult<Value> {
     }
     if let Ok(n) = v.extract::<i64>() {
         return i32::try_from(n).map(Value::Integer).map_err(|_| {
-            pyo3::exceptions::PyOverflowError::new_err(format!("parameter {name}: {n} does not fit an FMI Integer (32 bits)"))
+            pyo3::exceptions::PyOverflowError::new_err(format!(
+                "parameter {name}: {n} does not fit an FMI Integer (32 bits)"
+            ))
         });
     }
     if let Ok(x) = v.extract::<f64>() {
@@ -140,7 +142,9 @@ impl Scenario {
         let spec = &self.inner.spec;
         spec.components
             .iter()
-            .flat_map(|c| c.connectors.iter().filter(|k| k.kind == "output").map(move |k| format!("{}.{}", c.name, k.name)))
+            .flat_map(|c| {
+                c.connectors.iter().filter(|k| k.kind == "output").map(move |k| format!("{}.{}", c.name, k.name))
+            })
             .collect()
     }
 

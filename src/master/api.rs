@@ -41,7 +41,9 @@ impl Prepared {
             .spec
             .components
             .iter()
-            .flat_map(|c| c.connectors.iter().filter(|k| k.kind == "output").map(move |k| format!("{}.{}", c.name, k.name)))
+            .flat_map(|c| {
+                c.connectors.iter().filter(|k| k.kind == "output").map(move |k| format!("{}.{}", c.name, k.name))
+            })
             .collect();
         let mut system = if parameters.is_empty() {
             System::load(scenario)?
@@ -55,8 +57,14 @@ impl Prepared {
         if let Some(m) = opts.method {
             system.method = m;
         }
-        let h = opts.step.or(system.default_step).ok_or_else(|| Error::Config("no communication step size: give --step".into()))?;
-        let stop = opts.stop.or(exp.stop).ok_or_else(|| Error::Config("no stop time: give --stop or a DefaultExperiment stopTime".into()))?;
+        let h = opts
+            .step
+            .or(system.default_step)
+            .ok_or_else(|| Error::Config("no communication step size: give --step".into()))?;
+        let stop = opts
+            .stop
+            .or(exp.stop)
+            .ok_or_else(|| Error::Config("no stop time: give --stop or a DefaultExperiment stopTime".into()))?;
         if !(h > 0.0 && h.is_finite()) {
             return config(format!("communication step {h} must be a finite number > 0"));
         }
@@ -79,7 +87,10 @@ impl Prepared {
         }
         for p in &opts.perturbations {
             if system.is_connected_input(&p.signal) {
-                return config(format!("cannot override {}: it is a connected input, its connection sets it every step", p.signal));
+                return config(format!(
+                    "cannot override {}: it is a connected input, its connection sets it every step",
+                    p.signal
+                ));
             }
         }
         for p in &to_plot {

@@ -73,7 +73,9 @@ pub fn entry_path(name: &str) -> Result<PathBuf, String> {
 /// stay inside the folder it is relative to.
 pub fn check_relative_source(source: &str) -> Result<(), String> {
     if source.contains("://") {
-        return Err(format!("source {source:?}: URIs are not supported, only paths relative to the system description"));
+        return Err(format!(
+            "source {source:?}: URIs are not supported, only paths relative to the system description"
+        ));
     }
     entry_path(source).map(|_| ()).map_err(|e| format!("source {source:?}: {e}"))
 }
@@ -174,9 +176,7 @@ pub fn check_xml(text: &str, what: &str) -> Result<(), String> {
 pub fn read_xml_file(path: &Path) -> Result<String, String> {
     let file = std::fs::File::open(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut text = String::new();
-    file.take(MAX_XML_BYTES + 1)
-        .read_to_string(&mut text)
-        .map_err(|e| format!("{}: {e}", path.display()))?;
+    file.take(MAX_XML_BYTES + 1).read_to_string(&mut text).map_err(|e| format!("{}: {e}", path.display()))?;
     check_xml(&text, &path.display().to_string())?;
     Ok(text)
 }
@@ -227,7 +227,13 @@ pub fn check_shared_library(path: &Path) -> Result<(), String> {
         }
         let class = if cfg!(target_pointer_width = "64") { 2 } else { 1 };
         let little = head[5] == 1;
-        let half = |i: usize| if little { u16::from_le_bytes([head[i], head[i + 1]]) } else { u16::from_be_bytes([head[i], head[i + 1]]) };
+        let half = |i: usize| {
+            if little {
+                u16::from_le_bytes([head[i], head[i + 1]])
+            } else {
+                u16::from_be_bytes([head[i], head[i + 1]])
+            }
+        };
         let (kind, machine) = (half(16), half(18));
         let host = if cfg!(target_arch = "x86_64") {
             Some(62)

@@ -28,15 +28,22 @@ impl FmuPackage {
             .map_err(|e| Error::Io(format!("temp dir: {e}")))?;
         // Only what the master uses: the description, this platform's binaries, resources.
         let binaries = format!("binaries/{}/", platform_folder());
-        let keep = |name: &str| name == "modelDescription.xml" || name.starts_with(&binaries) || name.starts_with("resources/");
-        super::ssd::unzip_filtered(path, dir.path(), keep).map_err(|e| Error::Config(format!("FMU {}: {e}", path.display())))?;
+        let keep = |name: &str| {
+            name == "modelDescription.xml" || name.starts_with(&binaries) || name.starts_with("resources/")
+        };
+        super::ssd::unzip_filtered(path, dir.path(), keep)
+            .map_err(|e| Error::Config(format!("FMU {}: {e}", path.display())))?;
         let md_path = dir.path().join("modelDescription.xml");
         let xml = super::archive::read_xml_file(&md_path)
             .map_err(|e| Error::Config(format!("FMU {}: no readable modelDescription.xml: {e}", path.display())))?;
-        let description =
-            super::archive::parse_model_description(&xml).map_err(|e| Error::Config(format!("FMU {}: {e}", path.display())))?;
+        let description = super::archive::parse_model_description(&xml)
+            .map_err(|e| Error::Config(format!("FMU {}: {e}", path.display())))?;
         if description.fmi_version != "2.0" {
-            return config(format!("FMU {}: fmiVersion {:?}; only FMI 2.0 is supported", path.display(), description.fmi_version));
+            return config(format!(
+                "FMU {}: fmiVersion {:?}; only FMI 2.0 is supported",
+                path.display(),
+                description.fmi_version
+            ));
         }
         let Some(id) = description.model_identifier().map(String::from) else {
             return config(format!("FMU {}: not a co-simulation FMU (no <CoSimulation> element)", path.display()));
@@ -115,8 +122,14 @@ pub struct Library {
 #[derive(Clone, Copy)]
 struct StepFunctions {
     do_step: unsafe extern "C" fn(f::fmi2Component, f::fmi2Real, f::fmi2Real, f::fmi2Boolean) -> f::fmi2Status,
-    get_real: unsafe extern "C" fn(f::fmi2Component, *const f::fmi2ValueReference, usize, *mut f::fmi2Real) -> f::fmi2Status,
-    set_real: unsafe extern "C" fn(f::fmi2Component, *const f::fmi2ValueReference, usize, *const f::fmi2Real) -> f::fmi2Status,
+    get_real:
+        unsafe extern "C" fn(f::fmi2Component, *const f::fmi2ValueReference, usize, *mut f::fmi2Real) -> f::fmi2Status,
+    set_real: unsafe extern "C" fn(
+        f::fmi2Component,
+        *const f::fmi2ValueReference,
+        usize,
+        *const f::fmi2Real,
+    ) -> f::fmi2Status,
 }
 
 impl Library {
@@ -130,9 +143,11 @@ impl Library {
                 super::archive::binary_platforms(&package.path)
             ));
         }
-        super::archive::check_shared_library(&path).map_err(|e| Error::Config(format!("FMU {}: {e}", package.path.display())))?;
-        let binding = unsafe { f::Fmi2Binding::new(&path) }
-            .map_err(|e| Error::Config(format!("FMU {}: cannot load {}: {e}", package.path.display(), path.display())))?;
+        super::archive::check_shared_library(&path)
+            .map_err(|e| Error::Config(format!("FMU {}: {e}", package.path.display())))?;
+        let binding = unsafe { f::Fmi2Binding::new(&path) }.map_err(|e| {
+            Error::Config(format!("FMU {}: cannot load {}: {e}", package.path.display(), path.display()))
+        })?;
         let b = &binding;
         let present = [
             ("fmi2GetVersion", b.fmi2GetVersion.is_ok()),
@@ -164,12 +179,18 @@ impl Library {
         }
         let version = unsafe { CStr::from_ptr(binding.fmi2GetVersion()) }.to_string_lossy().into_owned();
         if version != "2.0" {
-            return config(format!("FMU {}: fmi2GetVersion returns {version:?}, expected \"2.0\"", package.path.display()));
+            return config(format!(
+                "FMU {}: fmi2GetVersion returns {version:?}, expected \"2.0\"",
+                package.path.display()
+            ));
         }
         let (Ok(&do_step), Ok(&get_real), Ok(&set_real)) =
             (binding.fmi2DoStep.as_ref(), binding.fmi2GetReal.as_ref(), binding.fmi2SetReal.as_ref())
         else {
-            return config(format!("FMU {}: cannot resolve fmi2DoStep, fmi2GetReal and fmi2SetReal", package.path.display()));
+            return config(format!(
+                "FMU {}: cannot resolve fmi2DoStep, fmi2GetReal and fmi2SetReal",
+                package.path.display()
+            ));
         };
         Ok(Library { package, binding, step_functions: StepFunctions { do_step, get_real, set_real } })
     }
@@ -262,7 +283,13 @@ unsafe extern "C" fn microrobot_record_message(
     message: *const c_char,
 ) {
     let _ = std::panic::catch_unwind(|| {
-        let text = |p: *const c_char| if p.is_null() { String::new() } else { unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned() };
+        let text = |p: *const c_char| {
+            if p.is_null() {
+                String::new()
+            } else {
+                unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+            }
+        };
         // SAFETY: every instance's componentEnvironment is its LogSink, alive as long as it is.
         let sink = unsafe { (env as *const LogSink).as_ref() };
         record(sink, &text(instance), status as i32, &text(category), text(message));
@@ -331,8 +358,8 @@ impl Instance {
             componentEnvironment: &*sink as *const LogSink as *mut c_void,
         });
         let cname = CString::new(name).map_err(|_| Error::Config(format!("instance name {name:?} contains NUL")))?;
-        let guid = CString::new(package.description.guid.as_str())
-            .map_err(|_| Error::Config("GUID contains NUL".into()))?;
+        let guid =
+            CString::new(package.description.guid.as_str()).map_err(|_| Error::Config("GUID contains NUL".into()))?;
         let resources = CString::new(package.resource_uri()?).map_err(|_| Error::Config("URI contains NUL".into()))?;
         let component = unsafe {
             library.binding.fmi2Instantiate(
@@ -359,7 +386,13 @@ impl Instance {
         if component.is_null() {
             let messages = inst.take_messages(0);
             inst.phase = Phase::Failed;
-            return Err(Error::Fmu(FmuError { instance: name.into(), call: "fmi2Instantiate", time: 0.0, status: None, messages }));
+            return Err(Error::Fmu(FmuError {
+                instance: name.into(),
+                call: "fmi2Instantiate",
+                time: 0.0,
+                status: None,
+                messages,
+            }));
         }
         Ok(inst)
     }
@@ -396,7 +429,13 @@ impl Instance {
                 if s >= 3 {
                     self.phase = Phase::Failed;
                 }
-                Err(FmuError { instance: self.name.clone(), call, time: self.time, status: Some(s), messages: self.take_messages(mark) })
+                Err(FmuError {
+                    instance: self.name.clone(),
+                    call,
+                    time: self.time,
+                    status: Some(s),
+                    messages: self.take_messages(mark),
+                })
             }
         }
     }
@@ -405,7 +444,14 @@ impl Instance {
         self.time = start;
         let m = self.mark();
         let s = unsafe {
-            self.library.binding.fmi2SetupExperiment(self.component, 0, 0.0, start, stop.is_some() as i32, stop.unwrap_or(0.0))
+            self.library.binding.fmi2SetupExperiment(
+                self.component,
+                0,
+                0.0,
+                start,
+                stop.is_some() as i32,
+                stop.unwrap_or(0.0),
+            )
         };
         self.check(s, "fmi2SetupExperiment", m)
     }
@@ -467,7 +513,8 @@ impl Instance {
             return Ok(());
         }
         let m = self.mark();
-        let s = unsafe { self.library.binding.fmi2SetInteger(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        let s =
+            unsafe { self.library.binding.fmi2SetInteger(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check(s, "fmi2SetInteger", m)
     }
 
@@ -476,7 +523,9 @@ impl Instance {
             return Ok(());
         }
         let m = self.mark();
-        let s = unsafe { self.library.binding.fmi2GetInteger(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        let s = unsafe {
+            self.library.binding.fmi2GetInteger(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        };
         self.check(s, "fmi2GetInteger", m)
     }
 
@@ -485,7 +534,8 @@ impl Instance {
             return Ok(());
         }
         let m = self.mark();
-        let s = unsafe { self.library.binding.fmi2SetBoolean(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
+        let s =
+            unsafe { self.library.binding.fmi2SetBoolean(self.component, vrs.as_ptr(), vrs.len(), values.as_ptr()) };
         self.check(s, "fmi2SetBoolean", m)
     }
 
@@ -494,7 +544,9 @@ impl Instance {
             return Ok(());
         }
         let m = self.mark();
-        let s = unsafe { self.library.binding.fmi2GetBoolean(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) };
+        let s = unsafe {
+            self.library.binding.fmi2GetBoolean(self.component, vrs.as_ptr(), vrs.len(), values.as_mut_ptr())
+        };
         self.check(s, "fmi2GetBoolean", m)
     }
 
@@ -502,7 +554,8 @@ impl Instance {
         if vrs.is_empty() {
             return Ok(());
         }
-        let owned: Vec<CString> = values.iter().map(|v| CString::new(v.replace('\0', " ")).unwrap_or_default()).collect();
+        let owned: Vec<CString> =
+            values.iter().map(|v| CString::new(v.replace('\0', " ")).unwrap_or_default()).collect();
         let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
         let m = self.mark();
         let s = unsafe { self.library.binding.fmi2SetString(self.component, vrs.as_ptr(), vrs.len(), ptrs.as_ptr()) };
@@ -541,8 +594,24 @@ mod tests {
         let long = "x".repeat(2000);
         let long = CString::new(long).unwrap();
         unsafe {
-            microrobot_fmu_logger(env, c"A".as_ptr(), 1, c"logStatusWarning".as_ptr(), c"%s".as_ptr(), c"plain".as_ptr());
-            microrobot_fmu_logger(env, c"A".as_ptr(), 3, c"logStatusError".as_ptr(), c"n = %d, x = %.3f, %s, 100%%".as_ptr(), 42i32, 2.5f64, c"text".as_ptr());
+            microrobot_fmu_logger(
+                env,
+                c"A".as_ptr(),
+                1,
+                c"logStatusWarning".as_ptr(),
+                c"%s".as_ptr(),
+                c"plain".as_ptr(),
+            );
+            microrobot_fmu_logger(
+                env,
+                c"A".as_ptr(),
+                3,
+                c"logStatusError".as_ptr(),
+                c"n = %d, x = %.3f, %s, 100%%".as_ptr(),
+                42i32,
+                2.5f64,
+                c"text".as_ptr(),
+            );
             microrobot_fmu_logger(env, c"A".as_ptr(), 0, c"logAll".as_ptr(), c"%s!".as_ptr(), long.as_ptr());
             microrobot_fmu_logger(env, c"A".as_ptr(), 0, c"logAll".as_ptr(), std::ptr::null());
         }

@@ -38,7 +38,12 @@ impl Recording {
             let g = match groups.iter_mut().position(|g| g.node == node) {
                 Some(i) => &mut groups[i],
                 None => {
-                    groups.push(Group { node, real: Default::default(), integer: Default::default(), boolean: Default::default() });
+                    groups.push(Group {
+                        node,
+                        real: Default::default(),
+                        integer: Default::default(),
+                        boolean: Default::default(),
+                    });
                     groups.last_mut().unwrap()
                 }
             };
@@ -51,9 +56,17 @@ impl Recording {
             list.0.push(vr);
             list.1.push(col);
         }
-        let max = groups.iter().map(|g| g.real.0.len().max(g.integer.0.len()).max(g.boolean.0.len())).max().unwrap_or(0);
+        let max =
+            groups.iter().map(|g| g.real.0.len().max(g.integer.0.len()).max(g.boolean.0.len())).max().unwrap_or(0);
         let n = columns.len();
-        Ok(Recording { columns, groups, real_buf: vec![0.0; max], int_buf: vec![0; max], row: vec![0.0; n], data: vec![Vec::new(); n] })
+        Ok(Recording {
+            columns,
+            groups,
+            real_buf: vec![0.0; max],
+            int_buf: vec![0; max],
+            row: vec![0.0; n],
+            data: vec![Vec::new(); n],
+        })
     }
 
     /// Samples every recorded signal at the system's current time.
@@ -120,7 +133,8 @@ pub struct CsvWriter {
 impl CsvWriter {
     pub fn create(target: &Path, columns: &[String]) -> Result<CsvWriter, Error> {
         let dir = target.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let tmp = crate::atomic::AtomicFile::create(target).map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
+        let tmp =
+            crate::atomic::AtomicFile::create(target).map_err(|e| Error::Io(format!("{}: {e}", dir.display())))?;
         let mut w = CsvWriter { target: target.to_path_buf(), file: std::io::BufWriter::new(tmp), line: String::new() };
         let mut header = csv::WriterBuilder::new().from_writer(Vec::new());
         header.write_record(columns).map_err(|e| Error::Io(e.to_string()))?;
@@ -162,7 +176,8 @@ pub fn plot(rec: &Recording, signals: &[String], target: &Path, title: &str) -> 
     if let Err(e) = draw(rec, &cols, &mut rgb, (w, h), title, true) {
         log::warn!("plot with text failed ({e}); drawing without text");
         rgb.iter_mut().for_each(|b| *b = 0);
-        draw(rec, &cols, &mut rgb, (w, h), title, false).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
+        draw(rec, &cols, &mut rgb, (w, h), title, false)
+            .map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
     }
     let png = encode_png(&rgb, w, h).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
     crate::atomic::write(target, &png).map_err(|e| Error::Io(format!("{}: {e}", target.display())))?;
@@ -199,16 +214,19 @@ pub fn encode_png(rgb: &[u8], w: u32, h: u32) -> std::io::Result<Vec<u8>> {
     Ok(out)
 }
 
-fn draw(rec: &Recording, cols: &[usize], rgb: &mut [u8], size: (u32, u32), title: &str, text: bool) -> Result<(), String> {
+fn draw(
+    rec: &Recording,
+    cols: &[usize],
+    rgb: &mut [u8],
+    size: (u32, u32),
+    title: &str,
+    text: bool,
+) -> Result<(), String> {
     use plotters::prelude::*;
     let e = |e: &dyn std::fmt::Display| e.to_string();
     let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
     root.fill(&WHITE).map_err(|x| e(&x))?;
-    let root = if text {
-        root.titled(title, ("sans-serif", 26)).map_err(|x| e(&x))?
-    } else {
-        root.margin(30, 0, 0, 0)
-    };
+    let root = if text { root.titled(title, ("sans-serif", 26)).map_err(|x| e(&x))? } else { root.margin(30, 0, 0, 0) };
     let panels = root.split_evenly((cols.len(), 1));
     let time = &rec.data[0];
     let (t0, t1) = (time[0], *time.last().unwrap());
@@ -230,7 +248,10 @@ fn draw(rec: &Recording, cols: &[usize], rgb: &mut [u8], size: (u32, u32), title
             chart.configure_mesh().x_desc("time [s]").y_label_formatter(&fmt).draw().map_err(|x| e(&x))?;
         }
         chart
-            .draw_series(LineSeries::new(time.iter().zip(ys).filter(|(_, y)| y.is_finite()).map(|(&t, &y)| (t, y)), &BLUE))
+            .draw_series(LineSeries::new(
+                time.iter().zip(ys).filter(|(_, y)| y.is_finite()).map(|(&t, &y)| (t, y)),
+                &BLUE,
+            ))
             .map_err(|x| e(&x))?;
     }
     root.present().map_err(|x| e(&x))?;
@@ -296,7 +317,8 @@ impl Fig10<'_> {
         let e = |e: &dyn std::fmt::Display| e.to_string();
         let root = BitMapBackend::with_buffer(rgb, size).into_drawing_area();
         root.fill(&WHITE).map_err(|x| e(&x))?;
-        let root = if text { root.titled(title, ("sans-serif", 26)).map_err(|x| e(&x))? } else { root.margin(30, 0, 0, 0) };
+        let root =
+            if text { root.titled(title, ("sans-serif", 26)).map_err(|x| e(&x))? } else { root.margin(30, 0, 0, 0) };
         let rows = root.split_evenly((4, 1));
         let (a, zoom) = rows[0].split_horizontally((62).percent_width());
         let (t0, t1) = (self.time[0], *self.time.last().unwrap_or(&1.0));
@@ -305,7 +327,15 @@ impl Fig10<'_> {
         let grey = RGBColor(90, 90, 90);
         let full = (t0, t1);
         let zoom_t = (self.zoom.0.max(t0), self.zoom.1.min(t1));
-        panel(&a, "(a) x_des and x [um]", full, &[(self.x_des, red, "x_des"), (self.x, blue, "x")], None, self.time, text)?;
+        panel(
+            &a,
+            "(a) x_des and x [um]",
+            full,
+            &[(self.x_des, red, "x_des"), (self.x, blue, "x")],
+            None,
+            self.time,
+            text,
+        )?;
         panel(
             &zoom,
             &format!("(a) zoom-in {:.2}-{:.2} s: motion steps [um]", zoom_t.0, zoom_t.1),
@@ -326,7 +356,15 @@ impl Fig10<'_> {
             self.time,
             text,
         )?;
-        panel(&rows[3], "(d) motor speeds [rad/s]", full, &[(self.w_d, red, "omega_d"), (self.w_e, blue, "omega_e")], None, self.time, text)?;
+        panel(
+            &rows[3],
+            "(d) motor speeds [rad/s]",
+            full,
+            &[(self.w_d, red, "omega_d"), (self.w_e, blue, "omega_e")],
+            None,
+            self.time,
+            text,
+        )?;
         root.present().map_err(|x| e(&x))?;
         Ok(())
     }
@@ -359,7 +397,13 @@ fn panel<DB: plotters::prelude::DrawingBackend>(
         let span = hi - lo;
         let fmt = move |v: &f64| {
             let v = if v.abs() < 1e-9 * span { 0.0 } else { *v };
-            if span >= 20.0 { format!("{v:.0}") } else if span >= 2.0 { format!("{v:.1}") } else { format!("{v:.2}") }
+            if span >= 20.0 {
+                format!("{v:.0}")
+            } else if span >= 2.0 {
+                format!("{v:.1}")
+            } else {
+                format!("{v:.2}")
+            }
         };
         chart.configure_mesh().x_desc("time [s]").y_label_formatter(&fmt).draw().map_err(|x| e(&x))?;
     }
@@ -371,7 +415,12 @@ fn panel<DB: plotters::prelude::DrawingBackend>(
         }
     }
     for &(ys, colour, label) in lines {
-        let pts = time.iter().zip(ys).enumerate().filter(|(k, (_, y))| visible(*k) && y.is_finite()).map(|(_, (&t, &y))| (t, y));
+        let pts = time
+            .iter()
+            .zip(ys)
+            .enumerate()
+            .filter(|(k, (_, y))| visible(*k) && y.is_finite())
+            .map(|(_, (&t, &y))| (t, y));
         let s = chart.draw_series(LineSeries::new(pts, colour.stroke_width(2))).map_err(|x| e(&x))?;
         if text {
             s.label(label).legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], colour.stroke_width(2)));
@@ -392,7 +441,8 @@ fn panel<DB: plotters::prelude::DrawingBackend>(
 
 /// The range of the finite `values`, widened when empty ([-1, 1]) or degenerate (+-5 %).
 fn y_span(values: impl Iterator<Item = f64>) -> (f64, f64) {
-    let (mut lo, mut hi) = values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
+    let (mut lo, mut hi) =
+        values.filter(|v| v.is_finite()).fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| (a.min(v), b.max(v)));
     if !lo.is_finite() {
         (lo, hi) = (-1.0, 1.0);
     }

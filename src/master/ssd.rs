@@ -557,7 +557,10 @@ fn resolve(doc: SsdDocument, ssd: &Path, base: &Path, fmu_dir: Option<&Path>) ->
         let mut connectors = Vec::new();
         for k in c.connectors.iter().flat_map(|cs| &cs.connectors) {
             if !matches!(k.kind.as_str(), "input" | "output" | "parameter" | "calculatedParameter") {
-                return config(format!("{where_}: connector {}.{}: kind {:?} is not supported", c.name, k.name, k.kind));
+                return config(format!(
+                    "{where_}: connector {}.{}: kind {:?} is not supported",
+                    c.name, k.name, k.kind
+                ));
             }
             if connectors.iter().any(|o: &ConnectorSpec| o.name == k.name) {
                 return config(format!("{where_}: connector {}.{} is declared twice", c.name, k.name));
@@ -568,11 +571,14 @@ fn resolve(doc: SsdDocument, ssd: &Path, base: &Path, fmu_dir: Option<&Path>) ->
     }
     // Bindings: component level first, then system level (the higher level takes precedence).
     for (i, c) in elements.components.iter().enumerate() {
-        for (name, value, origin) in binding_values(&c.parameter_bindings, &format!("component {}", c.name), ssd, base)? {
+        for (name, value, origin) in binding_values(&c.parameter_bindings, &format!("component {}", c.name), ssd, base)?
+        {
             parameters.push(ParameterSpec { component: i, variable: name, value, origin });
         }
     }
-    for (name, value, origin) in binding_values(&system.parameter_bindings, &format!("system {}", system.name), ssd, base)? {
+    for (name, value, origin) in
+        binding_values(&system.parameter_bindings, &format!("system {}", system.name), ssd, base)?
+    {
         let Some((comp, var)) = name.split_once('.') else {
             return config(format!("{origin}: parameter {name:?} must be named Component.variable at system level"));
         };
@@ -615,7 +621,9 @@ fn resolve(doc: SsdDocument, ssd: &Path, base: &Path, fmu_dir: Option<&Path>) ->
         for a in de.annotations.iter().flat_map(|a| &a.annotations) {
             if a.kind == OSP_ANNOTATION {
                 match a.algorithm.as_ref().map(|alg| alg.fixed_step.as_ref()) {
-                    Some(Some(f)) if f.base_step_size.is_finite() && f.base_step_size > 0.0 => osp_step = Some(f.base_step_size),
+                    Some(Some(f)) if f.base_step_size.is_finite() && f.base_step_size > 0.0 => {
+                        osp_step = Some(f.base_step_size)
+                    }
                     Some(Some(f)) => {
                         return config(format!(
                             "{where_}: annotation {OSP_ANNOTATION}: baseStepSize {} is not a positive step",
@@ -643,11 +651,9 @@ fn resolve(doc: SsdDocument, ssd: &Path, base: &Path, fmu_dir: Option<&Path>) ->
         // One step for every engine: the OSP annotation's baseStepSize (libcosim's) unless the
         // master's own annotation gives one; both given and different is a contradiction.
         match (experiment.step, osp_step) {
-            (Some(own), Some(osp)) if own != osp => {
-                return config(format!(
-                    "{where_}: the {MASTER_ANNOTATION} stepSize {own} differs from the {OSP_ANNOTATION} baseStepSize {osp}"
-                ))
-            }
+            (Some(own), Some(osp)) if own != osp => return config(format!(
+                "{where_}: the {MASTER_ANNOTATION} stepSize {own} differs from the {OSP_ANNOTATION} baseStepSize {osp}"
+            )),
             (None, Some(osp)) => experiment.step = Some(osp),
             _ => {}
         }
@@ -678,7 +684,12 @@ mod tests {
 
     /// An ssd with components A and B (FMU files that exist but are never opened here), the
     /// given system-level and per-component bindings and DefaultExperiment annotations.
-    fn spec(system: &[(&str, &str)], a: &[(&str, &str)], b: &[(&str, &str)], annotations: &str) -> Result<SystemSpec, Error> {
+    fn spec(
+        system: &[(&str, &str)],
+        a: &[(&str, &str)],
+        b: &[(&str, &str)],
+        annotations: &str,
+    ) -> Result<SystemSpec, Error> {
         let dir = tempfile::tempdir().unwrap();
         std::fs::create_dir(dir.path().join("resources")).unwrap();
         std::fs::write(dir.path().join("resources/X.fmu"), b"").unwrap();
@@ -727,7 +738,9 @@ mod tests {
     const OSP: &str = r#"<ssc:Annotation type="com.opensimulationplatform" xmlns:osp="http://opensimulationplatform.com/SSP/OSPAnnotations"><osp:Algorithm><osp:FixedStepAlgorithm baseStepSize="2e-5"/></osp:Algorithm></ssc:Annotation>"#;
 
     fn master(attrs: &str) -> String {
-        format!(r#"<ssc:Annotation type="org.microrobot.master"><mr:Master xmlns:mr="urn:microrobot:master" {attrs}/></ssc:Annotation>"#)
+        format!(
+            r#"<ssc:Annotation type="org.microrobot.master"><mr:Master xmlns:mr="urn:microrobot:master" {attrs}/></ssc:Annotation>"#
+        )
     }
 
     #[test]
@@ -736,7 +749,10 @@ mod tests {
         assert_eq!(s.experiment.step, Some(2e-5));
         assert_eq!(s.experiment.method, Some(Method::Jacobi));
         assert_eq!(spec(&[], &[], &[], OSP).unwrap().experiment.step, Some(2e-5));
-        assert_eq!(spec(&[], &[], &[], &format!("{OSP}{}", master("stepSize=\"2e-5\""))).unwrap().experiment.step, Some(2e-5));
+        assert_eq!(
+            spec(&[], &[], &[], &format!("{OSP}{}", master("stepSize=\"2e-5\""))).unwrap().experiment.step,
+            Some(2e-5)
+        );
         assert_eq!(spec(&[], &[], &[], &master("stepSize=\"3e-5\"")).unwrap().experiment.step, Some(3e-5));
         assert_eq!(spec(&[], &[], &[], "").unwrap().experiment.step, None);
     }

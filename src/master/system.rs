@@ -146,7 +146,11 @@ impl System {
             order: plan.order,
             values: vec![0.0; plan.n_values],
             signals: plan.signals,
-            connected_inputs: spec.connections.iter().map(|k| format!("{}.{}", spec.components[k.end.0].name, k.end.1)).collect(),
+            connected_inputs: spec
+                .connections
+                .iter()
+                .map(|k| format!("{}.{}", spec.components[k.end.0].name, k.end.1))
+                .collect(),
             bindings: plan.bindings,
             method: spec.experiment.method.unwrap_or(Method::GaussSeidel),
             start: spec.experiment.start,
@@ -486,10 +490,20 @@ impl Plan {
             let (ec, ev) = (&spec.components[k.end.0], packages[k.end.0].variable(&k.end.1).unwrap().1);
             let text = format!("connection {}.{} -> {}.{}", sc.name, k.start.1, ec.name, k.end.1);
             if sv.causality() != Causality::Output {
-                return config(format!("{text}: the start {}.{} is not an output (causality {})", sc.name, sv.name, sv.causality()));
+                return config(format!(
+                    "{text}: the start {}.{} is not an output (causality {})",
+                    sc.name,
+                    sv.name,
+                    sv.causality()
+                ));
             }
             if ev.causality() != Causality::Input {
-                return config(format!("{text}: the end {}.{} is not an input (causality {})", ec.name, ev.name, ev.causality()));
+                return config(format!(
+                    "{text}: the end {}.{} is not an input (causality {})",
+                    ec.name,
+                    ev.name,
+                    ev.causality()
+                ));
             }
             if sv.base_type() != ev.base_type() {
                 return config(format!(
@@ -571,7 +585,10 @@ impl Plan {
         let deps: Vec<_> = packages.iter().map(|p| output_dependencies(p)).collect::<Result<_, _>>()?;
         let names: Vec<String> = spec.components.iter().map(|c| c.name.clone()).collect();
         if let Some(cycle) = find_algebraic_loop(spec, &packages, &deps) {
-            return config(format!("algebraic loop (a cycle of direct-feedthrough dependencies): {}", describe_cycle(&cycle, &names)));
+            return config(format!(
+                "algebraic loop (a cycle of direct-feedthrough dependencies): {}",
+                describe_cycle(&cycle, &names)
+            ));
         }
         // Flat arrays and the signal table.
         let mut signals = HashMap::new();
@@ -584,7 +601,12 @@ impl Plan {
                     SignalRef { node: i, vr: *vr, ty: VarType::Real, slot: Some(n_values + k) },
                 );
             }
-            nodes.push(NodePlan { in_vrs: vec![], in_src: vec![], out_vrs: outs.iter().map(|o| o.1).collect(), out_start: n_values });
+            nodes.push(NodePlan {
+                in_vrs: vec![],
+                in_src: vec![],
+                out_vrs: outs.iter().map(|o| o.1).collect(),
+                out_start: n_values,
+            });
             n_values += outs.len();
         }
         for k in &spec.connections {
@@ -659,7 +681,8 @@ fn find_algebraic_loop(
                 *next += 1;
                 if colour[w] == 1 {
                     let start = stack.iter().position(|(x, _)| *x == w).unwrap();
-                    let mut cycle: Vec<(usize, String)> = stack[start..].iter().map(|(x, _)| labels[*x].clone()).collect();
+                    let mut cycle: Vec<(usize, String)> =
+                        stack[start..].iter().map(|(x, _)| labels[*x].clone()).collect();
                     cycle.push(labels[w].clone());
                     return Some(cycle);
                 }

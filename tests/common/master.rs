@@ -80,8 +80,14 @@ pub fn scenario(ssd: &str) -> tempfile::TempDir {
     dir
 }
 
-pub const MOTOR_OUT: &[(&str, &str)] =
-    &[("theta", "output"), ("omega", "output"), ("f_x", "output"), ("f_z", "output"), ("n_y", "output"), ("current", "output")];
+pub const MOTOR_OUT: &[(&str, &str)] = &[
+    ("theta", "output"),
+    ("omega", "output"),
+    ("f_x", "output"),
+    ("f_z", "output"),
+    ("n_y", "output"),
+    ("current", "output"),
+];
 
 /// Two VibrationMotor instances side by side (D at phi = +pi/2, E at -pi/2), constant voltages.
 pub fn two_motors(v_d: &str, v_e: &str, stop: f64) -> String {
@@ -105,7 +111,9 @@ pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
     let header: Vec<String> = r.headers().unwrap().iter().map(String::from).collect();
     let rows = r
         .records()
-        .map(|rec| rec.unwrap().iter().map(|f| f.parse::<f64>().unwrap_or_else(|_| panic!("{f:?} is not a number"))).collect())
+        .map(|rec| {
+            rec.unwrap().iter().map(|f| f.parse::<f64>().unwrap_or_else(|_| panic!("{f:?} is not a number"))).collect()
+        })
         .collect();
     (header, rows)
 }

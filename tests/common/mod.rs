@@ -4,9 +4,9 @@
 //! every message per instance.
 #![allow(dead_code)]
 
-use fmi_model_description::{ModelDescription, VariableKind};
 /// The schema's types (`Ty`: a variable's base type).
 pub use fmi_model_description::{BaseType as Ty, Causality, Variability};
+use fmi_model_description::{ModelDescription, VariableKind};
 use fmi_sys::fmi2 as f;
 use std::collections::HashSet;
 use std::ffi::{c_char, c_void, CStr, CString};
@@ -60,7 +60,9 @@ pub fn workspace_root() -> PathBuf {
 
 /// `out/fmus`, or `$MICROROBOT_FMU_DIR` (scripts/asan.sh: FMUs built with AddressSanitizer).
 pub fn fmu_dir() -> PathBuf {
-    std::env::var_os("MICROROBOT_FMU_DIR").map(PathBuf::from).unwrap_or_else(|| workspace_root().join("out").join("fmus"))
+    std::env::var_os("MICROROBOT_FMU_DIR")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| workspace_root().join("out").join("fmus"))
 }
 
 /// Every model identifier of the registry: the suites iterate over this, never over a list.
@@ -146,8 +148,10 @@ impl Fmu {
         let mut archive = zip::ZipArchive::new(file).unwrap_or_else(|e| missing(&path, &format!("not a zip: {e}")));
         archive.extract(dir).unwrap_or_else(|e| missing(&path, &format!("cannot unpack: {e}")));
         let xml_path = dir.join("modelDescription.xml");
-        let xml = std::fs::read_to_string(&xml_path).unwrap_or_else(|e| missing(&path, &format!("modelDescription.xml: {e}")));
-        let md = ModelDescription::from_xml(&xml).unwrap_or_else(|e| panic!("{}: modelDescription.xml: {e}", path.display()));
+        let xml = std::fs::read_to_string(&xml_path)
+            .unwrap_or_else(|e| missing(&path, &format!("modelDescription.xml: {e}")));
+        let md = ModelDescription::from_xml(&xml)
+            .unwrap_or_else(|e| panic!("{}: modelDescription.xml: {e}", path.display()));
         let cs = md.co_simulation.as_ref().unwrap_or_else(|| panic!("{id}: no <CoSimulation> element"));
         assert_eq!(cs.model_identifier, id, "{}: modelIdentifier", path.display());
         let entry = microrobot::registry::find(id).unwrap_or_else(|| panic!("{id} is not in the registry"));
@@ -162,7 +166,8 @@ impl Fmu {
         if !so_path.is_file() {
             missing(&path, &format!("has no binaries/{platform} library"));
         }
-        let lib = unsafe { f::Fmi2Binding::new(&so_path) }.unwrap_or_else(|e| panic!("{}: dlopen: {e}", so_path.display()));
+        let lib =
+            unsafe { f::Fmi2Binding::new(&so_path) }.unwrap_or_else(|e| panic!("{}: dlopen: {e}", so_path.display()));
         let vars: Vec<Var> = md
             .model_variables
             .variables
@@ -509,7 +514,9 @@ impl<'a> Instance<'a> {
     }
     /// Sets every parameter and input to its XML start value.
     pub fn set_starts(&self) {
-        for v in self.fmu.vars.iter().filter(|v| v.ty == Ty::Real && (v.is_parameter() || v.causality == Causality::Input)) {
+        for v in
+            self.fmu.vars.iter().filter(|v| v.ty == Ty::Real && (v.is_parameter() || v.causality == Causality::Input))
+        {
             let x = v.start_real().unwrap_or_else(|| panic!("{}: {} has no start", self.fmu.id, v.name));
             assert_eq!(self.set_real(&[v.vr], &[x]), OK, "{}: set {} = {x}: {}", self.fmu.id, v.name, self.messages());
         }
@@ -620,7 +627,8 @@ pub fn drive(inst: &mut Instance, state: State) {
                 let t = inst.t;
                 assert_eq!(inst.do_step(t, 1e-4), ERROR, "{id}: doStep with a NaN input must fail");
             } else {
-                let p = inst.fmu.parameters().into_iter().find(|v| v.ty == Ty::Real).expect("an input or a parameter").vr;
+                let p =
+                    inst.fmu.parameters().into_iter().find(|v| v.ty == Ty::Real).expect("an input or a parameter").vr;
                 drive(inst, State::InitializationMode);
                 assert_eq!(inst.set_real(&[p], &[f64::NAN]), OK, "{id}: set NaN parameter: {}", inst.messages());
                 assert_eq!(inst.exit_init(), ERROR, "{id}: exit with a NaN parameter must fail");

@@ -94,7 +94,10 @@ mod tests {
         use platform::PlatformFmu as Platform;
         assert_eq!(init_error::<Motor>("J", 0.0).unwrap(), "parameter J = 0 must be > 0");
         assert_eq!(init_error::<Motor>("c", -1e-6).unwrap(), "parameter c = -0.000001 must be >= 0");
-        assert_eq!(init_error::<Motor>("theta_start", f64::NAN).unwrap(), "parameter theta_start = NaN is not a finite number");
+        assert_eq!(
+            init_error::<Motor>("theta_start", f64::NAN).unwrap(),
+            "parameter theta_start = NaN is not a finite number"
+        );
         assert_eq!(init_error::<Platform>("M", -1.0).unwrap(), "parameter M = -1 must be > 0");
         assert_eq!(init_error::<Platform>("zeta", -0.5).unwrap(), "parameter zeta = -0.5 must be >= 0");
         assert_eq!(
@@ -106,7 +109,10 @@ mod tests {
             "parameter k_x = -1 must be >= 0"
         );
         assert_eq!(init_error::<trajectory::TrajectoryFmu>("t_f", 0.0).unwrap(), "parameter t_f = 0 must be > 0");
-        assert_eq!(init_error::<one_dof::OneDofFmu>("solver_step", 0.0).unwrap(), "parameter solver_step = 0 must be > 0");
+        assert_eq!(
+            init_error::<one_dof::OneDofFmu>("solver_step", 0.0).unwrap(),
+            "parameter solver_step = 0 must be > 0"
+        );
         // In range: the parameter is accepted (other checks may still object, not this one).
         assert!(init_error::<Motor>("c", 0.0).is_none());
         assert!(init_error::<Platform>("v_stribeck", 0.0).is_none());
@@ -119,7 +125,8 @@ mod tests {
         assert_eq!(e, "parameter mu_k = 0.5 must not exceed mu_s = 0.4");
         let e = init_error::<Platform>("c_x", 0.02).unwrap();
         assert!(e.contains("outside the support triangle"), "{e}");
-        let p = microrobot_models::position_controller::PositionControllerParams { spin_sign_d: 0.5, ..Default::default() };
+        let p =
+            microrobot_models::position_controller::PositionControllerParams { spin_sign_d: 0.5, ..Default::default() };
         assert_eq!(p.validate().unwrap_err(), "parameter spin_sign_d = 0.5 must be +1 or -1");
     }
 
@@ -129,14 +136,25 @@ mod tests {
             let decls = M::Vars::declarations();
             for (i, p) in P::DECLS.iter().enumerate() {
                 let d = &decls[i];
-                assert_eq!((d.name, d.value_reference, d.unit, d.description, d.range), (p.name, i as u32, p.unit, p.description, p.range));
-                assert_eq!(M::new(&InstanceContext::default()).vars().get_real(i as u32), Some(p.default), "{}", p.name);
+                assert_eq!(
+                    (d.name, d.value_reference, d.unit, d.description, d.range),
+                    (p.name, i as u32, p.unit, p.description, p.range)
+                );
+                assert_eq!(
+                    M::new(&InstanceContext::default()).vars().get_real(i as u32),
+                    Some(p.default),
+                    "{}",
+                    p.name
+                );
             }
         }
         same::<motor::VibrationMotorFmu, microrobot_models::motor::MotorParams>();
         same::<platform::PlatformFmu, microrobot_models::platform::PlatformParams>();
         same::<speed_controller::SpeedControllerFmu, microrobot_models::speed_controller::SpeedControllerParams>();
-        same::<position_controller::PositionControllerFmu, microrobot_models::position_controller::PositionControllerParams>();
+        same::<
+            position_controller::PositionControllerFmu,
+            microrobot_models::position_controller::PositionControllerParams,
+        >();
         same::<trajectory::TrajectoryFmu, microrobot_models::trajectory::TrajectoryParams>();
         same::<one_dof::OneDofFmu, microrobot_models::one_dof::OneDofParams>();
     }

@@ -1,8 +1,8 @@
 //! The VibrationMotor FMU: one motor with its eccentric (eq 6), applying eq (2)'s force and
 //! moment to the platform. The mount angle phi makes the same FMU serve motor D and motor E.
 
-use microrobot_models::motor::{Motor, MotorParams, MotorState};
 use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
+use microrobot_models::motor::{Motor, MotorParams, MotorState};
 use serde::{Deserialize, Serialize};
 
 /// The description and documentation, in `doc/VibrationMotor.html`.

@@ -1,9 +1,9 @@
 //! The OneDof FMU: the paper's 1-dof example (Figs. 1-2), a block on a line driven by one
 //! VibrationMotor FMU.
 
+use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
 use microrobot_models::motor::MotorForces;
 use microrobot_models::one_dof::{OneDof, OneDofParams};
-use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
 use serde::{Deserialize, Serialize};
 
 /// The description and documentation, in `doc/OneDof.html`.
@@ -87,4 +87,3 @@ impl FmuModel for OneDofFmu {
         Ok(())
     }
 }
-

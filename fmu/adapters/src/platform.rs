@@ -1,9 +1,9 @@
 //! The Platform FMU: the planar robot on three legs, eqs (3)-(5) as docs/paper-reading.md section 3 reads
 //! them, driven by the force outputs of the two VibrationMotor FMUs.
 
+use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
 use microrobot_models::motor::MotorForces;
 use microrobot_models::platform::{ActuatorLoads, Platform, PlatformParams};
-use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
 use serde::{Deserialize, Serialize};
 
 /// The description and documentation, in `doc/Platform.html`.
@@ -122,7 +122,8 @@ impl FmuModel for PlatformFmu {
         if report.new_lift_off {
             let lifted = platform.outputs().lifted;
             let legs: Vec<String> = (1..=3).filter(|i| lifted[i - 1]).map(|i| i.to_string()).collect();
-            let text = format!("t = {time:.6} s: leg(s) {} lifted off (the robot hops); no friction there", legs.join(", "));
+            let text =
+                format!("t = {time:.6} s: leg(s) {} lifted off (the robot hops); no friction there", legs.join(", "));
             if !self.warned_hopping {
                 self.warned_hopping = true;
                 messages.warning(format!("{text}. Further lift-offs are logged under logEvents only."));
@@ -134,4 +135,3 @@ impl FmuModel for PlatformFmu {
         Ok(())
     }
 }
-

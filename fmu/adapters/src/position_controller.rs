@@ -1,9 +1,11 @@
 //! The PositionController FMU: eq (11) as a P/PI law on the two speed references, plus the
 //! feed-forward speed read from the plant's open-loop map in the FMU's `resources/` folder.
 
-use microrobot_models::phase_control::MotorAngles;
-use microrobot_models::position_controller::{FeedforwardTable, PositionController, PositionControllerInputs, PositionControllerParams};
 use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
+use microrobot_models::phase_control::MotorAngles;
+use microrobot_models::position_controller::{
+    FeedforwardTable, PositionController, PositionControllerInputs, PositionControllerParams,
+};
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -43,7 +45,14 @@ pub struct PositionControllerFmu {
 impl PositionControllerFmu {
     fn inputs(&self) -> PositionControllerInputs {
         let v = &self.vars;
-        PositionControllerInputs { x: v.x, y: v.y, theta: v.theta, x_des: v.x_des, v_des: v.v_des, theta_des: v.theta_des }
+        PositionControllerInputs {
+            x: v.x,
+            y: v.y,
+            theta: v.theta,
+            x_des: v.x_des,
+            v_des: v.v_des,
+            theta_des: v.theta_des,
+        }
     }
 
     fn angles(&self) -> MotorAngles {
@@ -78,7 +87,11 @@ impl FmuModel for PositionControllerFmu {
     }
 
     fn new(context: &InstanceContext) -> Self {
-        Self { vars: PositionControllerVariables::default(), controller: None, resource_dir: context.resource_dir.clone() }
+        Self {
+            vars: PositionControllerVariables::default(),
+            controller: None,
+            resource_dir: context.resource_dir.clone(),
+        }
     }
 
     fn adopt_context(&mut self, context: &InstanceContext) {
@@ -120,4 +133,3 @@ impl FmuModel for PositionControllerFmu {
         Ok(())
     }
 }
-

@@ -1,7 +1,7 @@
 //! The SpeedController FMU: eq (10) as corrected in docs/paper-reading.md section 4, one instance per motor.
 
-use microrobot_models::speed_controller::{SpeedController, SpeedControllerInputs, SpeedControllerParams};
 use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
+use microrobot_models::speed_controller::{SpeedController, SpeedControllerInputs, SpeedControllerParams};
 use serde::{Deserialize, Serialize};
 
 /// The description and documentation, in `doc/SpeedController.html`.
@@ -78,4 +78,3 @@ impl FmuModel for SpeedControllerFmu {
         Ok(())
     }
 }
-

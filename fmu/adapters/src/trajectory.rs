@@ -1,7 +1,7 @@
 //! The TrajectoryGenerator FMU: the LSPB time law ("second order blended polynomials") of section VI.
 
-use microrobot_models::trajectory::{Trajectory, TrajectoryParams};
 use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
+use microrobot_models::trajectory::{Trajectory, TrajectoryParams};
 use serde::{Deserialize, Serialize};
 
 /// The description and documentation, in `doc/TrajectoryGenerator.html`.

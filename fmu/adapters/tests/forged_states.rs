@@ -5,7 +5,9 @@
 //! times (a hang) while the variable said 1e-6 s.
 
 use fmi_export::{FmuModel, InstanceContext, Messages};
-use microrobot_fmus::{motor::VibrationMotorFmu, one_dof::OneDofFmu, platform::PlatformFmu, speed_controller::SpeedControllerFmu};
+use microrobot_fmus::{
+    motor::VibrationMotorFmu, one_dof::OneDofFmu, platform::PlatformFmu, speed_controller::SpeedControllerFmu,
+};
 
 fn initialized<M: FmuModel>() -> M {
     let mut m = M::new(&InstanceContext::default());

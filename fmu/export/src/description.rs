@@ -101,7 +101,12 @@ fn check_real_offsets<M: FmuModel>() -> Result<(), String> {
     let offsets = M::Vars::real_offsets();
     let step_inputs = M::Vars::step_input_offsets();
     if offsets.len() != decls.len() || step_inputs.len() != decls.len() {
-        return Err(format!("{} real offsets, {} step input offsets for {} variables", offsets.len(), step_inputs.len(), decls.len()));
+        return Err(format!(
+            "{} real offsets, {} step input offsets for {} variables",
+            offsets.len(),
+            step_inputs.len(),
+            decls.len()
+        ));
     }
     for ((d, &offset), &step) in decls.iter().zip(offsets).zip(step_inputs) {
         let step_settable = d.causality == Causality::Input || d.variability == Variability::Tunable;
@@ -121,7 +126,10 @@ fn check_real_offsets<M: FmuModel>() -> Result<(), String> {
         }
         let in_bounds = offset as usize + std::mem::size_of::<f64>() <= std::mem::size_of::<M::Vars>();
         // SAFETY: only an in-bounds offset the declaration calls a Real is read.
-        if real && !(in_bounds && unsafe { crate::real_fields::read_real(&vars, offset) } == 1000.0 + d.value_reference as f64) {
+        if real
+            && !(in_bounds
+                && unsafe { crate::real_fields::read_real(&vars, offset) } == 1000.0 + d.value_reference as f64)
+        {
             return Err(format!("{}: real offset {offset} is not its field", d.name));
         }
     }
@@ -149,10 +157,7 @@ pub fn model_description<M: FmuModel>() -> md::ModelDescription {
         .collect();
     // In Initialization Mode an output may also depend on every parameter, so the initial
     // unknowns list their feedthrough inputs plus all parameters (exact, conservative).
-    let parameters: Vec<&VariableDecl> = decls
-        .iter()
-        .filter(|d| d.causality == Causality::Parameter)
-        .collect();
+    let parameters: Vec<&VariableDecl> = decls.iter().filter(|d| d.causality == Causality::Parameter).collect();
     let initial_unknowns: Vec<md::Unknown> = decls
         .iter()
         .filter(|d| d.causality == Causality::Output)
@@ -192,10 +197,7 @@ pub fn model_description<M: FmuModel>() -> md::ModelDescription {
             provides_directional_derivative: Some(false),
         }),
         unit_definitions: Some(md::UnitDefinitions {
-            units: units
-                .iter()
-                .map(|u| md::Unit { name: u.to_string(), base_unit: units::base_unit(u) })
-                .collect(),
+            units: units.iter().map(|u| md::Unit { name: u.to_string(), base_unit: units::base_unit(u) }).collect(),
         }),
         log_categories: Some(md::LogCategories {
             categories: LOG_CATEGORIES

@@ -11,8 +11,8 @@ pub mod units;
 pub mod variables;
 
 pub use description::{check_declarations, documentation_html, guid, model_description};
-pub use model::{DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo, LOG_CATEGORIES};
 pub use ffi::ALLOWED_STATES;
+pub use model::{DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo, LOG_CATEGORIES};
 pub use variables::{
     index_of, Causality, ParamDecl, Params, Range, VarType, VarValue, Variability, VariableDecl, Variables,
 };

@@ -31,12 +31,5 @@ const UNITS: &[(&str, i32, i32, i32, i32, i32)] = &[
 
 /// The base-unit exponents of `name`, or `None` for a unit this project does not define.
 pub fn base_unit(name: &str) -> Option<BaseUnit> {
-    UNITS.iter().find(|u| u.0 == name).map(|&(_, kg, m, s, a, rad)| BaseUnit {
-        kg,
-        m,
-        s,
-        a,
-        rad,
-        ..Default::default()
-    })
+    UNITS.iter().find(|u| u.0 == name).map(|&(_, kg, m, s, a, rad)| BaseUnit { kg, m, s, a, rad, ..Default::default() })
 }

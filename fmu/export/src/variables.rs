@@ -239,7 +239,12 @@ pub const fn concat_decls<const N: usize>(params: &[ParamDecl], own: &[VariableD
 /// The Real offsets of a variables struct: its parameters' (each `base` + the field's offset in
 /// the parameter struct, or `NOT_REAL` unless `params_settable`) then its own.
 #[doc(hidden)]
-pub const fn concat_offsets<const N: usize>(base: usize, params: &[u32], params_settable: bool, own: &[u32]) -> [u32; N] {
+pub const fn concat_offsets<const N: usize>(
+    base: usize,
+    params: &[u32],
+    params_settable: bool,
+    own: &[u32],
+) -> [u32; N] {
     assert!(params.len() + own.len() == N);
     let mut out = [NOT_REAL; N];
     let mut i = 0;

@@ -101,11 +101,24 @@ unsafe extern "C" fn logger(
 
 #[cfg(miri)]
 fn callbacks() -> fmi2CallbackFunctions {
-    fmi2CallbackFunctions { logger: Some(logger), allocateMemory: None, freeMemory: None, stepFinished: None, componentEnvironment: std::ptr::null_mut() }
+    fmi2CallbackFunctions {
+        logger: Some(logger),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    }
 }
 
 #[cfg(not(miri))]
-unsafe extern "C" fn logger6(_env: *mut c_void, _name: fmi2String, status: fmi2Status, _category: fmi2String, format: fmi2String, arg: *const c_char) {
+unsafe extern "C" fn logger6(
+    _env: *mut c_void,
+    _name: fmi2String,
+    status: fmi2Status,
+    _category: fmi2String,
+    format: fmi2String,
+    arg: *const c_char,
+) {
     let format = unsafe { text(format) };
     let message = if format == "%s" { unsafe { text(arg) } } else { format };
     LOG.lock().unwrap().push((status as u32, message));
@@ -117,7 +130,13 @@ fn callbacks() -> fmi2CallbackFunctions {
     type Var = unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
     // SAFETY: see the module comment: our FMUs pass exactly one vararg, read as the sixth argument.
     let logger = unsafe { std::mem::transmute::<Six, Var>(logger6) };
-    fmi2CallbackFunctions { logger: Some(logger), allocateMemory: None, freeMemory: None, stepFinished: None, componentEnvironment: std::ptr::null_mut() }
+    fmi2CallbackFunctions {
+        logger: Some(logger),
+        allocateMemory: None,
+        freeMemory: None,
+        stepFinished: None,
+        componentEnvironment: std::ptr::null_mut(),
+    }
 }
 
 const OK: fmi2Status = 0;

@@ -96,7 +96,8 @@ fn beat_rocking(w: f64, offset: f64) -> (f64, f64) {
     let skip = (4.0 * TAU / md / h).round() as usize;
     run_prescribed(&mut p, &mut drive, 0.0, h, skip, |_, _, _| {});
     let beats = 4usize;
-    let per_beat = if offset > 0.0 { (TAU / offset / h).round() as usize } else { (16.0 * TAU / md / h).round() as usize };
+    let per_beat =
+        if offset > 0.0 { (TAU / offset / h).round() as usize } else { (16.0 * TAU / md / h).round() as usize };
     let theta0 = p.outputs().theta;
     let mut pp_sum = 0.0;
     let mut t = skip as f64 * h;
@@ -113,7 +114,6 @@ fn beat_rocking(w: f64, offset: f64) -> (f64, f64) {
     let rate = (p.outputs().theta - theta0) / (beats * per_beat) as f64 / h;
     (pp_sum / beats as f64, rate)
 }
-
 
 /// Open loop, both motors at the same magnitude w (the controller's spin signs) with relative
 /// phase psi = theta_d + theta_e (0 = translation phase): mean rotation rate, mean speed along
@@ -144,12 +144,7 @@ fn phase_rates(platform: &PlatformParams, w: f64, psi: f64) -> (f64, f64, f64, f
     }
     let b = p.outputs();
     let span = (16 * rev) as f64 * h;
-    (
-        (b.theta - a.theta) / span,
-        -d.spin_sign_d * (b.x - a.x) / span,
-        pp,
-        xpp,
-    )
+    ((b.theta - a.theta) / span, -d.spin_sign_d * (b.x - a.x) / span, pp, xpp)
 }
 
 fn main() {
@@ -161,15 +156,28 @@ fn main() {
     }
     if args.first().map(String::as_str) == Some("trace") {
         // trace [eq11|phase]: t, theta, e_x, w_d, w_e, psi every 1 ms as CSV.
-        let config = if args.get(1).map(String::as_str) == Some("eq11") { ClosedLoopConfig::default() } else { ClosedLoopConfig::phase_law() };
+        let config = if args.get(1).map(String::as_str) == Some("eq11") {
+            ClosedLoopConfig::default()
+        } else {
+            ClosedLoopConfig::phase_law()
+        };
         let mut cl = microrobot_models::closed_loop::ClosedLoop::new(config).unwrap();
         println!("t,theta_urad,e_x_um,w_d,w_e,psi,w_ref_d,w_ref_e");
         while cl.time() < 0.9 - 1e-9 {
             let psi = cl.motor_d.state.theta + cl.motor_e.state.theta;
             let s = cl.step();
             if cl.steps % 100 == 1 {
-                println!("{:.4},{:.2},{:.3},{:.1},{:.1},{:.3},{:.1},{:.1}", s.time, s.theta * 1e6, s.e_x * 1e6, s.w_d, s.w_e,
-                    microrobot_models::phase_control::wrap(psi), s.w_ref_d, s.w_ref_e);
+                println!(
+                    "{:.4},{:.2},{:.3},{:.1},{:.1},{:.3},{:.1},{:.1}",
+                    s.time,
+                    s.theta * 1e6,
+                    s.e_x * 1e6,
+                    s.w_d,
+                    s.w_e,
+                    microrobot_models::phase_control::wrap(psi),
+                    s.w_ref_d,
+                    s.w_ref_e
+                );
             }
         }
         return;
@@ -196,18 +204,28 @@ fn main() {
         }
     }
 
-
     for (name, platform) in [("phase", scenario_c_platform()), ("phase-cm0", PlatformParams::default())] {
         if !want(name) {
             continue;
         }
-        println!("\n### Open loop: synchronous speeds, relative phase psi = theta_d + theta_e, CM at ({}, {}) mm\n", platform.cm_x * 1e3, platform.cm_y * 1e3);
+        println!(
+            "\n### Open loop: synchronous speeds, relative phase psi = theta_d + theta_e, CM at ({}, {}) mm\n",
+            platform.cm_x * 1e3,
+            platform.cm_y * 1e3
+        );
         println!("| w (rad/s) | psi (mrad) | rotation rate (urad/s) | speed (um/s) | theta p-p per revolution (urad) | x p-p per revolution (um) |");
         println!("|---:|---:|---:|---:|---:|---:|");
         for w in [960.0, 980.0, 1000.0, 1100.0] {
             for psi in [0.0, 0.25, 0.5, 0.55, 0.6, 0.75] {
                 let (rate, v, pp, xpp) = phase_rates(&platform, w, psi);
-                println!("| {w:.0} | {:.0} | {:+.1} | {:.1} | {:.1} | {:.2} |", psi * 1e3, rate * 1e6, v * 1e6, pp * 1e6, xpp * 1e6);
+                println!(
+                    "| {w:.0} | {:.0} | {:+.1} | {:.1} | {:.1} | {:.2} |",
+                    psi * 1e3,
+                    rate * 1e6,
+                    v * 1e6,
+                    pp * 1e6,
+                    xpp * 1e6
+                );
             }
         }
     }
@@ -215,12 +233,18 @@ fn main() {
     if want("gains") {
         header("Theta gains of eq (11) (all four equal; k_x, k_ix, offset at the defaults)", "k_theta (rad/s per rad)");
         for k in [0.0, 5e4, 1e5, 2e5, 4e5, 8e5, 1.6e6] {
-            print(&run(format!("{k:.0e}{}", if k == d.k_theta_d_pos { " (default)" } else { "" }), theta_gains(k, k, k, k)));
+            print(&run(
+                format!("{k:.0e}{}", if k == d.k_theta_d_pos { " (default)" } else { "" }),
+                theta_gains(k, k, k, k),
+            ));
         }
     }
 
     if want("split") {
-        header("Sign-dependent split of the theta gains (eq 11: k_theta_d, k_theta_e per sign of e_theta)", "k_d+, k_d-, k_e+, k_e- (x 1e5)");
+        header(
+            "Sign-dependent split of the theta gains (eq 11: k_theta_d, k_theta_e per sign of e_theta)",
+            "k_d+, k_d-, k_e+, k_e- (x 1e5)",
+        );
         let k = d.k_theta_d_pos;
         for (a, b, c, e) in [
             (1.0, 1.0, 1.0, 1.0),
@@ -251,7 +275,10 @@ fn main() {
     }
 
     if want("offset") {
-        header("Speed offset |w_d| - |w_e| (the bundled map was made for 230 rad/s; k_ix absorbs the rest)", "offset (rad/s)");
+        header(
+            "Speed offset |w_d| - |w_e| (the bundled map was made for 230 rad/s; k_ix absorbs the rest)",
+            "offset (rad/s)",
+        );
         for off in [0.0, 50.0, 100.0, 150.0, 200.0, 230.0, 260.0, 300.0, 400.0] {
             print(&run(format!("{off:.0}"), with_position(|p| p.offset = off)));
         }
@@ -281,7 +308,8 @@ fn main() {
             let v: Vec<f64> = tuple.split(',').map(|x| x.parse().unwrap()).collect();
             let mut c = ClosedLoopConfig::phase_law();
             let g = &mut c.position;
-            (g.phase_k_x, g.phase_k_ix, g.k_theta_psi, g.k_itheta_psi, g.k_psi, g.psi_0) = (v[0], v[1], v[2], v[3], v[4], v[5]);
+            (g.phase_k_x, g.phase_k_ix, g.k_theta_psi, g.k_itheta_psi, g.k_psi, g.psi_0) =
+                (v[0], v[1], v[2], v[3], v[4], v[5]);
             if let Some(&tau) = v.get(6) {
                 g.filter_tau = tau;
             }

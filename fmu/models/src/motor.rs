@@ -127,8 +127,7 @@ const SMALL_ANGLE: f64 = 0.05;
 fn sin_of_sum(theta: f64, sin_theta: f64, cos_theta: f64, d: f64) -> f64 {
     if d.abs() <= SMALL_ANGLE {
         let d2 = d * d;
-        let sin_d =
-            d + d * d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 + d2 * (-1.0 / 5040.0 + d2 / 362880.0)));
+        let sin_d = d + d * d2 * (-1.0 / 6.0 + d2 * (1.0 / 120.0 + d2 * (-1.0 / 5040.0 + d2 / 362880.0)));
         let cos_d_m1 = d2 * (-0.5 + d2 * (1.0 / 24.0 + d2 * (-1.0 / 720.0 + d2 / 40320.0)));
         sin_theta + (sin_theta * cos_d_m1 + cos_theta * sin_d)
     } else {
@@ -220,9 +219,8 @@ impl Motor {
             drive.signum()
         };
         // Eq (6) while turning in direction `dir`: (theta', theta'').
-        let f = |sin_th: f64, om: f64| {
-            (om, (drive_torque(sin_th) - damping * om - p.coulomb_friction * dir) / p.inertia)
-        };
+        let f =
+            |sin_th: f64, om: f64| (om, (drive_torque(sin_th) - damping * om - p.coulomb_friction * dir) / p.inertia);
         let (k1t, k1w) = f(sin_theta, omega);
         let sin_at = |d: f64| sin_of_sum(theta, sin_theta, cos_theta, d);
         let (k2t, k2w) = f(sin_at(0.5 * dt * k1t), omega + 0.5 * dt * k1w);

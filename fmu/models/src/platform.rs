@@ -271,12 +271,7 @@ impl Platform {
                 let (wo, wn) = (dt_old / (dt_old + dt), dt / (dt_old + dt));
                 let blend = |a: [f64; 3], b: [f64; 3]| std::array::from_fn(|i| wo * a[i] + wn * b[i]);
                 let lifted_both = std::array::from_fn(|i| old.lifted[i] && lifted[i]);
-                let ld = self.step_loads(
-                    blend(old.ax, ax),
-                    blend(old.ay, ay),
-                    blend(old.normal, normal),
-                    lifted_both,
-                );
+                let ld = self.step_loads(blend(old.ax, ax), blend(old.ay, ay), blend(old.normal, normal), lifted_both);
                 (ld, 0.5 * (dt_old + dt))
             }
             None => (step.clone(), 0.5 * dt),
@@ -297,7 +292,14 @@ impl Platform {
     /// The `n` sub-steps of one `advance`: the first kicks by `dt_first` with `first`, the rest
     /// by `dt` with `step`; all drift by `dt`. Returns whether the state changed.
     #[inline(always)]
-    fn sub_steps<const STRIBECK: bool>(&mut self, first: &StepLoads, dt_first: f64, step: &StepLoads, dt: f64, n: u64) -> bool {
+    fn sub_steps<const STRIBECK: bool>(
+        &mut self,
+        first: &StepLoads,
+        dt_first: f64,
+        step: &StepLoads,
+        dt: f64,
+        n: u64,
+    ) -> bool {
         // The masses' state lives in locals for the run (written back once).
         let mut m = Masses {
             q: std::array::from_fn(|i| [self.qx[i], self.qy[i]]),
@@ -368,8 +370,8 @@ impl Platform {
             let dvy = m.v[j][1] - m.v[i][1];
             // Small strain: k (|d| - L) d/|d| = k/(2L^2) (|d|^2 - L^2) d to first order, and
             // exactly invariant under rigid rotation of the triangle.
-            let t = self.spring_coef * (dx * dx + dy * dy - self.rest_len2)
-                + self.damper_coef[s] * (dvx * dx + dvy * dy);
+            let t =
+                self.spring_coef * (dx * dx + dy * dy - self.rest_len2) + self.damper_coef[s] * (dvx * dx + dvy * dy);
             fx[i] += t * dx;
             fy[i] += t * dy;
             fx[j] -= t * dx;
@@ -432,11 +434,8 @@ impl Platform {
         // held_f2[i] is already -1: every path that leaves a mass moving sets it.
         let speed = (vx * vx + vy * vy).sqrt();
         // -mu N / |v|; without Stribeck mu N = kinetic0, negated once per `advance`.
-        let neg_mag = if STRIBECK {
-            -(self.mu_stribeck(speed) * ld.normal[i] / speed)
-        } else {
-            kick.neg_kinetic0[i] / speed
-        };
+        let neg_mag =
+            if STRIBECK { -(self.mu_stribeck(speed) * ld.normal[i] / speed) } else { kick.neg_kinetic0[i] / speed };
         let (rx, ry) = (neg_mag * vx, neg_mag * vy);
         m.friction[i] = [rx, ry];
         let (ax, ay) = (f_x + rx, f_y + ry);
@@ -499,7 +498,18 @@ impl Platform {
     /// fast spring force would be late by up to one sub-step (a first-order error).
     #[allow(clippy::too_many_arguments)]
     #[inline(always)]
-    fn break_away(&self, m: &mut Masses, i: usize, f_x: f64, f_y: f64, f2: f64, prev: f64, ld: &StepLoads, dt: f64, avail: f64) {
+    fn break_away(
+        &self,
+        m: &mut Masses,
+        i: usize,
+        f_x: f64,
+        f_y: f64,
+        f2: f64,
+        prev: f64,
+        ld: &StepLoads,
+        dt: f64,
+        avail: f64,
+    ) {
         let fm = f2.sqrt();
         m.held_f2[i] = -1.0;
         let impulse = if prev >= 0.0 && avail == dt {
@@ -587,9 +597,7 @@ impl Platform {
             omega_z,
             normal: self.normal,
             friction: self.friction,
-            stuck: std::array::from_fn(|i| {
-                !self.lifted[i] && self.vx[i] == 0.0 && self.vy[i] == 0.0
-            }),
+            stuck: std::array::from_fn(|i| !self.lifted[i] && self.vx[i] == 0.0 && self.vy[i] == 0.0),
             lifted: self.lifted,
         }
     }

@@ -116,9 +116,8 @@ impl FeedforwardTable {
                 if field.is_empty() {
                     return Err(format!("line {line_no}: missing value for {name}"));
                 }
-                let value: f64 = field
-                    .parse()
-                    .map_err(|_| format!("line {line_no}: {name} value '{field}' is not a number"))?;
+                let value: f64 =
+                    field.parse().map_err(|_| format!("line {line_no}: {name} value '{field}' is not a number"))?;
                 if !value.is_finite() {
                     return Err(format!("line {line_no}: {name} value '{field}' is not finite"));
                 }
@@ -126,9 +125,7 @@ impl FeedforwardTable {
             }
             let [w, v] = values;
             if w < 0.0 {
-                return Err(format!(
-                    "line {line_no}: omega_rad_per_s = {w} must be >= 0 (a speed magnitude)"
-                ));
+                return Err(format!("line {line_no}: omega_rad_per_s = {w} must be >= 0 (a speed magnitude)"));
             }
             if let (Some(&prev), Some(&prev_line)) = (omega.last(), lines_of_rows.last()) {
                 if w <= prev {
@@ -314,10 +311,7 @@ impl PositionControllerParams {
     pub fn validate(&self) -> Result<(), String> {
         self.check_ranges()?;
         if self.omega_max <= self.omega_min {
-            return Err(format!(
-                "parameter omega_max = {} must be > omega_min = {}",
-                self.omega_max, self.omega_min
-            ));
+            return Err(format!("parameter omega_max = {} must be > omega_min = {}", self.omega_max, self.omega_min));
         }
         for (name, value) in [("spin_sign_d", self.spin_sign_d), ("spin_sign_e", self.spin_sign_e)] {
             if value != 1.0 && value != -1.0 {
@@ -401,11 +395,8 @@ impl PositionController {
         let (sin_theta, cos_theta) = i.theta.sin_cos();
         let e_x = i.x_des - (i.x * cos_theta + i.y * sin_theta);
         let e_theta = i.theta_des - i.theta;
-        let (k_d, k_e) = if e_theta >= 0.0 {
-            (p.k_theta_d_pos, p.k_theta_e_pos)
-        } else {
-            (p.k_theta_d_neg, p.k_theta_e_neg)
-        };
+        let (k_d, k_e) =
+            if e_theta >= 0.0 { (p.k_theta_d_pos, p.k_theta_e_pos) } else { (p.k_theta_d_neg, p.k_theta_e_neg) };
         let omega_ff = self.table.omega_for_velocity(i.v_des);
         let common = omega_ff + p.k_x * e_x + p.k_ix * self.state.integral_e_x;
         Law {

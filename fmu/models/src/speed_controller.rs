@@ -188,21 +188,13 @@ mod tests {
     }
 
     /// Closed loop with the real motor: output from the current motor state, then both advance.
-    fn run(
-        ctrl: &mut SpeedController,
-        motor: &mut Motor,
-        seconds: f64,
-        omega_ref: impl Fn(f64) -> f64,
-    ) -> Trace {
+    fn run(ctrl: &mut SpeedController, motor: &mut Motor, seconds: f64, omega_ref: impl Fn(f64) -> f64) -> Trace {
         let n = (seconds / H).round() as usize;
         let mut tr = Trace { t: vec![], omega: vec![], voltage: vec![], integral: vec![] };
         for i in 0..n {
             let t = i as f64 * H;
-            let inputs = SpeedControllerInputs {
-                omega_ref: omega_ref(t),
-                omega: motor.state.omega,
-                theta: motor.state.theta,
-            };
+            let inputs =
+                SpeedControllerInputs { omega_ref: omega_ref(t), omega: motor.state.omega, theta: motor.state.theta };
             let out = ctrl.output(&inputs);
             tr.t.push(t);
             tr.omega.push(motor.state.omega);
@@ -316,12 +308,7 @@ mod tests {
         let v_max = tr.voltage.iter().map(|v| v.abs()).fold(0.0, f64::max);
         assert!(v_max <= 3.0, "{v_max}");
         // Integral while the reference is out of reach, and over the whole run.
-        let i_sat =
-            tr.t.iter()
-                .zip(&tr.integral)
-                .filter(|(t, _)| **t < 0.2)
-                .map(|(_, z)| z.abs())
-                .fold(0.0, f64::max);
+        let i_sat = tr.t.iter().zip(&tr.integral).filter(|(t, _)| **t < 0.2).map(|(_, z)| z.abs()).fold(0.0, f64::max);
         let i_max = tr.integral.iter().map(|z| z.abs()).fold(0.0, f64::max);
         let after: Vec<(f64, f64)> =
             tr.t.iter().cloned().zip(tr.omega.iter().cloned()).filter(|(t, _)| *t >= 0.2).collect();
@@ -377,10 +364,7 @@ mod tests {
             let tr = run(&mut ctrl, &mut motor, 0.3, |_| 1000.0);
             let err = mean_error_over(&tr, 0.28, 1000.0);
             let t20 = settling_time(&tr, 0.0, 1000.0, 20.0);
-            eprintln!(
-                "mismatch {what}: mean error 280-300 ms {err:.4} rad/s, settling(20) {:.2} ms",
-                t20 * 1e3
-            );
+            eprintln!("mismatch {what}: mean error 280-300 ms {err:.4} rad/s, settling(20) {:.2} ms", t20 * 1e3);
             assert!(err.abs() < 0.5, "{what}: {err}");
             assert!(t20 < 0.030, "{what}: {t20}");
         }
@@ -434,8 +418,7 @@ mod tests {
         assert!(bad.validate().unwrap_err().contains("K_I"));
         let bad = SpeedControllerParams { resistance: f64::NAN, ..Default::default() };
         assert!(bad.validate().unwrap_err().contains("R"));
-        assert!(SpeedController::new(SpeedControllerParams { torque_constant: 0.0, ..Default::default() })
-            .is_err());
+        assert!(SpeedController::new(SpeedControllerParams { torque_constant: 0.0, ..Default::default() }).is_err());
         assert!(SpeedControllerParams::default().validate().is_ok());
     }
 }

@@ -187,8 +187,7 @@ mod tests {
 
     #[test]
     fn reverse_direction() {
-        let p =
-            TrajectoryParams { q_0: 20e-6, q_f: -80e-6, v_c: 1.5e-4, theta_des: 0.01, ..Default::default() };
+        let p = TrajectoryParams { q_0: 20e-6, q_f: -80e-6, v_c: 1.5e-4, theta_des: 0.01, ..Default::default() };
         let tr = Trajectory::new(p).unwrap();
         assert!((tr.blend_time() - 0.7 / 3.0).abs() < 1e-15);
         assert_eq!(tr.output(0.45).v_des, -1.5e-4);
@@ -226,9 +225,6 @@ mod tests {
         // A zero-length move has no feasible cruise speed.
         assert!(TrajectoryParams { q_f: 0.0, ..Default::default() }.validate().is_err());
         assert!(TrajectoryParams { t_f: 0.0, ..Default::default() }.validate().unwrap_err().contains("t_f"));
-        assert!(TrajectoryParams { q_f: f64::NAN, ..Default::default() }
-            .validate()
-            .unwrap_err()
-            .contains("q_f"));
+        assert!(TrajectoryParams { q_f: f64::NAN, ..Default::default() }.validate().unwrap_err().contains("q_f"));
     }
 }

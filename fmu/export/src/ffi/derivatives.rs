@@ -44,12 +44,10 @@ impl<M: FmuModel> Instance<M> {
             match self.live.model.output_derivative(vr, k) {
                 Some(x) if x.is_finite() => out.push(x),
                 Some(x) => return Err(format!("{GET}: derivative of order {k} of {} is {x}", d.name)),
-                None => {
-                    return Err(format!(
-                        "{GET}: {} has no derivative of order {k} (it is not smooth in time; see the FMU's documentation)",
-                        d.name
-                    ))
-                }
+                None => return Err(format!(
+                    "{GET}: {} has no derivative of order {k} (it is not smooth in time; see the FMU's documentation)",
+                    d.name
+                )),
             }
         }
         Ok(out)
@@ -226,7 +224,8 @@ mod tests {
     fn get(inst: &mut Instance<Ramp>, vrs: &[u32], orders: &[i32]) -> (fmi2Status, Vec<f64>) {
         let mut v = vec![f64::NAN; vrs.len()];
         let c = inst as *mut Instance<Ramp> as fmi2Component;
-        let s = unsafe { get_real_output_derivatives::<Ramp>(c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), v.as_mut_ptr()) };
+        let s =
+            unsafe { get_real_output_derivatives::<Ramp>(c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), v.as_mut_ptr()) };
         (s, v)
     }
 
@@ -252,7 +251,9 @@ mod tests {
             assert!(v.iter().all(|x| x.is_nan()), "a refused call wrote {v:?}");
         }
         let c = &mut *inst as *mut Instance<Ramp> as fmi2Component;
-        let s = unsafe { get_real_output_derivatives::<Ramp>(c, std::ptr::null(), 1, std::ptr::null(), std::ptr::null_mut()) };
+        let s = unsafe {
+            get_real_output_derivatives::<Ramp>(c, std::ptr::null(), 1, std::ptr::null(), std::ptr::null_mut())
+        };
         assert_eq!(s, ERROR);
         // Not in Instantiated or Initialization Mode (the table's row).
         for m in [Machine::Instantiated, Machine::InitializationMode] {

@@ -43,10 +43,7 @@ impl PlatformParams {
     pub fn validate(&self) -> Result<(), String> {
         self.check_ranges()?;
         if self.mu_k > self.mu_s {
-            return Err(format!(
-                "parameter mu_k = {} must not exceed mu_s = {}",
-                self.mu_k, self.mu_s
-            ));
+            return Err(format!("parameter mu_k = {} must not exceed mu_s = {}", self.mu_k, self.mu_s));
         }
         let lambda = barycentric(self.side, self.cm_x, self.cm_y);
         if lambda.iter().any(|&w| w <= 0.0) {

@@ -205,8 +205,16 @@ fn rotation_trig_from_procrustes_matches_libm() {
 
 #[test]
 fn static_lumped_masses_match_eq4() {
-    for (cx, cy, md, me) in [(0.0, 0.0, 0.21e-3, 0.21e-3), (2e-3, 2e-3, 0.21e-3, 0.21e-3), (-1e-3, 3e-3, 0.5e-3, 0.1e-3)] {
-        let p = PlatformParams { cm_x: cx, cm_y: cy, eccentric_mass_d: md, eccentric_mass_e: me, ..PlatformParams::default() };
+    for (cx, cy, md, me) in
+        [(0.0, 0.0, 0.21e-3, 0.21e-3), (2e-3, 2e-3, 0.21e-3, 0.21e-3), (-1e-3, 3e-3, 0.5e-3, 0.1e-3)]
+    {
+        let p = PlatformParams {
+            cm_x: cx,
+            cm_y: cy,
+            eccentric_mass_d: md,
+            eccentric_mass_e: me,
+            ..PlatformParams::default()
+        };
         let (m, l, d, h) = (p.mass, p.side, p.motor_offset, p.triangle_height());
         // Eq (4) with the sign of the (m_d - m_e) d term for motor D at +y (NOTES layout);
         // the paper prints -(m_d - m_e) d, which is the layout with D at -y.
@@ -220,7 +228,8 @@ fn static_lumped_masses_match_eq4() {
         assert!((got.iter().sum::<f64>() - p.total_mass()).abs() < 1e-15);
         // Printed eq (4) = ours with the motors swapped (d -> -d).
         let swapped = static_lumped_masses(&PlatformParams { motor_offset: -d, ..p.clone() });
-        let printed_m1 = (2.0 * h * l * (m + md + me) - 3.0 * l * m * cx - 6.0 * h * (m * cy - (md - me) * d)) / (6.0 * h * l);
+        let printed_m1 =
+            (2.0 * h * l * (m + md + me) - 3.0 * l * m * cx - 6.0 * h * (m * cy - (md - me) * d)) / (6.0 * h * l);
         assert!((swapped[0] - printed_m1).abs() < 1e-15);
         assert_eq!(Platform::new(p).unwrap().lumped_masses(), got);
     }

@@ -2,8 +2,7 @@
 
 use super::*;
 
-const SIMPLE: &str =
-    "# test map\nomega_rad_per_s,velocity_m_per_s\n0,0\n700,0\n800,1e-4\n1000,5e-4\n1200,1.3e-3\n";
+const SIMPLE: &str = "# test map\nomega_rad_per_s,velocity_m_per_s\n0,0\n700,0\n800,1e-4\n1000,5e-4\n1200,1.3e-3\n";
 
 fn table() -> FeedforwardTable {
     FeedforwardTable::parse(SIMPLE).unwrap()
@@ -44,8 +43,7 @@ fn feedforward_interpolation_and_clamping() {
 
 #[test]
 fn signed_velocity_column_is_accepted() {
-    let t = FeedforwardTable::parse("omega_rad_per_s,velocity_m_per_s\n700,0\n800,-1e-4\n1000,-5e-4\n")
-        .unwrap();
+    let t = FeedforwardTable::parse("omega_rad_per_s,velocity_m_per_s\n700,0\n800,-1e-4\n1000,-5e-4\n").unwrap();
     assert!((t.omega_for_velocity(3e-4) - 900.0).abs() < 1e-9);
 }
 
@@ -61,9 +59,7 @@ fn bundled_map_parses_and_is_plausible() {
     let w = t.omega_for_velocity(1.5e-4);
     assert!((1040.0..1080.0).contains(&w), "{w}");
     assert_eq!(t.omega_for_velocity(0.0), 660.0);
-    let from_file =
-        FeedforwardTable::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/data/feedforward.csv"))
-            .unwrap();
+    let from_file = FeedforwardTable::from_file(concat!(env!("CARGO_MANIFEST_DIR"), "/data/feedforward.csv")).unwrap();
     assert_eq!(from_file, t);
 }
 
@@ -100,8 +96,7 @@ fn parse_errors_name_line_and_problem() {
         .unwrap_err()
         .contains("line 2: omega_rad_per_s = -5 must be >= 0"));
     // Inline comments and spaces are fine.
-    assert!(FeedforwardTable::parse(" omega_rad_per_s , velocity_m_per_s # hdr\n 0 , 0 \n10,1 # row\n")
-        .is_ok());
+    assert!(FeedforwardTable::parse(" omega_rad_per_s , velocity_m_per_s # hdr\n 0 , 0 \n10,1 # row\n").is_ok());
 }
 
 #[test]
@@ -119,7 +114,8 @@ fn from_file_errors_include_the_path() {
 
 #[test]
 fn controller_state_round_trips_through_postcard() {
-    let mut c = PositionController::new(PositionControllerParams::default(), FeedforwardTable::bundled().unwrap()).unwrap();
+    let mut c =
+        PositionController::new(PositionControllerParams::default(), FeedforwardTable::bundled().unwrap()).unwrap();
     c.state.integral_e_x = 3.25e-9;
     let d: PositionController = postcard::from_bytes(&postcard::to_allocvec(&c).unwrap()).unwrap();
     assert_eq!(d, c);
@@ -155,8 +151,7 @@ fn positive_e_x_raises_both_magnitudes() {
 fn e_x_uses_the_body_x_projection() {
     let c = controller(plain());
     let theta = 0.3;
-    let i =
-        PositionControllerInputs { x: 2e-6, y: 5e-6, theta, x_des: 10e-6, v_des: 0.0, theta_des: 0.0 };
+    let i = PositionControllerInputs { x: 2e-6, y: 5e-6, theta, x_des: 10e-6, v_des: 0.0, theta_des: 0.0 };
     let o = c.output(&i);
     assert!((o.e_x - (10e-6 - (2e-6 * theta.cos() + 5e-6 * theta.sin()))).abs() < 1e-20);
     assert_eq!(o.e_theta, -0.3);
@@ -177,8 +172,7 @@ fn positive_e_theta_lowers_d_and_raises_e() {
 fn spin_signs_flip_the_references() {
     let i = at(5e-6, 3e-4, 1e-4);
     let a = controller(plain()).output(&i);
-    let b = controller(PositionControllerParams { spin_sign_d: -1.0, spin_sign_e: 1.0, ..plain() })
-        .output(&i);
+    let b = controller(PositionControllerParams { spin_sign_d: -1.0, spin_sign_e: 1.0, ..plain() }).output(&i);
     assert_eq!(a.omega_ref_d, -b.omega_ref_d);
     assert_eq!(a.omega_ref_e, -b.omega_ref_e);
     // The default: D negative, E positive.
@@ -280,17 +274,12 @@ fn validate_names_the_bad_parameter() {
     assert!(d().validate().is_ok());
     assert!(PositionControllerParams { spin_sign_d: 0.5, ..d() }.validate().unwrap_err().contains("spin_sign_d"));
     assert!(PositionControllerParams { spin_sign_e: 0.0, ..d() }.validate().unwrap_err().contains("spin_sign_e"));
-    assert!(PositionControllerParams { omega_max: -1.0, ..d() }
-        .validate()
-        .unwrap_err()
-        .contains("omega_max"));
+    assert!(PositionControllerParams { omega_max: -1.0, ..d() }.validate().unwrap_err().contains("omega_max"));
     assert!(PositionControllerParams { k_x: -1.0, ..d() }.validate().unwrap_err().contains("k_x"));
     assert!(PositionControllerParams { k_theta_e_neg: f64::NAN, ..d() }
         .validate()
         .unwrap_err()
         .contains("k_theta_e_neg"));
     assert!(PositionControllerParams { k_theta_d_neg: -3e5, ..d() }.validate().is_ok());
-    assert!(
-        PositionController::new(PositionControllerParams { omega_min: -1.0, ..d() }, table()).is_err()
-    );
+    assert!(PositionController::new(PositionControllerParams { omega_min: -1.0, ..d() }, table()).is_err());
 }
