@@ -7,7 +7,6 @@
 //! target/release/deps/fmu_logging-<hash> --callgrind` (the run then only steps, no criterion).
 
 #[path = "../tests/common/mod.rs"]
-#[allow(dead_code)]
 mod common;
 
 use common::{Fmu, Instance, OK};

@@ -215,11 +215,7 @@ fn cases() -> Vec<Case> {
             i.fmu.lib.fmi2SetDebugLogging(i.c, 1, 3, null())
         }),
         case!(SetDebugLogging, "a NULL category", REFUSED, |i, _| set_debug(i, true, &[c"logAll".as_ptr(), null()])),
-        case!(SetDebugLogging, "invalid UTF-8 category", REFUSED, |i, _| set_debug(
-            i,
-            true,
-            &[b"\xff\xfe\0".as_ptr() as *const c_char]
-        )),
+        case!(SetDebugLogging, "invalid UTF-8 category", REFUSED, |i, _| set_debug(i, true, &[c"\xff\xfe".as_ptr()])),
         // fmi2SetupExperiment
         case!(SetupExperiment, "start 0", VALID, |i, _| i.setup(0.0, None)),
         case!(SetupExperiment, "start 0, stop 10", VALID, |i, _| i.setup(0.0, Some(10.0))),

@@ -31,7 +31,7 @@ fn cycle(fmu: &Fmu, k: usize) {
     assert_eq!(inst.deserialize(&bytes, &mut a), OK);
     assert_eq!(inst.set_fmu_state(b), OK);
     assert_eq!(inst.free_fmu_state(&mut a), OK);
-    if k % 2 == 0 {
+    if k.is_multiple_of(2) {
         assert_eq!(inst.free_fmu_state(&mut b), OK);
     }
     // Refused calls allocate nothing that stays.

@@ -219,15 +219,14 @@ impl<'a> Driver<'a> {
             250..=399 => {
                 let vrs = fmu.real_vrs();
                 let (s, values) = self.inst.get_real(&vrs);
-                let allowed: Vec<fmi2Status> = if !m.is(READ) {
-                    vec![ERROR]
-                } else if m.machine == State::InitializationMode && m.bad_params {
-                    vec![ERROR]
-                } else if m.is(&[State::InitializationMode, State::StepComplete]) && m.bad_ft {
-                    vec![OK, ERROR]
-                } else {
-                    vec![OK]
-                };
+                let allowed: Vec<fmi2Status> =
+                    if !m.is(READ) || (m.machine == State::InitializationMode && m.bad_params) {
+                        vec![ERROR]
+                    } else if m.is(&[State::InitializationMode, State::StepComplete]) && m.bad_ft {
+                        vec![OK, ERROR]
+                    } else {
+                        vec![OK]
+                    };
                 if self.check("GetReal(all)", s, &allowed) && succeeded(s) {
                     for (vr, x) in vrs.iter().zip(&values) {
                         let var = fmu.by_vr(*vr, Ty::Real).unwrap();

@@ -651,9 +651,11 @@ fn resolve(doc: SsdDocument, ssd: &Path, base: &Path, fmu_dir: Option<&Path>) ->
         // One step for every engine: the OSP annotation's baseStepSize (libcosim's) unless the
         // master's own annotation gives one; both given and different is a contradiction.
         match (experiment.step, osp_step) {
-            (Some(own), Some(osp)) if own != osp => return config(format!(
+            (Some(own), Some(osp)) if own != osp => {
+                return config(format!(
                 "{where_}: the {MASTER_ANNOTATION} stepSize {own} differs from the {OSP_ANNOTATION} baseStepSize {osp}"
-            )),
+            ))
+            }
             (None, Some(osp)) => experiment.step = Some(osp),
             _ => {}
         }

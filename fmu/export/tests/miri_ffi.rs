@@ -96,6 +96,8 @@ unsafe extern "C" fn logger(
 ) {
     let format = unsafe { text(format) };
     let message = if format == "%s" { unsafe { text(args.next_arg::<*const c_char>()) } } else { format };
+    // bindgen's fmi2Status is u32 here and i32 on a Windows target.
+    #[allow(clippy::unnecessary_cast)]
     LOG.lock().unwrap().push((status as u32, message));
 }
 
@@ -121,6 +123,8 @@ unsafe extern "C" fn logger6(
 ) {
     let format = unsafe { text(format) };
     let message = if format == "%s" { unsafe { text(arg) } } else { format };
+    // bindgen's fmi2Status is u32 here and i32 on a Windows target.
+    #[allow(clippy::unnecessary_cast)]
     LOG.lock().unwrap().push((status as u32, message));
 }
 

@@ -480,11 +480,7 @@ impl Platform {
         self.break_away(m, i, f_x, f_y, f2, -1.0, ld, dt, dt - s_stop);
         m.q[i][0] += kick.drift * m.v[i][0];
         m.q[i][1] += kick.drift * m.v[i][1];
-        if m.v[i][0] != 0.0 || m.v[i][1] != 0.0 {
-            CHANGED
-        } else {
-            CHANGED
-        }
+        CHANGED
     }
 
     /// A held mass whose holding force F (|F|^2 = f2) exceeds mu_s N breaks away along F with
@@ -558,7 +554,7 @@ impl Platform {
         let raw = s.atan2(cc);
         use std::f64::consts::{PI, TAU};
         let mut delta = raw - self.theta;
-        if !(delta.abs() <= 4.0 * TAU) {
+        if delta.is_nan() || delta.abs() > 4.0 * TAU {
             // Only from a state fmi2DeSerializeFMUstate took as given (a huge or non-finite
             // theta): wrap in one operation, as the loops below would never end (fuzzing finding).
             delta = (delta + PI).rem_euclid(TAU) - PI;

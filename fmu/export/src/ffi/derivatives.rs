@@ -44,10 +44,12 @@ impl<M: FmuModel> Instance<M> {
             match self.live.model.output_derivative(vr, k) {
                 Some(x) if x.is_finite() => out.push(x),
                 Some(x) => return Err(format!("{GET}: derivative of order {k} of {} is {x}", d.name)),
-                None => return Err(format!(
+                None => {
+                    return Err(format!(
                     "{GET}: {} has no derivative of order {k} (it is not smooth in time; see the FMU's documentation)",
                     d.name
-                )),
+                ))
+                }
             }
         }
         Ok(out)
