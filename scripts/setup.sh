@@ -38,3 +38,9 @@ if ! [ -d "$(rustc --print sysroot)/lib/rustlib/x86_64-pc-windows-gnu/lib" ]; th
   echo "setup: adding the Rust target x86_64-pc-windows-gnu"
   rustup target add x86_64-pc-windows-gnu >/dev/null 2>&1
 fi
+
+# The formatter and the linter .ci/run calls.
+if ! cargo fmt --version >/dev/null 2>&1 || ! cargo clippy --version >/dev/null 2>&1; then
+  echo "setup: adding the rustfmt and clippy components"
+  rustup component add rustfmt clippy >/dev/null 2>&1
+fi
