@@ -180,7 +180,7 @@ fn paper(out: &Path) -> Result<(), String> {
     let root = microrobot::package::workspace_root();
     let ssp = PathBuf::from("out/fig10_closed_loop.ssp");
     master::package_ssp(&root.join("scenarios/fig10_closed_loop"), &fmus, &ssp).map_err(|e| e.to_string())?;
-    let opts = RunOptions { out_dir: out.to_path_buf(), progress: true, ..Default::default() };
+    let opts = RunOptions { out_dir: out.to_path_buf(), progress: true, no_plot: true, ..Default::default() };
     let report = master::run_scenario(&ssp, &opts).map_err(|e| e.to_string())?;
     print_report(&report);
     let rec = &report.recording;
@@ -191,7 +191,7 @@ fn paper(out: &Path) -> Result<(), String> {
     let at = time.iter().position(|&t| t >= 0.9 - 1e-9).unwrap_or(time.len() - 1);
     let x_end = col("Trajectory.x_des")?[at] - e_x[at];
     let hops = col("Platform.hopping")?.iter().filter(|&&h| h != 0.0).count();
-    // Fig. 10 as the paper draws it (replaces the master's generic plot); zoom on a few beats.
+    // Fig. 10 as the paper draws it (instead of the master's generic plot); zoom on a few beats.
     if report.failure.is_none() {
         let png = out.join("plot.png");
         master::output::plot_fig10(
