@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Runs every test: builds the FMUs, the Rust unit, C-ABI, conformance and master tests, then
-# the FMPy / fmutool tests in a Python venv. Exits non-zero on the first failing stage.
+# the FMPy / fmutool / engine / Python-package tests in a venv, then a short run of every fuzz
+# target. Exits non-zero on the first failing stage.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -25,3 +26,6 @@ bash scripts/python-package.sh >/dev/null
 
 echo "== Python tests (FMPy, fmutool, microrobot package)"
 "$VENV/bin/python" -m pytest tests/python -q -p no:cacheprovider
+
+echo "== fuzz targets, a short run of each (scripts/fuzz-short.sh; nightly + cargo-fuzz)"
+FUZZ_SECONDS="${FUZZ_SECONDS:-30}" bash scripts/fuzz-short.sh
