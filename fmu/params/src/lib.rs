@@ -201,11 +201,13 @@ mod tests {
         }
         assert!(!d.set(3, 0.0));
         assert_eq!((d.mass, d.friction, d.offset), (10.0, 11.0, 12.0));
-        for (i, &offset) in Demo::OFFSETS.iter().enumerate() {
-            // SAFETY: the offset is that of an f64 field of `d`.
-            let v = unsafe { *((&d as *const Demo as *const u8).add(offset as usize) as *const f64) };
-            assert_eq!(v, 10.0 + i as f64);
-        }
+        // The i-th offset is the i-th declared field's, the one set(i) writes.
+        let fields = [
+            core::mem::offset_of!(Demo, mass),
+            core::mem::offset_of!(Demo, friction),
+            core::mem::offset_of!(Demo, offset),
+        ];
+        assert_eq!(Demo::OFFSETS, fields.map(|o| o as u32));
     }
 
     #[test]
