@@ -548,6 +548,35 @@ impl<'a> Sim for Instance3<'a> {
     fn messages(&self) -> String {
         Instance3::messages(self)
     }
+    fn take_log(&self) -> Vec<LogEntry> {
+        Instance3::take_log(self)
+    }
+    fn time(&self) -> f64 {
+        self.t
+    }
+    fn exit_init(&mut self) -> u32 {
+        Instance3::exit_init(self)
+    }
+    fn reset(&mut self) -> u32 {
+        Instance3::reset(self)
+    }
+    fn do_step_at(&mut self, t: f64, h: f64) -> (u32, Result<(), String>) {
+        let out = self.do_step(t, h);
+        let flags = (out.early_return, out.event_handling_needed, out.terminate_simulation);
+        let wrong =
+            super::succeeded(out.status) && (out.last_successful_time != t + h || flags != (false, false, false));
+        (out.status, if wrong { Err(format!("fmi3DoStep({t}, {h}) returned {out:?}")) } else { Ok(()) })
+    }
+    fn get_real(&self, vrs: &[u32]) -> (u32, Vec<f64>) {
+        self.get_f64(vrs)
+    }
+    fn serialized_size(&self, state: *mut c_void) -> (u32, usize) {
+        Instance3::serialized_size(self, state)
+    }
+    fn free_now(&mut self) {
+        unsafe { self.fmu.lib.fmi3FreeInstance(self.c) };
+        self.c = null_mut();
+    }
     fn init(&mut self) {
         self.init_with(&[])
     }

@@ -19,6 +19,9 @@ use microrobot::master::importer::{fmu_logger, LogReceiver};
 
 pub mod fmi3;
 pub mod random;
+pub mod version;
+
+pub use version::Version;
 
 pub use f::{fmi2Component, fmi2FMUstate, fmi2Status, fmi2StatusKind, fmi2String};
 
@@ -826,6 +829,22 @@ pub trait Sim {
     fn fmu(&self) -> &Self::Fmu;
     /// The messages logged since the last call, joined.
     fn messages(&self) -> String;
+    /// The log entries since the last take.
+    fn take_log(&self) -> Vec<LogEntry>;
+    fn clear_log(&self) {
+        self.take_log();
+    }
+    /// The communication point the next step starts from.
+    fn time(&self) -> f64;
+    fn exit_init(&mut self) -> u32;
+    fn reset(&mut self) -> u32;
+    /// One doStep from `t` over `h`: its status, and what else it returned that is wrong for a
+    /// successful step of our FMUs (FMI 3.0's flags and lastSuccessfulTime).
+    fn do_step_at(&mut self, t: f64, h: f64) -> (u32, Result<(), String>);
+    fn get_real(&self, vrs: &[u32]) -> (u32, Vec<f64>);
+    fn serialized_size(&self, state: *mut c_void) -> (u32, usize);
+    /// Frees the instance now (the handle is NULL afterwards).
+    fn free_now(&mut self);
     /// From instantiated to the first communication point at t = 0; must succeed.
     fn init(&mut self);
     /// A step from the current communication point that must succeed.
@@ -879,6 +898,31 @@ impl<'a> Sim for Instance<'a> {
     }
     fn messages(&self) -> String {
         Instance::messages(self)
+    }
+    fn take_log(&self) -> Vec<LogEntry> {
+        Instance::take_log(self)
+    }
+    fn time(&self) -> f64 {
+        self.t
+    }
+    fn exit_init(&mut self) -> u32 {
+        Instance::exit_init(self)
+    }
+    fn reset(&mut self) -> u32 {
+        Instance::reset(self)
+    }
+    fn do_step_at(&mut self, t: f64, h: f64) -> (u32, Result<(), String>) {
+        (self.do_step(t, h), Ok(()))
+    }
+    fn get_real(&self, vrs: &[u32]) -> (u32, Vec<f64>) {
+        Instance::get_real(self, vrs)
+    }
+    fn serialized_size(&self, state: *mut c_void) -> (u32, usize) {
+        Instance::serialized_size(self, state)
+    }
+    fn free_now(&mut self) {
+        unsafe { self.fmu.lib.fmi2FreeInstance(self.c) };
+        self.c = std::ptr::null_mut();
     }
     fn init(&mut self) {
         Instance::init(self)
