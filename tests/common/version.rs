@@ -23,6 +23,15 @@ pub trait Version: Api + 'static {
     /// The name of the Float64 type in the functions' names: "Real", "Float64".
     const REAL: &'static str;
     fn status_name(s: u32) -> &'static str;
+    /// Every function of the version's header (`fmi2Functions.h`, `fmi3Functions.h`) but the
+    /// instantiate functions: the suites' one list, written from the standard.
+    fn functions() -> Vec<String>;
+    /// The instantiate functions.
+    const INSTANTIATE: &'static [&'static str];
+    /// How many functions the header declares (the two lists together).
+    const HEADER_FUNCTIONS: usize;
+    /// The loaded shared library.
+    fn so_path(&self) -> &std::path::Path;
     /// Where a refused call of a function other than doStep and ExitInitializationMode leaves
     /// an instance that was in `state`: there (FMI 2.0, our policy), or Terminated like every
     /// fmi3Error.
@@ -41,8 +50,16 @@ impl Version for Fmu {
     const STEP_MODE: State = State::StepComplete;
     const AFTER_FAILURE: State = State::Error;
     const REAL: &'static str = "Real";
+    const INSTANTIATE: &'static [&'static str] = &["fmi2Instantiate"];
+    const HEADER_FUNCTIONS: usize = 34;
     fn status_name(s: u32) -> &'static str {
         super::status_name(s)
+    }
+    fn functions() -> Vec<String> {
+        super::FMI2_FUNCTIONS.iter().map(|f| format!("fmi2{f}")).collect()
+    }
+    fn so_path(&self) -> &std::path::Path {
+        &self.so_path
     }
     fn after_refusal(state: State) -> State {
         state
@@ -66,8 +83,19 @@ impl Version for Fmu3 {
     const STEP_MODE: State3 = State3::StepMode;
     const AFTER_FAILURE: State3 = State3::Terminated;
     const REAL: &'static str = "Float64";
+    const INSTANTIATE: &'static [&'static str] =
+        &["fmi3InstantiateModelExchange", "fmi3InstantiateCoSimulation", "fmi3InstantiateScheduledExecution"];
+    const HEADER_FUNCTIONS: usize = 75;
     fn status_name(s: u32) -> &'static str {
         super::fmi3::status_name3(s)
+    }
+    fn functions() -> Vec<String> {
+        let mut names = super::fmi3::instance_functions();
+        names.push("fmi3GetVersion".into());
+        names
+    }
+    fn so_path(&self) -> &std::path::Path {
+        &self.so_path
     }
     fn after_refusal(_: State3) -> State3 {
         State3::Terminated

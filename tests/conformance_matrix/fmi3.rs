@@ -1,67 +1,22 @@
-//! FMI 3.0 conformance 1: state x function matrix. Every FMU of the registry, through its FMI
-//! 3.0 API, is driven into each reachable co-simulation state (Terminated both by fmi3Terminate
-//! and by a failed call) and every fmi3 function is called there with valid, NULL and garbage
-//! arguments. Where the export layer's table (`fmi_export::ffi3::ALLOWED_STATES_FMI3`) allows
-//! the function, the case's defined answer is expected; elsewhere fmi3Error with a message
-//! that says "illegal call sequence" or "not supported". After every fmi3Error the instance
-//! must behave as in Terminated: FMI 3.0.2 section 3.3, "If any function called in super
-//! state FMU State Settable returns fmi3Error, the FMU enters state Terminated", and a refused
-//! call must change nothing else (every value reads as on a twin refused by a call that
-//! touches nothing).
+//! The FMI 3.0 cases of the state x function matrix (`conformance_matrix.rs`). After every
+//! fmi3Error the instance must behave as in Terminated, and a refused call must change nothing
+//! else: every value reads as on a twin refused by a call that touches nothing.
 
-mod common;
-
-use common::fmi3::*;
-use common::random::garbage_state;
-use common::*;
+use super::common::fmi3::*;
+use super::common::random::garbage_state;
+use super::common::*;
+use super::{always, with_state, Case, Expect, Matrix};
 use std::ptr::{null, null_mut};
 use State3::*;
 
-#[derive(Clone, Copy)]
-enum Next {
-    Same,
-    To(State3),
+const VALID: Expect<State3> = Expect::VALID;
+const REFUSED: Expect<State3> = Expect::REFUSED;
+const UNSUPPORTED: Expect<State3> = Expect::UNSUPPORTED;
+const fn to(s: State3) -> Expect<State3> {
+    Expect::to(s)
 }
-
-/// What a case expects where the layer's table allows the function.
-#[derive(Clone, Copy)]
-struct Expect {
-    status: fmi3Status,
-    next: Next,
-    /// Narrows the table for this case (per-variable rules).
-    only_in: Option<&'static [State3]>,
-}
-
-const VALID: Expect = Expect { status: OK, next: Next::Same, only_in: None };
-const REFUSED: Expect = Expect { status: ERROR, next: Next::To(Terminated), only_in: None };
-const fn to(s: State3) -> Expect {
-    Expect { status: OK, next: Next::To(s), only_in: None }
-}
-const fn valid_in(states: &'static [State3]) -> Expect {
-    Expect { status: OK, next: Next::Same, only_in: Some(states) }
-}
-
-/// Per-FMU material the cases use.
-struct Ctx {
-    /// Serialized state of another instance of this FMU in Step Mode.
-    step_mode_bytes: Vec<u8>,
-    /// Serialized states of the other FMUs.
-    foreign_bytes: Vec<Vec<u8>>,
-}
-
-type CallFn = fn(&mut Instance3, &Ctx) -> fmi3Status;
-
-struct Case {
-    func: &'static str,
-    what: &'static str,
-    expect: Expect,
-    call: CallFn,
-    /// Only where the FMU has what the case needs (e.g. a tunable parameter).
-    applies: fn(&Fmu3) -> bool,
-}
-
-fn always(_: &Fmu3) -> bool {
-    true
+const fn valid_in(states: &'static [State3]) -> Expect<State3> {
+    Expect::valid_in(states)
 }
 
 fn dangling<T>() -> *mut T {
@@ -88,16 +43,6 @@ fn is_independent(v: &Var) -> bool {
     v.causality == Causality::Independent
 }
 
-fn with_state(i: &mut Instance3, body: impl FnOnce(&mut Instance3, fmi3FMUState) -> fmi3Status) -> fmi3Status {
-    let mut s = null_mut();
-    assert_eq!(i.get_fmu_state(&mut s), OK, "{}: preparing a state: {}", i.fmu.id, i.messages());
-    i.clear_log();
-    let status = body(i, s);
-    let mut s2 = s;
-    let _ = i.free_fmu_state(&mut s2);
-    status
-}
-
 fn do_step(i: &mut Instance3, t: f64, h: f64) -> fmi3Status {
     i.do_step(t, h).status
 }
@@ -107,28 +52,28 @@ fn do_step(i: &mut Instance3, t: f64, h: f64) -> fmi3Status {
 macro_rules! absent_type {
     ($get:ident, $set:ident, $zero:expr) => {
         [
-            Case {
+            Case::<Fmu3> {
                 func: stringify!($get),
                 what: "n = 0",
                 expect: VALID,
                 call: |i, _| unsafe { i.lib().$get(i.c, null(), 0, null_mut(), 0) },
                 applies: always,
             },
-            Case {
+            Case::<Fmu3> {
                 func: stringify!($get),
                 what: "a Float64's vr",
                 expect: REFUSED,
                 call: |i, _| unsafe { i.lib().$get(i.c, [float64(i.fmu)].as_ptr(), 1, [$zero].as_mut_ptr(), 1) },
                 applies: always,
             },
-            Case {
+            Case::<Fmu3> {
                 func: stringify!($set),
                 what: "n = 0",
                 expect: VALID,
                 call: |i, _| unsafe { i.lib().$set(i.c, null(), 0, null(), 0) },
                 applies: always,
             },
-            Case {
+            Case::<Fmu3> {
                 func: stringify!($set),
                 what: "a Float64's vr",
                 expect: REFUSED,
@@ -142,10 +87,10 @@ macro_rules! absent_type {
 /// Cases of a function our FMUs refuse in every state, called with plausible arguments.
 macro_rules! refused {
     ($vr:ident; $($func:ident($($arg:expr),*);)*) => {
-        vec![$(Case {
+        vec![$(Case::<Fmu3> {
             func: stringify!($func),
             what: "refused in every state",
-            expect: Expect { status: ERROR, next: Next::To(Terminated), only_in: Some(&[]) },
+            expect: UNSUPPORTED,
             call: |i, _| unsafe {
                 let $vr = [float64(i.fmu)];
                 let _ = $vr;
@@ -156,13 +101,13 @@ macro_rules! refused {
     };
 }
 
-fn cases() -> Vec<Case> {
+fn fmi3_cases() -> Vec<Case<Fmu3>> {
     macro_rules! case {
         ($f:ident, $what:expr, $e:expr, $call:expr) => {
-            Case { func: stringify!($f), what: $what, expect: $e, call: $call, applies: always }
+            Case::<Fmu3> { func: stringify!($f), what: $what, expect: $e, call: $call, applies: always }
         };
         ($f:ident, $what:expr, $e:expr, $call:expr, $applies:expr) => {
-            Case { func: stringify!($f), what: $what, expect: $e, call: $call, applies: $applies }
+            Case::<Fmu3> { func: stringify!($f), what: $what, expect: $e, call: $call, applies: $applies }
         };
     }
     let mut cases = vec![
@@ -196,12 +141,7 @@ fn cases() -> Vec<Case> {
         case!(fmi3Reset, "", to(Instantiated), |i, _| i.reset()),
         // Without eventModeUsed: "This function must not be called, if fmi3InstantiateCoSimulation
         // signaled eventModeUsed = fmi3False".
-        case!(
-            fmi3EnterEventMode,
-            "eventModeUsed = false",
-            Expect { status: ERROR, next: Next::To(Terminated), only_in: Some(&[]) },
-            |i, _| i.enter_event_mode()
-        ),
+        case!(fmi3EnterEventMode, "eventModeUsed = false", UNSUPPORTED, |i, _| i.enter_event_mode()),
         case!(fmi3EnterStepMode, "", to(StepMode), |i, _| i.enter_step_mode()),
         case!(fmi3UpdateDiscreteStates, "", VALID, |i, _| unsafe {
             let mut f = [true; 5];
@@ -416,65 +356,15 @@ fn cases() -> Vec<Case> {
             i.lib().fmi3SetBinary(i.c, [float64(i.fmu)].as_ptr(), 1, [1].as_ptr(), [[7u8].as_ptr()].as_ptr(), 1)
         }),
         // FMU state
-        case!(fmi3GetFMUState, "into NULL *state", VALID, |i, _| {
-            let mut s = null_mut();
-            let st = i.get_fmu_state(&mut s);
-            if st == OK {
-                assert!(!s.is_null());
-                assert_eq!(i.free_fmu_state(&mut s), OK);
-            }
-            st
-        }),
-        case!(fmi3GetFMUState, "reusing *state", VALID, |i, _| with_state(i, |i, s| {
-            let mut s2 = s;
-            let st = i.get_fmu_state(&mut s2);
-            assert_eq!(s2, s, "state not reused");
-            st
-        })),
         case!(fmi3GetFMUState, "state pointer NULL", REFUSED, |i, _| unsafe {
             i.lib().fmi3GetFMUState(i.c, null_mut())
         }),
-        case!(fmi3GetFMUState, "*state not issued", REFUSED, |i, _| i.get_fmu_state(&mut garbage_state())),
-        case!(fmi3SetFMUState, "its own state", VALID, |i, _| with_state(i, |i, s| i.set_fmu_state(s))),
-        case!(fmi3SetFMUState, "a deserialized Step Mode state", to(StepMode), |i, ctx| {
-            let mut s = null_mut();
-            assert_eq!(i.deserialize(&ctx.step_mode_bytes, &mut s), OK, "{}: {}", i.fmu.id, i.messages());
-            let st = i.set_fmu_state(s);
-            assert_eq!(i.free_fmu_state(&mut s), OK);
-            st
-        }),
-        case!(fmi3SetFMUState, "NULL", REFUSED, |i, _| i.set_fmu_state(null_mut())),
-        case!(fmi3SetFMUState, "not issued", REFUSED, |i, _| i.set_fmu_state(garbage_state())),
-        case!(fmi3SetFMUState, "freed", REFUSED, |i, _| {
-            let mut s = null_mut();
-            assert_eq!(i.get_fmu_state(&mut s), OK);
-            let kept = s;
-            assert_eq!(i.free_fmu_state(&mut s), OK);
-            i.clear_log();
-            i.set_fmu_state(kept)
-        }),
-        case!(fmi3FreeFMUState, "an issued state", VALID, |i, _| {
-            let mut s = null_mut();
-            assert_eq!(i.get_fmu_state(&mut s), OK);
-            let st = i.free_fmu_state(&mut s);
-            assert!(st != OK || s.is_null());
-            st
-        }),
-        case!(fmi3FreeFMUState, "*state NULL", VALID, |i, _| i.free_fmu_state(&mut null_mut())),
         case!(fmi3FreeFMUState, "state pointer NULL", REFUSED, |i, _| unsafe {
             i.lib().fmi3FreeFMUState(i.c, null_mut())
         }),
-        case!(fmi3FreeFMUState, "not issued", REFUSED, |i, _| i.free_fmu_state(&mut garbage_state())),
-        case!(fmi3SerializedFMUStateSize, "issued", VALID, |i, _| with_state(i, |i, s| i.serialized_size(s).0)),
-        case!(fmi3SerializedFMUStateSize, "state NULL", REFUSED, |i, _| i.serialized_size(null_mut()).0),
-        case!(fmi3SerializedFMUStateSize, "not issued", REFUSED, |i, _| i.serialized_size(garbage_state()).0),
         case!(fmi3SerializedFMUStateSize, "size NULL", REFUSED, |i, _| with_state(i, |i, s| unsafe {
             i.lib().fmi3SerializedFMUStateSize(i.c, s, null_mut())
         })),
-        case!(fmi3SerializeFMUState, "exact buffer", VALID, |i, _| with_state(i, |i, s| i
-            .serialize(s)
-            .err()
-            .unwrap_or(OK))),
         case!(fmi3SerializeFMUState, "buffer one byte short", REFUSED, |i, _| with_state(i, |i, s| {
             let (_, n) = i.serialized_size(s);
             let mut buf = vec![0u8; n];
@@ -486,41 +376,6 @@ fn cases() -> Vec<Case> {
         case!(fmi3SerializeFMUState, "not issued", REFUSED, |i, _| {
             let mut buf = vec![0u8; 1 << 16];
             unsafe { i.lib().fmi3SerializeFMUState(i.c, garbage_state(), buf.as_mut_ptr(), buf.len()) }
-        }),
-        case!(fmi3DeserializeFMUState, "its own bytes", VALID, |i, _| {
-            let bytes = i.snapshot_bytes();
-            let mut s = null_mut();
-            let st = i.deserialize(&bytes, &mut s);
-            if st == OK {
-                assert_eq!(i.free_fmu_state(&mut s), OK);
-            }
-            st
-        }),
-        case!(fmi3DeserializeFMUState, "Step Mode bytes into an issued state", VALID, |i, ctx| with_state(
-            i,
-            |i, s| {
-                let mut s2 = s;
-                let st = i.deserialize(&ctx.step_mode_bytes, &mut s2);
-                assert_eq!(s2, s);
-                st
-            }
-        )),
-        case!(fmi3DeserializeFMUState, "truncated", REFUSED, |i, ctx| {
-            let b = &ctx.step_mode_bytes;
-            i.deserialize(&b[..b.len() - 3], &mut null_mut())
-        }),
-        case!(fmi3DeserializeFMUState, "trailing byte", REFUSED, |i, ctx| {
-            let b = [ctx.step_mode_bytes.as_slice(), &[7]].concat();
-            i.deserialize(&b, &mut null_mut())
-        }),
-        case!(fmi3DeserializeFMUState, "bad magic", REFUSED, |i, ctx| {
-            let mut b = ctx.step_mode_bytes.clone();
-            b[3] ^= 0x55;
-            i.deserialize(&b, &mut null_mut())
-        }),
-        case!(fmi3DeserializeFMUState, "another FMU's bytes", REFUSED, |i, ctx| {
-            // The first refusal ends the case (the instance is then Terminated).
-            ctx.foreign_bytes.iter().map(|b| i.deserialize(b, &mut null_mut())).find(|&s| s != ERROR).unwrap_or(ERROR)
         }),
         case!(fmi3DeserializeFMUState, "bytes NULL", REFUSED, |i, _| unsafe {
             i.lib().fmi3DeserializeFMUState(i.c, null(), 64, &mut null_mut())
@@ -695,6 +550,7 @@ fn always_var(_: &Var) -> bool {
 fn capability_allows(fmu: &Fmu3, func: &str) -> bool {
     match func {
         "fmi3GetOutputDerivatives" => fmu.max_output_derivative_order() > 0,
+        "fmi3EnterEventMode" | "fmi3EnterStepMode" | "fmi3UpdateDiscreteStates" => fmu.cap("hasEventMode"),
         "fmi3GetDirectionalDerivative" => fmu.cap("providesDirectionalDerivatives"),
         "fmi3GetFMUState" | "fmi3SetFMUState" | "fmi3FreeFMUState" => fmu.cap("canGetAndSetFMUState"),
         "fmi3SerializedFMUStateSize" | "fmi3SerializeFMUState" | "fmi3DeserializeFMUState" => {
@@ -704,7 +560,6 @@ fn capability_allows(fmu: &Fmu3, func: &str) -> bool {
     }
 }
 
-/// One (state, case) cell: the failures it found.
 /// What an instance shows after a refusal (it is then Terminated, where every variable is
 /// readable): the bits of every Float64 (time included) and Boolean. Refused in Initialization
 /// Mode, where outputs are computed on demand ("Getting variables might trigger computations"),
@@ -727,123 +582,6 @@ fn observable(inst: &Instance3, from: State3) -> Result<Vec<u64>, String> {
     }
     bits.extend(b.iter().map(|&x| x as u8 as f64));
     Ok(bits.iter().map(|x| x.to_bits()).collect())
-}
-
-fn run_case(
-    fmu: &Fmu3,
-    state: State3,
-    way: Way,
-    case: &Case,
-    ctx: &Ctx,
-    reference: &Result<Vec<u64>, String>,
-) -> Vec<String> {
-    let mut failures = Vec::new();
-    let machine = layer_machine(state, way);
-    let row = layer_row(case.func).unwrap_or_else(|| panic!("{} has no row in the layer's table", case.func));
-    let state_ok = row.iter().any(|m| m == machine);
-    let in_table =
-        state_ok && case.expect.only_in.is_none_or(|o| o.contains(&state)) && capability_allows(fmu, case.func);
-    let (want, next) = if in_table {
-        let next = match case.expect.next {
-            Next::Same => state,
-            Next::To(s) => s,
-        };
-        (case.expect.status, next)
-    } else {
-        (ERROR, Terminated)
-    };
-    let mut inst = Instance3::new(fmu, "matrix");
-    inst.drive(state, way);
-    let got = (case.call)(&mut inst, ctx);
-    let log = inst.take_log();
-    let label = format!("{}: {}({}) in {state:?} ({machine})", fmu.id, case.func, case.what);
-    if got != want {
-        failures.push(format!(
-            "{label}: returned {}, the table says {}; log: {log:?}",
-            status_name3(got),
-            status_name3(want)
-        ));
-        return failures;
-    }
-    if want == ERROR {
-        if !log.iter().any(|e| e.status == ERROR && !e.message.is_empty()) {
-            failures.push(format!("{label}: fmi3Error without a message"));
-        }
-        let says_why =
-            |e: &LogEntry| e.message.contains("illegal call sequence") || e.message.contains("not supported");
-        if !state_ok && !log.iter().any(says_why) {
-            failures.push(format!("{label}: refused without saying 'illegal call sequence': {log:?}"));
-        }
-        let now = observable(&inst, state);
-        if &now != reference {
-            failures.push(format!(
-                "{label}: the refused call changed the values: {now:?}, a twin refused by a no-op has {reference:?}"
-            ));
-        }
-    }
-    if let Err(e) = inst.verify_state(next) {
-        failures.push(format!("{label}: expected {next:?} after the call: {e}"));
-    }
-    failures
-}
-
-#[test]
-fn fmi3_state_function_matrix() {
-    let _t = Timer::start("FMI 3.0 state x function matrix");
-    let fmus = Fmu3::all();
-    let cases = cases();
-    // Every function of the layer's table has a case, and every case a row.
-    for (name, _) in fmi_export::ffi3::ALLOWED_STATES_FMI3 {
-        assert!(
-            cases.iter().any(|c| c.func == *name) || matches!(*name, "fmi3FreeInstance" | "fmi3GetVersion"),
-            "no case for {name}"
-        );
-    }
-    let mut total = 0usize;
-    let mut failures = Vec::new();
-    for fmu in &fmus {
-        assert!(!fmu.cap("hasEventMode"), "{}: update the matrix for Event Mode", fmu.id);
-        let mut other = Instance3::new(fmu, "stepMode");
-        other.drive(StepMode, Way::Legal);
-        let step_mode_bytes = other.snapshot_bytes();
-        drop(other);
-        let foreign_bytes = fmus
-            .iter()
-            .filter(|o| o.id != fmu.id)
-            .map(|o| {
-                let mut i = Instance3::new(o, "foreign");
-                i.drive(StepMode, Way::Legal);
-                i.snapshot_bytes()
-            })
-            .collect();
-        let ctx = Ctx { step_mode_bytes, foreign_bytes };
-        let mut n = 0;
-        let states = reachable3(fmu).into_iter().map(|s| (s, Way::Legal)).chain([(Terminated, Way::ByError)]);
-        for (state, way) in states {
-            // A twin refused by a call that touches nothing: what every refused call must leave.
-            let mut twin = Instance3::new(fmu, "matrix");
-            twin.drive(state, way);
-            assert_eq!(unsafe { fmu.lib.fmi3EnterConfigurationMode(twin.c) }, ERROR);
-            let reference = observable(&twin, state);
-            drop(twin);
-            for case in cases.iter().filter(|c| (c.applies)(fmu)) {
-                failures.extend(run_case(fmu, state, way, case, &ctx, &reference));
-                n += 1;
-            }
-            // fmi3GetVersion answers in every state; fmi3FreeInstance ends every state.
-            let mut inst = Instance3::new(fmu, "matrix");
-            inst.drive(state, way);
-            let v = unsafe { std::ffi::CStr::from_ptr(fmu.lib.fmi3GetVersion()) };
-            assert_eq!(v.to_str().unwrap(), "3.0");
-            inst.free();
-            n += 2;
-        }
-        n += instantiate_cases(fmu, &mut failures);
-        println!("{}: {n} matrix cases", fmu.id);
-        total += n;
-    }
-    println!("FMI 3.0 state x function matrix: {total} cases over {} FMUs, {} failures", fmus.len(), failures.len());
-    assert!(failures.is_empty(), "{} of {total} matrix cases failed:\n{}", failures.len(), failures.join("\n"));
 }
 
 /// The fmi3Instantiate* functions with each kind of argument; returns the number of cases.
@@ -922,20 +660,72 @@ fn instantiate_cases(fmu: &Fmu3, failures: &mut Vec<String>) -> usize {
     cases.len() + 4
 }
 
-#[test]
-fn every_fmi3_function_is_exported() {
-    for fmu in Fmu3::all() {
-        let l = &fmu.lib;
-        let missing: Vec<&str> = fmi_export::ffi3::ALLOWED_STATES_FMI3
-            .iter()
-            .map(|(n, _)| *n)
-            .chain(["fmi3InstantiateModelExchange", "fmi3InstantiateCoSimulation", "fmi3InstantiateScheduledExecution"])
-            .filter(|n| {
-                unsafe { libloading::Library::new(&fmu.so_path).unwrap().get::<*const ()>(n.as_bytes()) }.is_err()
-            })
-            .collect();
-        assert!(missing.is_empty(), "{}: not exported: {missing:?}", fmu.id);
-        assert!(l.fmi3GetVersion.is_ok() && l.fmi3ActivateModelPartition.is_ok());
-        assert_eq!(fmi_export::ffi3::ALLOWED_STATES_FMI3.len() + 3, 75, "FMI 3.0 has 75 functions");
+impl Matrix for Fmu3 {
+    /// Terminated twice: by fmi3Terminate and by a failed call.
+    type Row = (State3, Way);
+    fn rows(fmu: &Fmu3) -> Vec<(State3, Way)> {
+        reachable3(fmu).into_iter().map(|s| (s, Way::Legal)).chain([(Terminated, Way::ByError)]).collect()
+    }
+    fn state_of(row: (State3, Way)) -> State3 {
+        row.0
+    }
+    fn drive_row(inst: &mut Instance3, (state, way): (State3, Way)) {
+        inst.drive(state, way)
+    }
+    fn machine((state, way): (State3, Way)) -> String {
+        layer_machine(state, way).to_string()
+    }
+    fn table() -> &'static [(&'static str, fmi_export::ffi::States)] {
+        fmi_export::ffi3::ALLOWED_STATES_FMI3
+    }
+    fn capability_allows(fmu: &Fmu3, func: &str) -> bool {
+        capability_allows(fmu, func)
+    }
+    fn cases() -> Vec<Case<Fmu3>> {
+        fmi3_cases()
+    }
+    const WITHOUT_CASES: &'static [&'static str] = &["fmi3FreeInstance", "fmi3GetVersion"];
+    const FMU_STATE_FUNCTIONS: [&'static str; 6] = [
+        "fmi3GetFMUState",
+        "fmi3SetFMUState",
+        "fmi3FreeFMUState",
+        "fmi3SerializedFMUStateSize",
+        "fmi3SerializeFMUState",
+        "fmi3DeserializeFMUState",
+    ];
+    fn check_fmu(fmu: &Fmu3) {
+        assert!(!fmu.cap("hasEventMode"), "{}: update the matrix for Event Mode", fmu.id);
+    }
+    /// The values of a twin refused by a call that touches nothing.
+    type Reference = Result<Vec<u64>, String>;
+    fn reference(fmu: &Fmu3, (state, way): (State3, Way)) -> Self::Reference {
+        let mut twin = Instance3::new(fmu, "matrix");
+        twin.drive(state, way);
+        assert_eq!(unsafe { fmu.lib.fmi3EnterConfigurationMode(twin.c) }, ERROR);
+        observable(&twin, state)
+    }
+    type Before = ();
+    fn before(_: &Instance3) {}
+    fn unchanged(
+        inst: &Instance3,
+        (state, _): (State3, Way),
+        reference: &Self::Reference,
+        _: &(),
+    ) -> Result<(), String> {
+        let now = observable(inst, state);
+        if now == *reference {
+            Ok(())
+        } else {
+            Err(format!("the values: {now:?}, a twin refused by a no-op has {reference:?}"))
+        }
+    }
+    fn every_state_cases(fmu: &Fmu3, inst: Instance3) -> usize {
+        let v = unsafe { std::ffi::CStr::from_ptr(fmu.lib.fmi3GetVersion()) };
+        assert_eq!(v.to_str().unwrap(), "3.0");
+        inst.free();
+        2
+    }
+    fn instantiate_cases(fmu: &Fmu3, failures: &mut Vec<String>) -> usize {
+        instantiate_cases(fmu, failures)
     }
 }
