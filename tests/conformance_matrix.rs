@@ -94,8 +94,6 @@ trait Matrix: Version {
     fn cases() -> Vec<Case<Self>>;
     /// The functions the matrix covers without cases (fmi2GetVersion, fmi2FreeInstance, ...).
     const WITHOUT_CASES: &'static [&'static str];
-    /// The names of Get, Set, Free, SerializedSize, Serialize and Deserialize of the FMU state.
-    const FMU_STATE_FUNCTIONS: [&'static str; 6];
     /// Checks before the FMU's rows (e.g. that it has no mode the matrix does not drive).
     fn check_fmu(_: &Self) {}
     /// Where an FMI 2.0 derivative is refused at the NaN input that brought the row there.
@@ -342,6 +340,8 @@ fn state_function_matrix<V: Matrix>() {
 
 /// Every function of the version's list, and the instantiate functions, is exported.
 fn every_function_is_exported<V: Matrix>() {
+    let declared = V::functions().len() + V::INSTANTIATE.len();
+    assert_eq!(declared, V::HEADER_FUNCTIONS, "{} declares {} functions", V::VERSION, V::HEADER_FUNCTIONS);
     for fmu in V::all() {
         let lib = unsafe { libloading::Library::new(fmu.so_path()) }.unwrap();
         let missing: Vec<String> = V::functions()

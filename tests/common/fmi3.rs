@@ -331,6 +331,9 @@ impl Variables for Fmu3 {
     fn step_size(&self) -> f64 {
         self.md.step_size.unwrap_or(1e-4)
     }
+    fn feedthrough_inputs(&self) -> &HashSet<u32> {
+        &self.feedthrough_inputs
+    }
 }
 
 /// An instance's `instanceEnvironment`: its name (FMI 3.0's logger is not passed it) and log.

@@ -317,6 +317,8 @@ pub trait Variables {
     fn vars(&self) -> &[Var];
     /// `DefaultExperiment/@stepSize`, or 1e-4 where absent.
     fn step_size(&self) -> f64;
+    /// Value references of the inputs some output depends on directly.
+    fn feedthrough_inputs(&self) -> &HashSet<u32>;
 
     fn vars_of(&self, c: Causality) -> Vec<&Var> {
         self.vars().iter().filter(|v| v.causality == c).collect()
@@ -376,6 +378,9 @@ impl Variables for Fmu {
     }
     fn step_size(&self) -> f64 {
         self.md.default_experiment.as_ref().and_then(|d| d.step_size).unwrap_or(1e-4)
+    }
+    fn feedthrough_inputs(&self) -> &HashSet<u32> {
+        &self.feedthrough_inputs
     }
 }
 

@@ -26,6 +26,8 @@ pub trait Version: Api + 'static {
     /// Every function of the version's header (`fmi2Functions.h`, `fmi3Functions.h`) but the
     /// instantiate functions: the suites' one list, written from the standard.
     fn functions() -> Vec<String>;
+    /// The names of Get, Set, Free, SerializedSize, Serialize and Deserialize of the FMU state.
+    const FMU_STATE_FUNCTIONS: [&'static str; 6];
     /// The instantiate functions.
     const INSTANTIATE: &'static [&'static str];
     /// How many functions the header declares (the two lists together).
@@ -51,6 +53,14 @@ impl Version for Fmu {
     const AFTER_FAILURE: State = State::Error;
     const REAL: &'static str = "Real";
     const INSTANTIATE: &'static [&'static str] = &["fmi2Instantiate"];
+    const FMU_STATE_FUNCTIONS: [&'static str; 6] = [
+        "fmi2GetFMUstate",
+        "fmi2SetFMUstate",
+        "fmi2FreeFMUstate",
+        "fmi2SerializedFMUstateSize",
+        "fmi2SerializeFMUstate",
+        "fmi2DeSerializeFMUstate",
+    ];
     const HEADER_FUNCTIONS: usize = 34;
     fn status_name(s: u32) -> &'static str {
         super::status_name(s)
@@ -86,6 +96,14 @@ impl Version for Fmu3 {
     const INSTANTIATE: &'static [&'static str] =
         &["fmi3InstantiateModelExchange", "fmi3InstantiateCoSimulation", "fmi3InstantiateScheduledExecution"];
     const HEADER_FUNCTIONS: usize = 75;
+    const FMU_STATE_FUNCTIONS: [&'static str; 6] = [
+        "fmi3GetFMUState",
+        "fmi3SetFMUState",
+        "fmi3FreeFMUState",
+        "fmi3SerializedFMUStateSize",
+        "fmi3SerializeFMUState",
+        "fmi3DeserializeFMUState",
+    ];
     fn status_name(s: u32) -> &'static str {
         super::fmi3::status_name3(s)
     }

@@ -531,14 +531,6 @@ impl Matrix for Fmu {
         fmi2_cases()
     }
     const WITHOUT_CASES: &'static [&'static str] = &["fmi2FreeInstance", "fmi2GetTypesPlatform", "fmi2GetVersion"];
-    const FMU_STATE_FUNCTIONS: [&'static str; 6] = [
-        "fmi2GetFMUstate",
-        "fmi2SetFMUstate",
-        "fmi2FreeFMUstate",
-        "fmi2SerializedFMUstateSize",
-        "fmi2SerializeFMUstate",
-        "fmi2DeSerializeFMUstate",
-    ];
     fn nan_input_row(fmu: &Fmu, row: State) -> bool {
         row == Error && !input_vrs(fmu).is_empty()
     }

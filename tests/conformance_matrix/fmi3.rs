@@ -685,14 +685,6 @@ impl Matrix for Fmu3 {
         fmi3_cases()
     }
     const WITHOUT_CASES: &'static [&'static str] = &["fmi3FreeInstance", "fmi3GetVersion"];
-    const FMU_STATE_FUNCTIONS: [&'static str; 6] = [
-        "fmi3GetFMUState",
-        "fmi3SetFMUState",
-        "fmi3FreeFMUState",
-        "fmi3SerializedFMUStateSize",
-        "fmi3SerializeFMUState",
-        "fmi3DeserializeFMUState",
-    ];
     fn check_fmu(fmu: &Fmu3) {
         assert!(!fmu.cap("hasEventMode"), "{}: update the matrix for Event Mode", fmu.id);
     }
