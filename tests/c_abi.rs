@@ -8,49 +8,11 @@ use common::*;
 use std::ffi::{c_char, CString};
 use std::ptr::{null, null_mut};
 
-/// Common and co-simulation functions of FMI 2.0 (sections 2.1 and 4.2): all must be exported.
-const API: [&str; 34] = [
-    "fmi2GetTypesPlatform",
-    "fmi2GetVersion",
-    "fmi2SetDebugLogging",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2Reset",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2GetFMUstate",
-    "fmi2SetFMUstate",
-    "fmi2FreeFMUstate",
-    "fmi2SerializedFMUstateSize",
-    "fmi2SerializeFMUstate",
-    "fmi2DeSerializeFMUstate",
-    "fmi2GetDirectionalDerivative",
-    "fmi2SetRealInputDerivatives",
-    "fmi2GetRealOutputDerivatives",
-    "fmi2DoStep",
-    "fmi2CancelStep",
-    "fmi2GetStatus",
-    "fmi2GetRealStatus",
-    "fmi2GetIntegerStatus",
-    "fmi2GetBooleanStatus",
-    "fmi2GetStringStatus",
-];
-
 #[test]
 fn exports_the_full_api() {
     for fmu in Fmu::all() {
         let lib = unsafe { libloading::Library::new(&fmu.so_path) }.unwrap();
-        for name in API {
+        for name in functions::fmi2::FUNCTIONS.iter().chain(&["fmi2Instantiate"]) {
             let sym = unsafe { lib.get::<unsafe extern "C" fn()>(name.as_bytes()) };
             assert!(sym.is_ok(), "{}: {name} is not exported", fmu.id);
         }

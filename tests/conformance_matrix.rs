@@ -88,6 +88,11 @@ trait Matrix: Version {
     fn machine(row: Self::Row) -> String;
     /// The export layer's table: a row per function, the states it is allowed in.
     fn table() -> &'static [(&'static str, fmi_export::ffi::States)];
+    /// The call that sets the start (and stop) time: fmi2SetupExperiment, fmi3EnterInitializationMode.
+    const EXPERIMENT: &'static str;
+    /// Where it leads.
+    const EXPERIMENT_NEXT: Next<Self::State>;
+    fn start_experiment(inst: &mut Self::Inst<'_>, start: f64, stop: Option<f64>) -> u32;
     /// Whether the FMU declares what `func` needs (a capability flag), else "not supported".
     fn capability_allows(fmu: &Self, func: &str) -> bool;
     /// The version's own cases (the FMU-state ones both versions share come from `fmu_state_cases`).
@@ -126,16 +131,40 @@ fn with_state<I: Sim>(i: &mut I, body: impl FnOnce(&mut I, *mut c_void) -> u32) 
     status
 }
 
+fn case<V: Matrix>(
+    func: &'static str,
+    what: &'static str,
+    expect: Expect<V::State>,
+    call: fn(&mut V::Inst<'_>, &Ctx) -> u32,
+) -> Case<V> {
+    Case { func, what, expect, call, applies: always::<V> }
+}
+
+/// The function `name` of the version (`fmi2` or `fmi3` before it).
+fn function<V: Version>(name: &str) -> &'static str {
+    Box::leak(format!("{}{name}", V::PREFIX).into_boxed_str())
+}
+
+/// The cases of the calls that change the mode both versions have, through the version-neutral calls.
+fn mode_cases<V: Matrix>() -> Vec<Case<V>> {
+    let (start, refused) = (Expect { next: V::EXPERIMENT_NEXT, ..Expect::VALID }, Expect::REFUSED);
+    let experiment = V::EXPERIMENT;
+    vec![
+        case(experiment, "start 0", start, |i, _| V::start_experiment(i, 0.0, None)),
+        case(experiment, "start 0, stop 10", start, |i, _| V::start_experiment(i, 0.0, Some(10.0))),
+        case(experiment, "start NaN", refused, |i, _| V::start_experiment(i, f64::NAN, None)),
+        case(experiment, "start -Inf", refused, |i, _| V::start_experiment(i, f64::NEG_INFINITY, None)),
+        case(experiment, "stop < start", refused, |i, _| V::start_experiment(i, 1.0, Some(0.0))),
+        case(experiment, "stop NaN", refused, |i, _| V::start_experiment(i, 0.0, Some(f64::NAN))),
+        case(function::<V>("ExitInitializationMode"), "", Expect::to(V::STEP_MODE), |i, _| i.exit_init()),
+        case(function::<V>("Terminate"), "", Expect::to(V::TERMINATED), |i, _| i.terminate()),
+        case(function::<V>("Reset"), "", Expect::to(V::INSTANTIATED), |i, _| i.reset()),
+    ]
+}
+
 /// The FMU-state cases both versions answer alike, through the version-neutral calls.
 fn fmu_state_cases<V: Matrix>() -> Vec<Case<V>> {
     let [get, set, free, size, serialize, deserialize] = V::FMU_STATE_FUNCTIONS;
-    let case = |func, what, expect, call: fn(&mut V::Inst<'_>, &Ctx) -> u32| Case {
-        func,
-        what,
-        expect,
-        call,
-        applies: always::<V>,
-    };
     let (valid, refused) = (Expect::VALID, Expect::REFUSED);
     vec![
         case(get, "into NULL *state", valid, |i, _| {
@@ -292,6 +321,7 @@ fn state_function_matrix<V: Matrix>() {
     let _t = Timer::start(&format!("{} state x function matrix", V::VERSION));
     let fmus = V::all();
     let mut cases = V::cases();
+    cases.extend(mode_cases::<V>());
     cases.extend(fmu_state_cases::<V>());
     // The table has one row per function of the version, and every function a case.
     let mut functions = V::functions();

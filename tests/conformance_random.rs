@@ -78,9 +78,9 @@ impl<'a, V: Walk> Model<'a, V> {
     }
 }
 
-/// The calls of the walk; `Own(k)`: the version's own call number k (`Walk::own`).
+/// The calls of the walk; `Own(c)`: the version's own call c (`Walk::own`).
 #[derive(Clone, Copy)]
-enum Action {
+enum Action<C> {
     SetInput,
     SetParameter,
     SetUnsettable,
@@ -95,15 +95,15 @@ enum Action {
     NullInstance,
     InstantiateRefused,
     FreeAndRestart,
-    Own(u8),
+    Own(C),
     /// A legal path forward, so the sequences reach deep states often.
     Forward,
 }
 
 /// One version's state rules (from the standard's text) and its own calls.
 trait Walk: Version {
-    const INSTANTIATED: Self::State;
-    const TERMINATED: Self::State;
+    /// The version's own calls.
+    type Call: Copy;
     /// Where fmiXGet{Real} may be called.
     const READ: &'static [Self::State];
     /// Where inputs and tunable parameters may be set.
@@ -115,7 +115,7 @@ trait Walk: Version {
     /// Where the outputs are computed from the inputs (a NaN feedthrough input may be refused).
     const COMPUTING: &'static [Self::State];
     /// The walk's calls: each with the last of the numbers in 0..1000 that draw it.
-    const ACTIONS: &'static [(u32, Action)];
+    const ACTIONS: &'static [(u32, Action<Self::Call>)];
     /// Where the standard leaves Get{Real} of all variables to the FMU (either answer accepted).
     fn get_is_a_choice(_: &Snap<Self::State>) -> bool {
         false
@@ -128,8 +128,7 @@ trait Walk: Version {
     fn null_instance_call(fmu: &Self, k: u32) -> u32;
     /// An instantiation the FMU must refuse, its messages to `inst`'s log; whether it did.
     fn instantiation_refused(inst: &Self::Inst<'_>) -> bool;
-    /// The version's own call `k`.
-    fn own(d: &mut Driver<'_, Self>, k: u8);
+    fn own(d: &mut Driver<'_, Self>, call: Self::Call);
     /// From the model's state, a legal call on towards Step Mode.
     fn forward(d: &mut Driver<'_, Self>);
 }
@@ -504,7 +503,7 @@ impl<'a, V: Walk> Driver<'a, V> {
             Action::NullInstance => self.null_instance(),
             Action::InstantiateRefused => self.instantiate_refused(),
             Action::FreeAndRestart => self.free_and_restart(),
-            Action::Own(k) => V::own(self, k),
+            Action::Own(call) => V::own(self, call),
             Action::Forward => V::forward(self),
         }
     }

@@ -306,7 +306,7 @@ fn huge_step_child<V: Version>() {
 /// for hours on an absurd but legal step size hangs its master.
 fn absurd_step_size_returns_promptly<V: Version>() {
     let mut failures = Vec::new();
-    let child = format!("{}::huge_step_child", V::MODULE);
+    let child = format!("{}::huge_step_child", V::PREFIX);
     let ok = V::status_name(OK);
     for id in model_ids() {
         match run_child_within(&child, &[(HUGE_STEP_CHILD, id)], Duration::from_secs(20)) {

@@ -4,6 +4,9 @@
 //! co-simulation state machine, with the refusals the table in fmu/export/src/ffi3/states.rs
 //! promises, and compared bit for bit with the same library's FMI 2.0 API.
 
+#[path = "common/functions.rs"]
+mod functions;
+
 use fmi_model_description::fmi3::{ModelDescription, Variable};
 use fmi_model_description::Causality;
 use fmi_sys::{fmi2 as f2, fmi3 as f3};
@@ -14,85 +17,6 @@ use std::sync::Mutex;
 
 const OK: f3::fmi3Status = f3::fmi3Status_fmi3OK;
 const ERROR: f3::fmi3Status = f3::fmi3Status_fmi3Error;
-
-/// Every function of the FMI 3.0 C API (fmi3Functions.h): all must be exported.
-const API: [&str; 75] = [
-    "fmi3GetVersion",
-    "fmi3SetDebugLogging",
-    "fmi3InstantiateModelExchange",
-    "fmi3InstantiateCoSimulation",
-    "fmi3InstantiateScheduledExecution",
-    "fmi3FreeInstance",
-    "fmi3EnterInitializationMode",
-    "fmi3ExitInitializationMode",
-    "fmi3EnterEventMode",
-    "fmi3Terminate",
-    "fmi3Reset",
-    "fmi3GetFloat32",
-    "fmi3GetFloat64",
-    "fmi3GetInt8",
-    "fmi3GetUInt8",
-    "fmi3GetInt16",
-    "fmi3GetUInt16",
-    "fmi3GetInt32",
-    "fmi3GetUInt32",
-    "fmi3GetInt64",
-    "fmi3GetUInt64",
-    "fmi3GetBoolean",
-    "fmi3GetString",
-    "fmi3GetBinary",
-    "fmi3GetClock",
-    "fmi3SetFloat32",
-    "fmi3SetFloat64",
-    "fmi3SetInt8",
-    "fmi3SetUInt8",
-    "fmi3SetInt16",
-    "fmi3SetUInt16",
-    "fmi3SetInt32",
-    "fmi3SetUInt32",
-    "fmi3SetInt64",
-    "fmi3SetUInt64",
-    "fmi3SetBoolean",
-    "fmi3SetString",
-    "fmi3SetBinary",
-    "fmi3SetClock",
-    "fmi3GetNumberOfVariableDependencies",
-    "fmi3GetVariableDependencies",
-    "fmi3GetFMUState",
-    "fmi3SetFMUState",
-    "fmi3FreeFMUState",
-    "fmi3SerializedFMUStateSize",
-    "fmi3SerializeFMUState",
-    "fmi3DeserializeFMUState",
-    "fmi3GetDirectionalDerivative",
-    "fmi3GetAdjointDerivative",
-    "fmi3EnterConfigurationMode",
-    "fmi3ExitConfigurationMode",
-    "fmi3GetIntervalDecimal",
-    "fmi3GetIntervalFraction",
-    "fmi3GetShiftDecimal",
-    "fmi3GetShiftFraction",
-    "fmi3SetIntervalDecimal",
-    "fmi3SetIntervalFraction",
-    "fmi3SetShiftDecimal",
-    "fmi3SetShiftFraction",
-    "fmi3EvaluateDiscreteStates",
-    "fmi3UpdateDiscreteStates",
-    "fmi3EnterContinuousTimeMode",
-    "fmi3CompletedIntegratorStep",
-    "fmi3SetTime",
-    "fmi3SetContinuousStates",
-    "fmi3GetContinuousStateDerivatives",
-    "fmi3GetEventIndicators",
-    "fmi3GetContinuousStates",
-    "fmi3GetNominalsOfContinuousStates",
-    "fmi3GetNumberOfEventIndicators",
-    "fmi3GetNumberOfContinuousStates",
-    "fmi3EnterStepMode",
-    "fmi3GetOutputDerivatives",
-    "fmi3DoStep",
-    "fmi3ActivateModelPartition",
-];
 
 /// This platform's library in an FMI 3.0 .fmu: x86_64-linux, or x86_64-windows when the suite is
 /// cross-built for Windows and run under wine (scripts/test-windows.sh).
@@ -291,7 +215,9 @@ fn exports_both_apis_from_one_library() {
     for fmu in Fmu3::all() {
         let so = fmu._dir.path().join(library(fmu.id));
         let lib = unsafe { libloading::Library::new(&so) }.unwrap();
-        for name in API {
+        let mut api = functions::fmi3::all_functions();
+        assert_eq!(api.len(), 75, "fmi3Functions.h declares 75 functions");
+        for name in &api {
             assert!(unsafe { lib.get::<unsafe extern "C" fn()>(name.as_bytes()) }.is_ok(), "{}: {name}", fmu.id);
         }
         assert!(unsafe { lib.get::<unsafe extern "C" fn()>(b"fmi2DoStep") }.is_ok(), "{}: fmi2DoStep", fmu.id);
@@ -301,7 +227,6 @@ fn exports_both_apis_from_one_library() {
         let mut documented: Vec<&str> = fmi_export::ffi3::FUNCTIONS_FMI3.iter().map(|r| r.0).collect();
         documented.extend(fmi_export::ffi3::INSTANTIATE_FMI3.iter().map(|r| r.0));
         documented.sort_unstable();
-        let mut api = API.to_vec();
         api.sort_unstable();
         assert_eq!(documented, api);
     }

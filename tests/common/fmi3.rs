@@ -12,6 +12,7 @@ use std::path::{Path, PathBuf};
 use std::ptr::{null, null_mut};
 use std::sync::Mutex;
 
+pub use super::functions::fmi3::*;
 pub use f3::{fmi3FMUState, fmi3Instance, fmi3Status};
 
 // The status numbers are those of FMI 2.0, so the suites' OK/ERROR/... serve both versions.
@@ -32,84 +33,6 @@ pub fn status_name3(s: fmi3Status) -> &'static str {
         f3::fmi3Status_fmi3Fatal => "fmi3Fatal",
         _ => "<not a status>",
     }
-}
-
-/// The value types of fmi3Get/Set{VariableType} but Clock.
-pub const VALUE_TYPES: [&str; 13] = [
-    "Float32", "Float64", "Int8", "UInt8", "Int16", "UInt16", "Int32", "UInt32", "Int64", "UInt64", "Boolean",
-    "String", "Binary",
-];
-
-/// The functions of Model Exchange (chapter 3) and Scheduled Execution (chapter 5): "Not
-/// allowed in Co-Simulation" (or "can only be called in Model Exchange").
-pub const NOT_CO_SIMULATION: [&str; 11] = [
-    "fmi3EnterContinuousTimeMode",
-    "fmi3CompletedIntegratorStep",
-    "fmi3SetTime",
-    "fmi3SetContinuousStates",
-    "fmi3GetContinuousStateDerivatives",
-    "fmi3GetEventIndicators",
-    "fmi3GetContinuousStates",
-    "fmi3GetNominalsOfContinuousStates",
-    "fmi3GetNumberOfEventIndicators",
-    "fmi3GetNumberOfContinuousStates",
-    "fmi3ActivateModelPartition",
-];
-
-/// The Clock functions: "setting and getting of clocked variables is only allowed during Event
-/// Mode when their respective Clocks are active" (and the interval/shift ones in
-/// Initialization Mode); our FMUs have no Clocks, so no call has a Clock to name.
-pub const CLOCKS: [&str; 10] = [
-    "fmi3GetClock",
-    "fmi3SetClock",
-    "fmi3GetIntervalDecimal",
-    "fmi3GetIntervalFraction",
-    "fmi3GetShiftDecimal",
-    "fmi3GetShiftFraction",
-    "fmi3SetIntervalDecimal",
-    "fmi3SetIntervalFraction",
-    "fmi3SetShiftDecimal",
-    "fmi3SetShiftFraction",
-];
-
-/// Every function of fmi3Functions.h that takes an instance (all but fmi3GetVersion and the
-/// three fmi3Instantiate*).
-pub fn instance_functions() -> Vec<String> {
-    let mut names: Vec<String> = [
-        "fmi3SetDebugLogging",
-        "fmi3FreeInstance",
-        "fmi3EnterInitializationMode",
-        "fmi3ExitInitializationMode",
-        "fmi3EnterEventMode",
-        "fmi3Terminate",
-        "fmi3Reset",
-        "fmi3GetNumberOfVariableDependencies",
-        "fmi3GetVariableDependencies",
-        "fmi3GetFMUState",
-        "fmi3SetFMUState",
-        "fmi3FreeFMUState",
-        "fmi3SerializedFMUStateSize",
-        "fmi3SerializeFMUState",
-        "fmi3DeserializeFMUState",
-        "fmi3GetDirectionalDerivative",
-        "fmi3GetAdjointDerivative",
-        "fmi3EnterConfigurationMode",
-        "fmi3ExitConfigurationMode",
-        "fmi3EvaluateDiscreteStates",
-        "fmi3UpdateDiscreteStates",
-        "fmi3EnterStepMode",
-        "fmi3GetOutputDerivatives",
-        "fmi3DoStep",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    for t in VALUE_TYPES {
-        names.push(format!("fmi3Get{t}"));
-        names.push(format!("fmi3Set{t}"));
-    }
-    names.extend(CLOCKS.iter().chain(&NOT_CO_SIMULATION).map(|s| s.to_string()));
-    names
 }
 
 /// `out/fmus/fmi3` (or `$MICROROBOT_FMU_DIR/fmi3`).

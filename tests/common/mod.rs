@@ -18,6 +18,7 @@ use std::sync::Mutex;
 use microrobot::master::importer::{fmu_logger, LogReceiver};
 
 pub mod fmi3;
+pub mod functions;
 pub mod random;
 pub mod version;
 
@@ -68,44 +69,6 @@ pub const OUT_OF_RANGE: &[(&str, f64)] = &[
 pub fn names_word(message: &str, name: &str) -> bool {
     message.split(|c: char| !(c.is_alphanumeric() || c == '_')).any(|w| w == name)
 }
-
-/// The functions of `fmi2Functions.h` for co-simulation but fmi2Instantiate, without the
-/// prefix, in the order of the standard's section 2.1 and 4.2.
-pub const FMI2_FUNCTIONS: [&str; 33] = [
-    "GetTypesPlatform",
-    "GetVersion",
-    "SetDebugLogging",
-    "FreeInstance",
-    "SetupExperiment",
-    "EnterInitializationMode",
-    "ExitInitializationMode",
-    "Terminate",
-    "Reset",
-    "GetReal",
-    "GetInteger",
-    "GetBoolean",
-    "GetString",
-    "SetReal",
-    "SetInteger",
-    "SetBoolean",
-    "SetString",
-    "GetFMUstate",
-    "SetFMUstate",
-    "FreeFMUstate",
-    "SerializedFMUstateSize",
-    "SerializeFMUstate",
-    "DeSerializeFMUstate",
-    "GetDirectionalDerivative",
-    "SetRealInputDerivatives",
-    "GetRealOutputDerivatives",
-    "DoStep",
-    "CancelStep",
-    "GetStatus",
-    "GetRealStatus",
-    "GetIntegerStatus",
-    "GetBooleanStatus",
-    "GetStringStatus",
-];
 
 /// The log categories every FMU of the project declares.
 pub const CATEGORIES: [&str; 5] = ["logEvents", "logStatusWarning", "logStatusError", "logStatusFatal", "logAll"];

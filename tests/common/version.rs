@@ -8,11 +8,10 @@ use super::{Api, Fmu, State};
 
 pub trait Version: Api + 'static {
     type State: Copy + Eq + std::fmt::Debug;
-    /// The functions' prefix: "fmi2", "fmi3".
+    /// The functions' prefix: "fmi2", "fmi3"; also the module `for_each_version!` puts the
+    /// version's tests in (`fmi2::<test>`), for the tests that re-run the binary for one test.
     const PREFIX: &'static str;
-    /// The module `for_each_version!` puts this version's tests in (`fmi2::<test>`), for
-    /// the tests that re-run the binary for one test.
-    const MODULE: &'static str;
+    const INSTANTIATED: Self::State;
     const INITIALIZATION_MODE: Self::State;
     /// Where a successful ExitInitializationMode leads (FMI 2.0 stepComplete, FMI 3.0 Step Mode
     /// without eventModeUsed).
@@ -20,6 +19,7 @@ pub trait Version: Api + 'static {
     /// Where a failed doStep or ExitInitializationMode leaves an instance: FMI 2.0's Error, FMI
     /// 3.0's Terminated ("If any function ... returns fmi3Error, the FMU enters state Terminated").
     const AFTER_FAILURE: Self::State;
+    const TERMINATED: Self::State;
     /// The name of the Float64 type in the functions' names: "Real", "Float64".
     const REAL: &'static str;
     fn status_name(s: u32) -> &'static str;
@@ -47,26 +47,20 @@ pub trait Version: Api + 'static {
 impl Version for Fmu {
     type State = State;
     const PREFIX: &'static str = "fmi2";
-    const MODULE: &'static str = "fmi2";
+    const INSTANTIATED: State = State::Instantiated;
     const INITIALIZATION_MODE: State = State::InitializationMode;
+    const TERMINATED: State = State::Terminated;
     const STEP_MODE: State = State::StepComplete;
     const AFTER_FAILURE: State = State::Error;
     const REAL: &'static str = "Real";
     const INSTANTIATE: &'static [&'static str] = &["fmi2Instantiate"];
-    const FMU_STATE_FUNCTIONS: [&'static str; 6] = [
-        "fmi2GetFMUstate",
-        "fmi2SetFMUstate",
-        "fmi2FreeFMUstate",
-        "fmi2SerializedFMUstateSize",
-        "fmi2SerializeFMUstate",
-        "fmi2DeSerializeFMUstate",
-    ];
+    const FMU_STATE_FUNCTIONS: [&'static str; 6] = super::functions::fmi2::FMU_STATE;
     const HEADER_FUNCTIONS: usize = 34;
     fn status_name(s: u32) -> &'static str {
         super::status_name(s)
     }
     fn functions() -> Vec<String> {
-        super::FMI2_FUNCTIONS.iter().map(|f| format!("fmi2{f}")).collect()
+        super::functions::fmi2::FUNCTIONS.map(String::from).to_vec()
     }
     fn so_path(&self) -> &std::path::Path {
         &self.so_path
@@ -88,22 +82,15 @@ impl Version for Fmu {
 impl Version for Fmu3 {
     type State = State3;
     const PREFIX: &'static str = "fmi3";
-    const MODULE: &'static str = "fmi3";
+    const INSTANTIATED: State3 = State3::Instantiated;
     const INITIALIZATION_MODE: State3 = State3::InitializationMode;
+    const TERMINATED: State3 = State3::Terminated;
     const STEP_MODE: State3 = State3::StepMode;
     const AFTER_FAILURE: State3 = State3::Terminated;
     const REAL: &'static str = "Float64";
-    const INSTANTIATE: &'static [&'static str] =
-        &["fmi3InstantiateModelExchange", "fmi3InstantiateCoSimulation", "fmi3InstantiateScheduledExecution"];
+    const INSTANTIATE: &'static [&'static str] = &super::functions::fmi3::INSTANTIATE;
     const HEADER_FUNCTIONS: usize = 75;
-    const FMU_STATE_FUNCTIONS: [&'static str; 6] = [
-        "fmi3GetFMUState",
-        "fmi3SetFMUState",
-        "fmi3FreeFMUState",
-        "fmi3SerializedFMUStateSize",
-        "fmi3SerializeFMUState",
-        "fmi3DeserializeFMUState",
-    ];
+    const FMU_STATE_FUNCTIONS: [&'static str; 6] = super::functions::fmi3::FMU_STATE;
     fn status_name(s: u32) -> &'static str {
         super::fmi3::status_name3(s)
     }

@@ -7,7 +7,7 @@
 
 use super::common::random::garbage_state;
 use super::common::*;
-use super::{always, with_state, Case, Expect, Matrix};
+use super::{always, with_state, Case, Expect, Matrix, Next};
 use fmi_export::ALLOWED_STATES;
 use std::ffi::c_char;
 use std::ptr::{null, null_mut};
@@ -78,18 +78,8 @@ fn fmi2_cases() -> Vec<Case<Fmu>> {
         }),
         case!(SetDebugLogging, "a NULL category", REFUSED, |i, _| set_debug(i, true, &[c"logAll".as_ptr(), null()])),
         case!(SetDebugLogging, "invalid UTF-8 category", REFUSED, |i, _| set_debug(i, true, &[c"\xff\xfe".as_ptr()])),
-        // fmi2SetupExperiment
-        case!(SetupExperiment, "start 0", VALID, |i, _| i.setup(0.0, None)),
-        case!(SetupExperiment, "start 0, stop 10", VALID, |i, _| i.setup(0.0, Some(10.0))),
-        case!(SetupExperiment, "start NaN", REFUSED, |i, _| i.setup(f64::NAN, None)),
-        case!(SetupExperiment, "start -Inf", REFUSED, |i, _| i.setup(f64::NEG_INFINITY, None)),
-        case!(SetupExperiment, "stop < start", REFUSED, |i, _| i.setup(1.0, Some(0.0))),
-        case!(SetupExperiment, "stop NaN", REFUSED, |i, _| i.setup(0.0, Some(f64::NAN))),
-        // Mode changes
+        // Mode changes (and conformance_matrix.rs: mode_cases)
         case!(EnterInitializationMode, "", to(InitializationMode), |i, _| i.enter_init()),
-        case!(ExitInitializationMode, "", to(StepComplete), |i, _| i.exit_init()),
-        case!(Terminate, "", to(Terminated), |i, _| i.terminate()),
-        case!(Reset, "", to(Instantiated), |i, _| i.reset()),
         // fmi2GetReal
         case!(GetReal, "every Real", VALID, |i, _| {
             let vrs = i.fmu.real_vrs();
@@ -512,6 +502,12 @@ impl Matrix for Fmu {
     }
     fn table() -> &'static [(&'static str, fmi_export::ffi::States)] {
         ALLOWED_STATES
+    }
+    const EXPERIMENT: &'static str = "fmi2SetupExperiment";
+    /// fmi2SetupExperiment leaves the state as it is.
+    const EXPERIMENT_NEXT: Next<State> = Next::Same;
+    fn start_experiment(inst: &mut Instance, start: f64, stop: Option<f64>) -> u32 {
+        inst.setup(start, stop)
     }
     fn capability_allows(fmu: &Fmu, func: &str) -> bool {
         match func.strip_prefix("fmi2").unwrap_or(func) {

@@ -5,7 +5,7 @@
 use super::common::fmi3::*;
 use super::common::random::garbage_state;
 use super::common::*;
-use super::{always, with_state, Case, Expect, Matrix};
+use super::{always, with_state, Case, Expect, Matrix, Next};
 use std::ptr::{null, null_mut};
 use State3::*;
 
@@ -129,16 +129,6 @@ fn fmi3_cases() -> Vec<Case<Fmu3>> {
             i.lib().fmi3SetDebugLogging(i.c, true, 1, [c"\xff\xfe".as_ptr()].as_ptr())
         }),
         // Mode changes
-        case!(fmi3EnterInitializationMode, "start 0", to(InitializationMode), |i, _| i.enter_init(0.0, None)),
-        case!(fmi3EnterInitializationMode, "start 0, stop 10", to(InitializationMode), |i, _| i
-            .enter_init(0.0, Some(10.0))),
-        case!(fmi3EnterInitializationMode, "start NaN", REFUSED, |i, _| i.enter_init(f64::NAN, None)),
-        case!(fmi3EnterInitializationMode, "start -Inf", REFUSED, |i, _| i.enter_init(f64::NEG_INFINITY, None)),
-        case!(fmi3EnterInitializationMode, "stop < start", REFUSED, |i, _| i.enter_init(1.0, Some(0.0))),
-        case!(fmi3EnterInitializationMode, "stop NaN", REFUSED, |i, _| i.enter_init(0.0, Some(f64::NAN))),
-        case!(fmi3ExitInitializationMode, "", to(StepMode), |i, _| i.exit_init()),
-        case!(fmi3Terminate, "", to(Terminated), |i, _| i.terminate()),
-        case!(fmi3Reset, "", to(Instantiated), |i, _| i.reset()),
         // Without eventModeUsed: "This function must not be called, if fmi3InstantiateCoSimulation
         // signaled eventModeUsed = fmi3False".
         case!(fmi3EnterEventMode, "eventModeUsed = false", UNSUPPORTED, |i, _| i.enter_event_mode()),
@@ -677,6 +667,11 @@ impl Matrix for Fmu3 {
     }
     fn table() -> &'static [(&'static str, fmi_export::ffi::States)] {
         fmi_export::ffi3::ALLOWED_STATES_FMI3
+    }
+    const EXPERIMENT: &'static str = "fmi3EnterInitializationMode";
+    const EXPERIMENT_NEXT: Next<State3> = Next::To(InitializationMode);
+    fn start_experiment(inst: &mut Instance3, start: f64, stop: Option<f64>) -> u32 {
+        inst.enter_init(start, stop)
     }
     fn capability_allows(fmu: &Fmu3, func: &str) -> bool {
         capability_allows(fmu, func)

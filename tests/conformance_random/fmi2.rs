@@ -17,39 +17,41 @@ const ALL: &[State] = &[Instantiated, InitializationMode, StepComplete, Terminat
 const STATUS: &[State] = &[StepComplete, Terminated];
 
 /// The calls of `Walk::own`.
-const SETUP_EXPERIMENT: u8 = 0;
-const ENTER_INIT: u8 = 1;
-const REAL_STATUS: u8 = 2;
-const BOOLEAN_STATUS: u8 = 3;
-const GET_STATUS: u8 = 4;
-const DERIVATIVES: u8 = 5;
+#[derive(Clone, Copy)]
+pub enum Call {
+    SetupExperiment,
+    EnterInit,
+    RealStatus,
+    BooleanStatus,
+    GetStatus,
+    Derivatives,
+}
 
 impl Walk for Fmu {
-    const INSTANTIATED: State = Instantiated;
-    const TERMINATED: State = Terminated;
+    type Call = Call;
     const READ: &'static [State] = &[InitializationMode, StepComplete, Terminated, Error];
     const WRITE: &'static [State] = &[Instantiated, InitializationMode, StepComplete];
     const INITIALIZED: &'static [State] = &[StepComplete];
     const SETTABLE: &'static [State] = ALL;
     const COMPUTING: &'static [State] = &[InitializationMode, StepComplete];
-    const ACTIONS: &'static [(u32, Action)] = &[
+    const ACTIONS: &'static [(u32, Action<Call>)] = &[
         (179, SetInput),
         (239, SetParameter),
         (249, SetUnsettable),
         (399, GetAll),
         (404, GetUnknown),
         (559, DoStep),
-        (584, Own(SETUP_EXPERIMENT)),
-        (614, Own(ENTER_INIT)),
+        (584, Own(Call::SetupExperiment)),
+        (614, Own(Call::EnterInit)),
         (649, ExitInit),
         (664, Terminate),
         (684, Reset),
         (809, FmuState),
-        (839, Own(REAL_STATUS)),
-        (854, Own(BOOLEAN_STATUS)),
-        (864, Own(GET_STATUS)),
+        (839, Own(Call::RealStatus)),
+        (854, Own(Call::BooleanStatus)),
+        (864, Own(Call::GetStatus)),
         (884, DebugLogging),
-        (904, Own(DERIVATIVES)),
+        (904, Own(Call::Derivatives)),
         (924, NullInstance),
         (934, InstantiateRefused),
         (939, FreeAndRestart),
@@ -80,39 +82,36 @@ impl Walk for Fmu {
         let cb = callbacks(&*inst.sink);
         let c =
             unsafe { fmu.lib.fmi2Instantiate(c"r".as_ptr(), MODEL_EXCHANGE, fmu.guid.as_ptr(), null(), &*cb, 0, 0) };
-        if !c.is_null() {
-            unsafe { fmu.lib.fmi2FreeInstance(c) };
-        }
         c.is_null()
     }
-    fn own(d: &mut Driver<Fmu>, k: u8) {
-        match k {
-            SETUP_EXPERIMENT => setup_experiment(d),
-            ENTER_INIT => {
+    fn own(d: &mut Driver<Fmu>, call: Call) {
+        match call {
+            Call::SetupExperiment => setup_experiment(d),
+            Call::EnterInit => {
                 let s = d.inst.enter_init();
                 if d.expect("EnterInitializationMode", s, &[Instantiated], OK) {
                     d.model.now.machine = InitializationMode;
                 }
             }
-            REAL_STATUS => {
+            Call::RealStatus => {
                 let (s, t) = d.inst.real_status(LAST_SUCCESSFUL_TIME);
                 if d.expect("GetRealStatus(LastSuccessfulTime)", s, STATUS, OK) && t != d.model.now.time {
                     let text = format!("fmi2LastSuccessfulTime {t}, model {}", d.model.now.time);
                     d.mismatch(text);
                 }
             }
-            BOOLEAN_STATUS => {
+            Call::BooleanStatus => {
                 let (s, v) = d.inst.boolean_status(TERMINATED);
                 if d.expect("GetBooleanStatus(Terminated)", s, STATUS, OK) && v != 0 {
                     d.mismatch(format!("fmi2Terminated = {v}"));
                 }
             }
-            GET_STATUS => {
+            Call::GetStatus => {
                 let kind = d.rng.gen_range(0..10);
                 let s = unsafe { d.fmu.lib.fmi2GetStatus(d.inst.c, kind, &mut 0) };
                 d.expect(&format!("GetStatus({kind})"), s, STATUS, DISCARD);
             }
-            _ => derivatives(d),
+            Call::Derivatives => derivatives(d),
         }
     }
     fn forward(d: &mut Driver<Fmu>) {

@@ -128,37 +128,39 @@ fn the_export_table_agrees_with_the_standard() {
 }
 
 /// The calls of `Walk::own`.
-const ENTER_INIT: u8 = 0;
-const ENTER_EVENT_MODE: u8 = 1;
-const ENTER_STEP_MODE: u8 = 2;
-const UPDATE_DISCRETE_STATES: u8 = 3;
-const REFUSED_EVERYWHERE: u8 = 4;
+#[derive(Clone, Copy)]
+pub enum Call {
+    EnterInit,
+    EnterEventMode,
+    EnterStepMode,
+    UpdateDiscreteStates,
+    RefusedEverywhere,
+}
 
 impl Walk for Fmu3 {
-    const INSTANTIATED: State3 = Instantiated;
-    const TERMINATED: State3 = Terminated;
+    type Call = Call;
     const READ: &'static [State3] = READ3;
     const WRITE: &'static [State3] = WRITE3;
     const INITIALIZED: &'static [State3] = &[EventMode, StepMode];
     const SETTABLE: &'static [State3] = SETTABLE3;
     const COMPUTING: &'static [State3] = &[InitializationMode, EventMode, StepMode];
-    const ACTIONS: &'static [(u32, Action)] = &[
+    const ACTIONS: &'static [(u32, Action<Call>)] = &[
         (179, SetInput),
         (239, SetParameter),
         (249, SetUnsettable),
         (399, GetAll),
         (404, GetUnknown),
         (559, DoStep),
-        (584, Own(ENTER_INIT)),
+        (584, Own(Call::EnterInit)),
         (619, ExitInit),
         (634, Terminate),
         (654, Reset),
-        (669, Own(ENTER_EVENT_MODE)),
-        (684, Own(ENTER_STEP_MODE)),
-        (694, Own(UPDATE_DISCRETE_STATES)),
+        (669, Own(Call::EnterEventMode)),
+        (684, Own(Call::EnterStepMode)),
+        (694, Own(Call::UpdateDiscreteStates)),
         (809, FmuState),
         (839, DebugLogging),
-        (879, Own(REFUSED_EVERYWHERE)),
+        (879, Own(Call::RefusedEverywhere)),
         (899, NullInstance),
         (909, InstantiateRefused),
         (914, FreeAndRestart),
@@ -208,29 +210,26 @@ impl Walk for Fmu3 {
                 logger3(),
             )
         };
-        if !c.is_null() {
-            unsafe { fmu.lib.fmi3FreeInstance(c) };
-        }
         c.is_null()
     }
-    fn own(d: &mut Driver<Fmu3>, k: u8) {
-        match k {
-            ENTER_INIT => enter_init(d),
-            ENTER_EVENT_MODE => {
+    fn own(d: &mut Driver<Fmu3>, call: Call) {
+        match call {
+            Call::EnterInit => enter_init(d),
+            Call::EnterEventMode => {
                 let s = d.inst.enter_event_mode();
                 let allowed: &[State3] = if d.model.event_mode_used { &[StepMode] } else { &[] };
                 if d.expect("EnterEventMode", s, allowed, OK) {
                     d.model.now.machine = EventMode;
                 }
             }
-            ENTER_STEP_MODE => {
+            Call::EnterStepMode => {
                 let s = d.inst.enter_step_mode();
                 if d.expect("EnterStepMode", s, &[EventMode], OK) {
                     d.model.now.machine = StepMode;
                     d.model.now.set_since_step = false;
                 }
             }
-            UPDATE_DISCRETE_STATES => {
+            Call::UpdateDiscreteStates => {
                 let mut flags = [true; 5];
                 let mut next = f64::NAN;
                 let [a, b, c, e, f] = &mut flags;
@@ -239,7 +238,7 @@ impl Walk for Fmu3 {
                     d.mismatch(format!("UpdateDiscreteStates raised a flag: {flags:?}"));
                 }
             }
-            _ => refused_everywhere(d),
+            Call::RefusedEverywhere => refused_everywhere(d),
         }
     }
     fn forward(d: &mut Driver<Fmu3>) {
