@@ -88,11 +88,6 @@ trait Matrix: Version {
     fn machine(row: Self::Row) -> String;
     /// The export layer's table: a row per function, the states it is allowed in.
     fn table() -> &'static [(&'static str, fmi_export::ffi::States)];
-    /// The call that sets the start (and stop) time: fmi2SetupExperiment, fmi3EnterInitializationMode.
-    const EXPERIMENT: &'static str;
-    /// Where it leads.
-    const EXPERIMENT_NEXT: Next<Self::State>;
-    fn start_experiment(inst: &mut Self::Inst<'_>, start: f64, stop: Option<f64>) -> u32;
     /// Whether the FMU declares what `func` needs (a capability flag), else "not supported".
     fn capability_allows(fmu: &Self, func: &str) -> bool;
     /// The version's own cases (the FMU-state ones both versions share come from `fmu_state_cases`).
@@ -145,9 +140,11 @@ fn function<V: Version>(name: &str) -> &'static str {
     Box::leak(format!("{}{name}", V::PREFIX).into_boxed_str())
 }
 
-/// The cases of the calls that change the mode both versions have, through the version-neutral calls.
+/// The cases of the mode changes both versions have, and of reading every Float64, through the
+/// version-neutral calls.
 fn mode_cases<V: Matrix>() -> Vec<Case<V>> {
-    let (start, refused) = (Expect { next: V::EXPERIMENT_NEXT, ..Expect::VALID }, Expect::REFUSED);
+    let next = V::EXPERIMENT_LEADS_TO.map_or(Next::Same, Next::To);
+    let (start, refused) = (Expect { next, ..Expect::VALID }, Expect::REFUSED);
     let experiment = V::EXPERIMENT;
     vec![
         case(experiment, "start 0", start, |i, _| V::start_experiment(i, 0.0, None)),
@@ -156,6 +153,16 @@ fn mode_cases<V: Matrix>() -> Vec<Case<V>> {
         case(experiment, "start -Inf", refused, |i, _| V::start_experiment(i, f64::NEG_INFINITY, None)),
         case(experiment, "stop < start", refused, |i, _| V::start_experiment(i, 1.0, Some(0.0))),
         case(experiment, "stop NaN", refused, |i, _| V::start_experiment(i, 0.0, Some(f64::NAN))),
+        case(function::<V>(&format!("Get{}", V::REAL)), "every variable", Expect::VALID, |i, _| {
+            let vrs = i.fmu().real_vrs();
+            let (s, v) = i.get_real(&vrs);
+            for (x, vr) in v.iter().zip(&vrs).filter(|_| s == OK) {
+                let var = i.fmu().by_vr(*vr, Ty::Real).unwrap();
+                let ok = V::status_name(s);
+                assert!(var.causality != Causality::Output || x.is_finite(), "output {} = {x} with {ok}", var.name);
+            }
+            s
+        }),
         case(function::<V>("ExitInitializationMode"), "", Expect::to(V::STEP_MODE), |i, _| i.exit_init()),
         case(function::<V>("Terminate"), "", Expect::to(V::TERMINATED), |i, _| i.terminate()),
         case(function::<V>("Reset"), "", Expect::to(V::INSTANTIATED), |i, _| i.reset()),

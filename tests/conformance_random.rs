@@ -87,6 +87,7 @@ enum Action<C> {
     GetAll,
     GetUnknown,
     DoStep,
+    StartExperiment,
     ExitInit,
     Terminate,
     Reset,
@@ -317,6 +318,28 @@ impl<'a, V: Walk> Driver<'a, V> {
         }
     }
 
+    /// fmiXSetupExperiment or fmi3EnterInitializationMode with a start and a stop time, valid or not.
+    fn start_experiment(&mut self) {
+        let start = if self.rng.gen_bool(0.7) { 0.0 } else { 1.5 };
+        let (st, stop, valid) = match self.rng.gen_range(0..7) {
+            0 => (f64::NAN, None, false),
+            1 => (start, Some(start - 1.0), false),
+            2 => (f64::NEG_INFINITY, None, false),
+            3 | 4 => (start, Some(start + self.rng.gen_range(0.001..0.05)), true),
+            _ => (start, None, true),
+        };
+        let s = V::start_experiment(&mut self.inst, st, stop);
+        let want = if valid { OK } else { ERROR };
+        let what = format!("{}({st}, {stop:?})", &V::EXPERIMENT[4..]);
+        if self.expect(&what, s, &[V::INSTANTIATED], want) {
+            self.model.now.time = st;
+            self.model.now.stop = stop;
+            if let Some(next) = V::EXPERIMENT_LEADS_TO {
+                self.model.now.machine = next;
+            }
+        }
+    }
+
     fn exit_init(&mut self) {
         let s = self.inst.exit_init();
         let m = &self.model;
@@ -495,6 +518,7 @@ impl<'a, V: Walk> Driver<'a, V> {
             Action::GetAll => self.get_all(),
             Action::GetUnknown => self.get_unknown(),
             Action::DoStep => self.do_step(),
+            Action::StartExperiment => self.start_experiment(),
             Action::ExitInit => self.exit_init(),
             Action::Terminate => self.terminate(),
             Action::Reset => self.reset(),

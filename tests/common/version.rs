@@ -38,6 +38,11 @@ pub trait Version: Api + 'static {
     /// an instance that was in `state`: there (FMI 2.0, our policy), or Terminated like every
     /// fmi3Error.
     fn after_refusal(state: Self::State) -> Self::State;
+    /// The call that sets the start (and stop) time: fmi2SetupExperiment, fmi3EnterInitializationMode.
+    const EXPERIMENT: &'static str;
+    /// Where it leads (None: the state stays).
+    const EXPERIMENT_LEADS_TO: Option<Self::State>;
+    fn start_experiment(inst: &mut Self::Inst<'_>, start: f64, stop: Option<f64>) -> u32;
     /// Drives a freshly instantiated instance into `state` by legal calls.
     fn drive(inst: &mut Self::Inst<'_>, state: Self::State);
     /// Whether the instance behaves as in `state`; may change the state (the last check of a case).
@@ -67,6 +72,11 @@ impl Version for Fmu {
     }
     fn after_refusal(state: State) -> State {
         state
+    }
+    const EXPERIMENT: &'static str = "fmi2SetupExperiment";
+    const EXPERIMENT_LEADS_TO: Option<State> = None;
+    fn start_experiment(inst: &mut super::Instance<'_>, start: f64, stop: Option<f64>) -> u32 {
+        inst.setup(start, stop)
     }
     fn drive(inst: &mut super::Instance<'_>, state: State) {
         super::drive(inst, state)
@@ -104,6 +114,11 @@ impl Version for Fmu3 {
     }
     fn after_refusal(_: State3) -> State3 {
         State3::Terminated
+    }
+    const EXPERIMENT: &'static str = "fmi3EnterInitializationMode";
+    const EXPERIMENT_LEADS_TO: Option<State3> = Some(State3::InitializationMode);
+    fn start_experiment(inst: &mut super::fmi3::Instance3<'_>, start: f64, stop: Option<f64>) -> u32 {
+        inst.enter_init(start, stop)
     }
     fn drive(inst: &mut super::fmi3::Instance3<'_>, state: State3) {
         inst.drive(state, Way::Legal)

@@ -7,7 +7,7 @@
 
 use super::common::random::garbage_state;
 use super::common::*;
-use super::{always, with_state, Case, Expect, Matrix, Next};
+use super::{always, with_state, Case, Expect, Matrix};
 use fmi_export::ALLOWED_STATES;
 use std::ffi::c_char;
 use std::ptr::{null, null_mut};
@@ -81,19 +81,6 @@ fn fmi2_cases() -> Vec<Case<Fmu>> {
         // Mode changes (and conformance_matrix.rs: mode_cases)
         case!(EnterInitializationMode, "", to(InitializationMode), |i, _| i.enter_init()),
         // fmi2GetReal
-        case!(GetReal, "every Real", VALID, |i, _| {
-            let vrs = i.fmu.real_vrs();
-            let (s, v) = i.get_real(&vrs);
-            if s == OK {
-                for (x, vr) in v.iter().zip(&vrs) {
-                    let var = i.fmu.by_vr(*vr, Ty::Real).unwrap();
-                    if var.causality == Causality::Output {
-                        assert!(x.is_finite(), "{}: output {} = {x} with fmi2OK", i.fmu.id, var.name);
-                    }
-                }
-            }
-            s
-        }),
         case!(GetReal, "n = 0, NULL arrays", VALID, |i, _| unsafe {
             i.fmu.lib.fmi2GetReal(i.c, null(), 0, null_mut())
         }),
@@ -502,12 +489,6 @@ impl Matrix for Fmu {
     }
     fn table() -> &'static [(&'static str, fmi_export::ffi::States)] {
         ALLOWED_STATES
-    }
-    const EXPERIMENT: &'static str = "fmi2SetupExperiment";
-    /// fmi2SetupExperiment leaves the state as it is.
-    const EXPERIMENT_NEXT: Next<State> = Next::Same;
-    fn start_experiment(inst: &mut Instance, start: f64, stop: Option<f64>) -> u32 {
-        inst.setup(start, stop)
     }
     fn capability_allows(fmu: &Fmu, func: &str) -> bool {
         match func.strip_prefix("fmi2").unwrap_or(func) {

@@ -5,7 +5,7 @@
 use super::common::fmi3::*;
 use super::common::random::garbage_state;
 use super::common::*;
-use super::{always, with_state, Case, Expect, Matrix, Next};
+use super::{always, with_state, Case, Expect, Matrix};
 use std::ptr::{null, null_mut};
 use State3::*;
 
@@ -139,17 +139,6 @@ fn fmi3_cases() -> Vec<Case<Fmu3>> {
             i.lib().fmi3UpdateDiscreteStates(i.c, a, b, c, d, e, &mut 0.0)
         }),
         // fmi3GetFloat64
-        case!(fmi3GetFloat64, "every Float64", VALID, |i, _| {
-            let vrs = i.fmu.real_vrs();
-            let (s, v) = i.get_f64(&vrs);
-            if s == OK {
-                for (x, vr) in v.iter().zip(&vrs) {
-                    let var = i.fmu.by_vr(*vr, Ty::Real).unwrap();
-                    assert!(!is_output(var) || x.is_finite(), "{}: output {} = {x} with fmi3OK", i.fmu.id, var.name);
-                }
-            }
-            s
-        }),
         case!(fmi3GetFloat64, "the independent variable", VALID, |i, _| {
             let vr = first(i.fmu, "Float64", is_independent).expect("an independent variable");
             let (s, v) = i.get_f64(&[vr]);
@@ -667,11 +656,6 @@ impl Matrix for Fmu3 {
     }
     fn table() -> &'static [(&'static str, fmi_export::ffi::States)] {
         fmi_export::ffi3::ALLOWED_STATES_FMI3
-    }
-    const EXPERIMENT: &'static str = "fmi3EnterInitializationMode";
-    const EXPERIMENT_NEXT: Next<State3> = Next::To(InitializationMode);
-    fn start_experiment(inst: &mut Instance3, start: f64, stop: Option<f64>) -> u32 {
-        inst.enter_init(start, stop)
     }
     fn capability_allows(fmu: &Fmu3, func: &str) -> bool {
         capability_allows(fmu, func)

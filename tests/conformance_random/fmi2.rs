@@ -19,7 +19,6 @@ const STATUS: &[State] = &[StepComplete, Terminated];
 /// The calls of `Walk::own`.
 #[derive(Clone, Copy)]
 pub enum Call {
-    SetupExperiment,
     EnterInit,
     RealStatus,
     BooleanStatus,
@@ -41,7 +40,7 @@ impl Walk for Fmu {
         (399, GetAll),
         (404, GetUnknown),
         (559, DoStep),
-        (584, Own(Call::SetupExperiment)),
+        (584, StartExperiment),
         (614, Own(Call::EnterInit)),
         (649, ExitInit),
         (664, Terminate),
@@ -86,7 +85,6 @@ impl Walk for Fmu {
     }
     fn own(d: &mut Driver<Fmu>, call: Call) {
         match call {
-            Call::SetupExperiment => setup_experiment(d),
             Call::EnterInit => {
                 let s = d.inst.enter_init();
                 if d.expect("EnterInitializationMode", s, &[Instantiated], OK) {
@@ -130,22 +128,6 @@ impl Walk for Fmu {
             }
             _ => {}
         }
-    }
-}
-
-fn setup_experiment(d: &mut Driver<Fmu>) {
-    let start = if d.rng.gen_bool(0.7) { 0.0 } else { 1.5 };
-    let (st, stop, valid) = match d.rng.gen_range(0..6) {
-        0 => (f64::NAN, None, false),
-        1 => (start, Some(start - 1.0), false),
-        2 | 3 => (start, Some(start + d.rng.gen_range(0.001..0.05)), true),
-        _ => (start, None, true),
-    };
-    let s = d.inst.setup(st, stop);
-    let want = if valid { OK } else { ERROR };
-    if d.expect(&format!("SetupExperiment({st}, {stop:?})"), s, &[Instantiated], want) {
-        d.model.now.time = st;
-        d.model.now.stop = stop;
     }
 }
 

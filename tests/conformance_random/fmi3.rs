@@ -130,7 +130,6 @@ fn the_export_table_agrees_with_the_standard() {
 /// The calls of `Walk::own`.
 #[derive(Clone, Copy)]
 pub enum Call {
-    EnterInit,
     EnterEventMode,
     EnterStepMode,
     UpdateDiscreteStates,
@@ -151,7 +150,7 @@ impl Walk for Fmu3 {
         (399, GetAll),
         (404, GetUnknown),
         (559, DoStep),
-        (584, Own(Call::EnterInit)),
+        (584, StartExperiment),
         (619, ExitInit),
         (634, Terminate),
         (654, Reset),
@@ -214,7 +213,6 @@ impl Walk for Fmu3 {
     }
     fn own(d: &mut Driver<Fmu3>, call: Call) {
         match call {
-            Call::EnterInit => enter_init(d),
             Call::EnterEventMode => {
                 let s = d.inst.enter_event_mode();
                 let allowed: &[State3] = if d.model.event_mode_used { &[StepMode] } else { &[] };
@@ -265,25 +263,6 @@ impl Walk for Fmu3 {
             }
             InitializationMode | StepMode => {}
         }
-    }
-}
-
-/// fmi3EnterInitializationMode with a start time and a stop time, valid or not.
-fn enter_init(d: &mut Driver<Fmu3>) {
-    let start = if d.rng.gen_bool(0.7) { 0.0 } else { 1.5 };
-    let (st, stop, valid) = match d.rng.gen_range(0..7) {
-        0 => (f64::NAN, None, false),
-        1 => (start, Some(start - 1.0), false),
-        2 => (f64::NEG_INFINITY, None, false),
-        3 | 4 => (start, Some(start + d.rng.gen_range(0.001..0.05)), true),
-        _ => (start, None, true),
-    };
-    let s = d.inst.enter_init(st, stop);
-    let want = if valid { OK } else { ERROR };
-    if d.expect(&format!("EnterInitializationMode({st}, {stop:?})"), s, &[Instantiated], want) {
-        d.model.now.time = st;
-        d.model.now.stop = stop;
-        d.model.now.machine = InitializationMode;
     }
 }
 
