@@ -101,6 +101,21 @@ enum Action<C> {
     Forward,
 }
 
+/// The calls both versions draw alike: each with the last of the numbers in 0..1000 that draw
+/// it; the versions' `Walk::ACTIONS` go on from there.
+fn shared_actions<C>() -> [(u32, Action<C>); 7] {
+    use Action::*;
+    [
+        (179, SetInput),
+        (239, SetParameter),
+        (249, SetUnsettable),
+        (399, GetAll),
+        (404, GetUnknown),
+        (559, DoStep),
+        (584, StartExperiment),
+    ]
+}
+
 /// One version's state rules (from the standard's text) and its own calls.
 trait Walk: Version {
     /// The version's own calls.
@@ -115,7 +130,8 @@ trait Walk: Version {
     const SETTABLE: &'static [Self::State];
     /// Where the outputs are computed from the inputs (a NaN feedthrough input may be refused).
     const COMPUTING: &'static [Self::State];
-    /// The walk's calls: each with the last of the numbers in 0..1000 that draw it.
+    /// The walk's calls after `shared_actions`: each with the last of the numbers in 0..1000
+    /// that draw it.
     const ACTIONS: &'static [(u32, Action<Self::Call>)];
     /// Where the standard leaves Get{Real} of all variables to the FMU (either answer accepted).
     fn get_is_a_choice(_: &Snap<Self::State>) -> bool {
@@ -509,9 +525,13 @@ impl<'a, V: Walk> Driver<'a, V> {
 
     fn step(&mut self) {
         let r = self.rng.gen_range(0..1000);
-        let i = V::ACTIONS.iter().position(|(last, _)| r <= *last).unwrap_or(V::ACTIONS.len() - 1);
-        let first = if i == 0 { 0 } else { V::ACTIONS[i - 1].0 + 1 };
-        match V::ACTIONS[i].1 {
+        let shared = shared_actions::<V::Call>();
+        let shared_end = shared[shared.len() - 1].0;
+        let (table, start): (&[(u32, Action<V::Call>)], u32) =
+            if r <= shared_end { (&shared, 0) } else { (V::ACTIONS, shared_end + 1) };
+        let i = table.iter().position(|(last, _)| r <= *last).unwrap_or(table.len() - 1);
+        let first = if i == 0 { start } else { table[i - 1].0 + 1 };
+        match table[i].1 {
             Action::SetInput => self.set_input(),
             Action::SetParameter => self.set_parameter(),
             Action::SetUnsettable => self.set_unsettable(),

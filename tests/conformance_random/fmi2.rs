@@ -34,13 +34,7 @@ impl Walk for Fmu {
     const SETTABLE: &'static [State] = ALL;
     const COMPUTING: &'static [State] = &[InitializationMode, StepComplete];
     const ACTIONS: &'static [(u32, Action<Call>)] = &[
-        (179, SetInput),
-        (239, SetParameter),
-        (249, SetUnsettable),
-        (399, GetAll),
-        (404, GetUnknown),
-        (559, DoStep),
-        (584, StartExperiment),
+        // After shared_actions:
         (614, Own(Call::EnterInit)),
         (649, ExitInit),
         (664, Terminate),

@@ -144,13 +144,7 @@ impl Walk for Fmu3 {
     const SETTABLE: &'static [State3] = SETTABLE3;
     const COMPUTING: &'static [State3] = &[InitializationMode, EventMode, StepMode];
     const ACTIONS: &'static [(u32, Action<Call>)] = &[
-        (179, SetInput),
-        (239, SetParameter),
-        (249, SetUnsettable),
-        (399, GetAll),
-        (404, GetUnknown),
-        (559, DoStep),
-        (584, StartExperiment),
+        // After shared_actions:
         (619, ExitInit),
         (634, Terminate),
         (654, Reset),
