@@ -28,8 +28,9 @@ ls out/fmus/*.fmu out/fmus/fmi3/*.fmu >/dev/null 2>&1 || { echo "no FMUs in out/
 
 log=$(mktemp)
 status=0
-for t in c_abi conformance_matrix conformance_random conformance_values conformance3_matrix conformance3_random \
-    conformance3_values conformance_threads conformance_locale conformance_memory; do
+# Each suite runs for both versions (`for_each_version!`: tests fmi2::... and fmi3::...).
+for t in c_abi conformance_matrix conformance_random conformance_values conformance_threads conformance_locale \
+    conformance_memory; do
     echo "== $t"
     start=$(date +%s)
     if ! cargo test --release -q -p microrobot --test "$t" -- --nocapture --test-threads=2 >"$log" 2>&1; then

@@ -527,8 +527,7 @@ impl<'a, V: Walk> Driver<'a, V> {
         let r = self.rng.gen_range(0..1000);
         let shared = shared_actions::<V::Call>();
         let shared_end = shared[shared.len() - 1].0;
-        let (table, start): (&[(u32, Action<V::Call>)], u32) =
-            if r <= shared_end { (&shared, 0) } else { (V::ACTIONS, shared_end + 1) };
+        let (table, start) = if r <= shared_end { (&shared[..], 0) } else { (V::ACTIONS, shared_end + 1) };
         let i = table.iter().position(|(last, _)| r <= *last).unwrap_or(table.len() - 1);
         let first = if i == 0 { start } else { table[i - 1].0 + 1 };
         match table[i].1 {

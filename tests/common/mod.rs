@@ -1,7 +1,21 @@
 //! Shared harness of the C-ABI and conformance suites: unpacks every FMU the registry lists
-//! from `out/fmus/<Id>.fmu`, loads its shared library through `fmi-sys`, reads the variables
-//! from the packaged `modelDescription.xml`, and wraps instances with a logger that records
-//! every message per instance.
+//! from `out/fmus/<Id>.fmu` (FMI 2.0) and `out/fmus/fmi3/<Id>.fmu` (FMI 3.0, `fmi3.rs`), loads
+//! its shared library through `fmi-sys`, reads the variables from the packaged
+//! `modelDescription.xml`, and wraps instances with a logger that records every message per
+//! instance.
+//!
+//! The suites are written once against version-neutral traits: `Api` (a loaded FMU), `Sim` (an
+//! instance: initialise, step, values, FMU states), `Version` (`version.rs`: the states, the
+//! rules in which the versions differ, the one list of functions per version in
+//! `functions.rs`); a suite's own trait adds what only it needs (`Matrix`, `Walk`,
+//! `TypedCalls`), and `for_each_version!` instantiates its generic tests per version.
+//!
+//! Adding an interface kind (Model Exchange) to a version: a type for the kind (e.g. `FmuMe`,
+//! instantiating with fmi2ModelExchange / fmi3InstantiateModelExchange) that implements `Api`,
+//! `Sim` (its way to a communication point) and `Version` (its states and rules); an impl of each
+//! suite's own trait with the kind's cases and state rules (the version's shared cases come
+//! with the generic body); then one more module in `for_each_version!` (`mod fmi2_me`), and one
+//! more `::<FmuMe>()` line in threads, locale and memory, which list the types they run.
 #![allow(dead_code)]
 
 /// The schema's types (`Ty`: a variable's base type).
