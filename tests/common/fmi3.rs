@@ -3,16 +3,16 @@
 //! `binaries/x86_64-linux/<id>.so` through fmi-sys's FMI 3 bindings and wraps co-simulation
 //! instances with a logger that records every message per instance.
 
-use super::{missing, unpack, unpack_folder, Api, Causality, LogEntry, Sim, Ty, Var, Variability, Variables};
+use super::{missing, text, unpack, Api, Causality, LogEntry, LogSink, Sim, Ty, Var, Variability, Variables};
 use fmi_sys::fmi3 as f3;
 use quick_xml::events::{BytesStart, Event};
 use std::collections::{HashMap, HashSet};
-use std::ffi::{c_char, c_void, CStr, CString};
-use std::path::{Path, PathBuf};
+use std::ffi::{c_char, c_void, CString};
+use std::path::PathBuf;
 use std::ptr::{null, null_mut};
-use std::sync::Mutex;
 
 pub use super::functions::fmi3::*;
+#[allow(unused_imports)]
 pub use f3::{fmi3FMUState, fmi3Instance, fmi3Status};
 
 // The status numbers are those of FMI 2.0, so the suites' OK/ERROR/... serve both versions.
@@ -176,19 +176,7 @@ pub struct Fmu3 {
 }
 
 impl Fmu3 {
-    /// Unpacks `out/fmus/fmi3/<id>.fmu` to a fresh temporary folder and loads its library.
-    pub fn load(id: &str) -> Fmu3 {
-        let (root, tmp) = unpack_folder(id, None);
-        Self::load_into(id, root, tmp)
-    }
-
-    /// Unpacks into a fixed folder (emptied first).
-    pub fn load_at(id: &str, root: &Path) -> Fmu3 {
-        let (root, tmp) = unpack_folder(id, Some(root));
-        Self::load_into(id, root, tmp)
-    }
-
-    fn load_into(id: &str, root: PathBuf, tmp: Option<tempfile::TempDir>) -> Fmu3 {
+    pub fn load_into(id: &str, root: PathBuf, tmp: Option<tempfile::TempDir>) -> Fmu3 {
         let path = fmu3_dir().join(format!("{id}.fmu"));
         let xml = unpack(&path, &root);
         let md = Md3::from_xml(&xml).unwrap_or_else(|e| panic!("{}: modelDescription.xml: {e}", path.display()));
@@ -225,10 +213,6 @@ impl Fmu3 {
         Fmu3 { id: id.to_string(), md, token, vars, feedthrough_inputs, resource_path, lib, so_path, root, _tmp: tmp }
     }
 
-    pub fn all() -> Vec<Fmu3> {
-        super::model_ids().into_iter().map(Fmu3::load).collect()
-    }
-
     /// A `<CoSimulation>` capability flag (absent: false).
     pub fn cap(&self, flag: &str) -> bool {
         self.md.co_simulation.get(flag).is_some_and(|v| v == "true")
@@ -259,20 +243,6 @@ impl Variables for Fmu3 {
     }
 }
 
-/// An instance's `instanceEnvironment`: its name (FMI 3.0's logger is not passed it) and log.
-pub struct LogSink3 {
-    pub name: String,
-    pub entries: Mutex<Vec<LogEntry>>,
-}
-
-unsafe fn text(p: *const c_char) -> String {
-    if p.is_null() {
-        "<NULL>".into()
-    } else {
-        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-    }
-}
-
 /// fmi3LogMessageCallback: records the message in the instance's sink. FMI 3.0 passes the
 /// message as text (no format), so every entry counts as "%s".
 unsafe extern "C" fn record_log3(
@@ -282,8 +252,8 @@ unsafe extern "C" fn record_log3(
     message: *const c_char,
 ) {
     let _ = std::panic::catch_unwind(|| {
-        // SAFETY: the harness passes a LogSink3 as every instance's environment.
-        let sink = unsafe { &*(env as *const LogSink3) };
+        // SAFETY: the harness passes a LogSink as every instance's environment.
+        let sink = unsafe { &*(env as *const LogSink) };
         let entry = LogEntry {
             instance: sink.name.clone(),
             status,
@@ -291,7 +261,7 @@ unsafe extern "C" fn record_log3(
             message: unsafe { text(message) },
             format_is_percent_s: true,
         };
-        sink.entries.lock().unwrap().push(entry);
+        sink.push(entry);
     });
 }
 
@@ -321,7 +291,7 @@ pub struct StepOut {
 pub struct Instance3<'a> {
     pub fmu: &'a Fmu3,
     pub c: fmi3Instance,
-    pub sink: Box<LogSink3>,
+    pub sink: Box<LogSink>,
     pub options: Options3,
     /// The communication point the next doStep starts from.
     pub t: f64,
@@ -341,7 +311,7 @@ impl<'a> Instance3<'a> {
 
     /// The instance, or the messages of a refused instantiation.
     pub fn try_with(fmu: &'a Fmu3, name: &str, options: Options3) -> Result<Instance3<'a>, Vec<LogEntry>> {
-        let sink = Box::new(LogSink3 { name: name.to_string(), entries: Mutex::new(Vec::new()) });
+        let sink = Box::new(LogSink::new(name));
         let cname = CString::new(name).unwrap();
         let c = unsafe {
             fmu.lib.fmi3InstantiateCoSimulation(
@@ -354,7 +324,7 @@ impl<'a> Instance3<'a> {
                 options.early_return_allowed,
                 null(),
                 0,
-                &*sink as *const LogSink3 as *mut c_void,
+                &*sink as *const LogSink as *mut c_void,
                 logger3(),
                 None,
             )
@@ -367,19 +337,6 @@ impl<'a> Instance3<'a> {
 
     pub fn lib(&self) -> &'a f3::Fmi3Binding {
         &self.fmu.lib
-    }
-    pub fn log(&self) -> Vec<LogEntry> {
-        self.sink.entries.lock().unwrap().clone()
-    }
-    pub fn take_log(&self) -> Vec<LogEntry> {
-        std::mem::take(&mut *self.sink.entries.lock().unwrap())
-    }
-    pub fn clear_log(&self) {
-        self.sink.entries.lock().unwrap().clear();
-    }
-    /// The messages logged since the last take, joined.
-    pub fn messages(&self) -> String {
-        self.take_log().iter().map(|e| e.message.clone()).collect::<Vec<_>>().join(" | ")
     }
 
     pub fn enter_init(&mut self, start: f64, stop: Option<f64>) -> fmi3Status {
@@ -463,40 +420,6 @@ impl<'a> Instance3<'a> {
         assert_eq!(s, super::OK, "{}: fmi3GetFloat64: {}", self.fmu.id, self.messages());
         v
     }
-    pub fn get_fmu_state(&self, state: &mut fmi3FMUState) -> fmi3Status {
-        unsafe { self.lib().fmi3GetFMUState(self.c, state) }
-    }
-    pub fn set_fmu_state(&self, state: fmi3FMUState) -> fmi3Status {
-        unsafe { self.lib().fmi3SetFMUState(self.c, state) }
-    }
-    pub fn free_fmu_state(&self, state: &mut fmi3FMUState) -> fmi3Status {
-        unsafe { self.lib().fmi3FreeFMUState(self.c, state) }
-    }
-    pub fn serialized_size(&self, state: fmi3FMUState) -> (fmi3Status, usize) {
-        let mut size = 0usize;
-        let s = unsafe { self.lib().fmi3SerializedFMUStateSize(self.c, state, &mut size) };
-        (s, size)
-    }
-    pub fn serialize(&self, state: fmi3FMUState) -> Result<Vec<u8>, fmi3Status> {
-        let (s, size) = self.serialized_size(state);
-        if s != super::OK {
-            return Err(s);
-        }
-        let mut bytes = vec![0u8; size];
-        match unsafe { self.lib().fmi3SerializeFMUState(self.c, state, bytes.as_mut_ptr(), size) } {
-            super::OK => Ok(bytes),
-            s => Err(s),
-        }
-    }
-    pub fn deserialize(&self, bytes: &[u8], state: &mut fmi3FMUState) -> fmi3Status {
-        unsafe { self.lib().fmi3DeserializeFMUState(self.c, bytes.as_ptr(), bytes.len(), state) }
-    }
-    pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi3Status {
-        let owned: Vec<CString> = categories.iter().map(|c| CString::new(*c).unwrap()).collect();
-        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
-        let p = if ptrs.is_empty() { null() } else { ptrs.as_ptr() };
-        unsafe { self.lib().fmi3SetDebugLogging(self.c, on, ptrs.len(), p) }
-    }
     pub fn free(mut self) {
         unsafe { self.lib().fmi3FreeInstance(self.c) };
         self.c = null_mut();
@@ -514,11 +437,8 @@ impl Drop for Instance3<'_> {
 impl Api for Fmu3 {
     type Inst<'a> = Instance3<'a>;
     const VERSION: &'static str = "FMI 3.0";
-    fn load(id: &str) -> Self {
-        Fmu3::load(id)
-    }
-    fn load_at(id: &str, root: &Path) -> Self {
-        Fmu3::load_at(id, root)
+    fn load_into(id: &str, root: PathBuf, tmp: Option<tempfile::TempDir>) -> Self {
+        Fmu3::load_into(id, root, tmp)
     }
     fn instance(&self, name: &str) -> Instance3<'_> {
         Instance3::new(self, name)
@@ -549,37 +469,8 @@ impl<'a> Sim for Instance3<'a> {
     fn fmu(&self) -> &Fmu3 {
         self.fmu
     }
-    fn messages(&self) -> String {
-        Instance3::messages(self)
-    }
-    fn take_log(&self) -> Vec<LogEntry> {
-        Instance3::take_log(self)
-    }
-    fn time(&self) -> f64 {
-        self.t
-    }
-    fn exit_init(&mut self) -> u32 {
-        Instance3::exit_init(self)
-    }
-    fn reset(&mut self) -> u32 {
-        Instance3::reset(self)
-    }
-    fn do_step_at(&mut self, t: f64, h: f64) -> (u32, Result<(), String>) {
-        let out = self.do_step(t, h);
-        let flags = (out.early_return, out.event_handling_needed, out.terminate_simulation);
-        let wrong =
-            super::succeeded(out.status) && (out.last_successful_time != t + h || flags != (false, false, false));
-        (out.status, if wrong { Err(format!("fmi3DoStep({t}, {h}) returned {out:?}")) } else { Ok(()) })
-    }
-    fn get_real(&self, vrs: &[u32]) -> (u32, Vec<f64>) {
-        self.get_f64(vrs)
-    }
-    fn serialized_size(&self, state: *mut c_void) -> (u32, usize) {
-        Instance3::serialized_size(self, state)
-    }
-    fn free_now(&mut self) {
-        unsafe { self.fmu.lib.fmi3FreeInstance(self.c) };
-        self.c = null_mut();
+    fn sink(&self) -> &LogSink {
+        &self.sink
     }
     fn init(&mut self) {
         self.init_with(&[])
@@ -600,29 +491,46 @@ impl<'a> Sim for Instance3<'a> {
     fn terminate(&mut self) -> u32 {
         Instance3::terminate(self)
     }
+    fn time(&self) -> f64 {
+        self.t
+    }
+    fn exit_init(&mut self) -> u32 {
+        Instance3::exit_init(self)
+    }
+    fn reset(&mut self) -> u32 {
+        Instance3::reset(self)
+    }
+    fn do_step_at(&mut self, t: f64, h: f64) -> (u32, Result<(), String>) {
+        let out = self.do_step(t, h);
+        let flags = (out.early_return, out.event_handling_needed, out.terminate_simulation);
+        let wrong =
+            super::succeeded(out.status) && (out.last_successful_time != t + h || flags != (false, false, false));
+        (out.status, if wrong { Err(format!("fmi3DoStep({t}, {h}) returned {out:?}")) } else { Ok(()) })
+    }
+    fn get_real(&self, vrs: &[u32]) -> (u32, Vec<f64>) {
+        self.get_f64(vrs)
+    }
     fn set_real(&self, vrs: &[u32], values: &[f64]) -> u32 {
         self.set_f64(vrs, values)
     }
     fn reals(&self, vrs: &[u32]) -> Vec<f64> {
         self.f64s(vrs)
     }
-    fn set_debug_logging(&self, on: bool, categories: &[&str]) -> u32 {
-        Instance3::set_debug_logging(self, on, categories)
+    fn set_debug_logging_raw(&self, on: bool, categories: &[*const c_char]) -> u32 {
+        let p = if categories.is_empty() { null() } else { categories.as_ptr() };
+        unsafe { self.fmu.lib.fmi3SetDebugLogging(self.c, on, categories.len(), p) }
     }
-    fn get_fmu_state(&self, state: &mut *mut c_void) -> u32 {
-        Instance3::get_fmu_state(self, state)
-    }
-    fn set_fmu_state(&self, state: *mut c_void) -> u32 {
-        Instance3::set_fmu_state(self, state)
-    }
-    fn free_fmu_state(&self, state: &mut *mut c_void) -> u32 {
-        Instance3::free_fmu_state(self, state)
-    }
-    fn serialize(&self, state: *mut c_void) -> Result<Vec<u8>, u32> {
-        Instance3::serialize(self, state)
-    }
-    fn deserialize(&self, bytes: &[u8], state: &mut *mut c_void) -> u32 {
-        Instance3::deserialize(self, bytes, state)
+    fmu_state_calls!(
+        fmi3GetFMUState,
+        fmi3SetFMUState,
+        fmi3FreeFMUState,
+        fmi3SerializedFMUStateSize,
+        fmi3SerializeFMUState,
+        fmi3DeserializeFMUState
+    );
+    fn free_now(&mut self) {
+        unsafe { self.fmu.lib.fmi3FreeInstance(self.c) };
+        self.c = null_mut();
     }
 }
 

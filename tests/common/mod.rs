@@ -31,6 +31,32 @@ use std::sync::Mutex;
 
 use microrobot::master::importer::{fmu_logger, LogReceiver};
 
+/// The FMU-state calls of a [`Sim`] impl, the same in both versions but for the functions' names.
+macro_rules! fmu_state_calls {
+    ($get:ident, $set:ident, $free:ident, $size:ident, $serialize:ident, $deserialize:ident) => {
+        fn get_fmu_state(&self, state: &mut *mut c_void) -> u32 {
+            unsafe { self.fmu.lib.$get(self.c, state) }
+        }
+        fn set_fmu_state(&self, state: *mut c_void) -> u32 {
+            unsafe { self.fmu.lib.$set(self.c, state) }
+        }
+        fn free_fmu_state(&self, state: &mut *mut c_void) -> u32 {
+            unsafe { self.fmu.lib.$free(self.c, state) }
+        }
+        fn serialized_size(&self, state: *mut c_void) -> (u32, usize) {
+            let mut size = 0usize;
+            let s = unsafe { self.fmu.lib.$size(self.c, state, &mut size) };
+            (s, size)
+        }
+        fn serialize_into(&self, state: *mut c_void, buf: &mut [u8]) -> u32 {
+            unsafe { self.fmu.lib.$serialize(self.c, state, buf.as_mut_ptr() as *mut _, buf.len()) }
+        }
+        fn deserialize(&self, bytes: &[u8], state: &mut *mut c_void) -> u32 {
+            unsafe { self.fmu.lib.$deserialize(self.c, bytes.as_ptr() as *const _, bytes.len(), state) }
+        }
+    };
+}
+
 pub mod fmi3;
 pub mod functions;
 pub mod random;
@@ -39,6 +65,7 @@ pub mod version;
 #[allow(unused_imports)]
 pub use version::Version;
 
+#[allow(unused_imports)]
 pub use f::{fmi2Component, fmi2FMUstate, fmi2Status, fmi2StatusKind, fmi2String};
 
 pub const OK: fmi2Status = f::fmi2Status_fmi2OK;
@@ -202,20 +229,7 @@ pub fn unpack(path: &std::path::Path, dir: &std::path::Path) -> String {
 }
 
 impl Fmu {
-    /// Unpacks `out/fmus/<id>.fmu` to a fresh temporary folder and loads its library.
-    pub fn load(id: &str) -> Fmu {
-        let (root, tmp) = unpack_folder(id, None);
-        Self::load_into(id, root, tmp)
-    }
-
-    /// Unpacks into a fixed folder (emptied first): for runs that must compare equal across
-    /// processes down to the paths involved.
-    pub fn load_at(id: &str, root: &std::path::Path) -> Fmu {
-        let (root, tmp) = unpack_folder(id, Some(root));
-        Self::load_into(id, root, tmp)
-    }
-
-    fn load_into(id: &str, root: PathBuf, tmp: Option<tempfile::TempDir>) -> Fmu {
+    pub fn load_into(id: &str, root: PathBuf, tmp: Option<tempfile::TempDir>) -> Fmu {
         let path = fmu_dir().join(format!("{id}.fmu"));
         let dir = &root;
         let xml = unpack(&path, dir);
@@ -277,10 +291,6 @@ impl Fmu {
         let resource_uri = CString::new(format!("file://{}/resources", dir.display())).unwrap();
         let guid = CString::new(md.guid.clone()).unwrap();
         Fmu { id: id.to_string(), md, guid, vars, feedthrough_inputs, resource_uri, lib, so_path, root, _tmp: tmp }
-    }
-
-    pub fn all() -> Vec<Fmu> {
-        model_ids().into_iter().map(Fmu::load).collect()
     }
 
     pub fn cap(&self, which: fn(&fmi_model_description::CoSimulation) -> Option<bool>) -> bool {
@@ -372,21 +382,32 @@ pub struct LogEntry {
     pub format_is_percent_s: bool,
 }
 
-/// An instance's componentEnvironment: the receiver the master's logger shim
-/// (src/master/logger.c) hands each expanded message to, then the entries.
+/// An instance's log, its environment in both versions: first the receiver the master's logger
+/// shim (src/master/logger.c) hands each expanded FMI 2.0 message to, then the instance's name
+/// (FMI 3.0's logger is not passed it) and the entries.
 #[repr(C)]
 pub struct LogSink {
     receive: LogReceiver,
+    pub name: String,
     pub entries: Mutex<Vec<LogEntry>>,
+}
+
+impl LogSink {
+    pub fn new(name: &str) -> LogSink {
+        LogSink { receive: record_log, name: name.to_string(), entries: Mutex::new(Vec::new()) }
+    }
+    pub fn push(&self, entry: LogEntry) {
+        self.entries.lock().unwrap().push(entry);
+    }
 }
 
 impl Default for LogSink {
     fn default() -> Self {
-        LogSink { receive: record_log, entries: Mutex::new(Vec::new()) }
+        LogSink::new("")
     }
 }
 
-unsafe fn text(p: *const c_char) -> String {
+pub(crate) unsafe fn text(p: *const c_char) -> String {
     if p.is_null() {
         "<NULL>".into()
     } else {
@@ -412,9 +433,9 @@ unsafe extern "C" fn record_log(
             message: unsafe { text(message) },
             format_is_percent_s: unsafe { text(format) } == "%s",
         };
-        // SAFETY: record_log is only ever the receiver of a LogSink (see LogSink::default).
+        // SAFETY: record_log is only ever the receiver of a LogSink (see LogSink::new).
         let sink = unsafe { &*(env as *const LogSink) };
-        sink.entries.lock().unwrap().push(entry);
+        sink.push(entry);
     });
 }
 
@@ -452,7 +473,7 @@ impl<'a> Instance<'a> {
     }
 
     pub fn with_logging(fmu: &'a Fmu, name: &str, logging_on: bool) -> Instance<'a> {
-        let sink = Box::new(LogSink::default());
+        let sink = Box::new(LogSink::new(name));
         let callbacks = callbacks(&*sink);
         let cname = CString::new(name).unwrap();
         let c = unsafe {
@@ -469,20 +490,6 @@ impl<'a> Instance<'a> {
         let log = sink.entries.lock().unwrap().clone();
         assert!(!c.is_null(), "{}: fmi2Instantiate returned NULL; log: {log:?}", fmu.id);
         Instance { fmu, c, sink, callbacks, t: 0.0 }
-    }
-
-    pub fn log(&self) -> Vec<LogEntry> {
-        self.sink.entries.lock().unwrap().clone()
-    }
-    pub fn take_log(&self) -> Vec<LogEntry> {
-        std::mem::take(&mut *self.sink.entries.lock().unwrap())
-    }
-    pub fn clear_log(&self) {
-        self.sink.entries.lock().unwrap().clear();
-    }
-    /// The messages logged since the last take, joined.
-    pub fn messages(&self) -> String {
-        self.take_log().iter().map(|e| e.message.clone()).collect::<Vec<_>>().join(" | ")
     }
 
     pub fn setup(&mut self, start: f64, stop: Option<f64>) -> fmi2Status {
@@ -551,44 +558,6 @@ impl<'a> Instance<'a> {
         assert_eq!(vrs.len(), values.len());
         unsafe { self.fmu.lib.fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
     }
-    pub fn get_fmu_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
-        unsafe { self.fmu.lib.fmi2GetFMUstate(self.c, state) }
-    }
-    pub fn set_fmu_state(&self, state: fmi2FMUstate) -> fmi2Status {
-        unsafe { self.fmu.lib.fmi2SetFMUstate(self.c, state) }
-    }
-    pub fn free_fmu_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
-        unsafe { self.fmu.lib.fmi2FreeFMUstate(self.c, state) }
-    }
-    pub fn serialized_size(&self, state: fmi2FMUstate) -> (fmi2Status, usize) {
-        let mut size = 0usize;
-        let s = unsafe { self.fmu.lib.fmi2SerializedFMUstateSize(self.c, state, &mut size) };
-        (s, size)
-    }
-    pub fn serialize(&self, state: fmi2FMUstate) -> Result<Vec<u8>, fmi2Status> {
-        let (s, size) = self.serialized_size(state);
-        if s != OK {
-            return Err(s);
-        }
-        let mut bytes = vec![0u8; size];
-        let s = unsafe { self.fmu.lib.fmi2SerializeFMUstate(self.c, state, bytes.as_mut_ptr() as *mut _, size) };
-        if s == OK {
-            Ok(bytes)
-        } else {
-            Err(s)
-        }
-    }
-    pub fn deserialize(&self, bytes: &[u8], state: &mut fmi2FMUstate) -> fmi2Status {
-        unsafe { self.fmu.lib.fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const _, bytes.len(), state) }
-    }
-    /// The serialized bytes of the instance's current FMU state (a fingerprint of everything).
-    pub fn snapshot_bytes(&self) -> Vec<u8> {
-        let mut state: fmi2FMUstate = std::ptr::null_mut();
-        assert_eq!(self.get_fmu_state(&mut state), OK, "{}: fmi2GetFMUstate: {}", self.fmu.id, self.messages());
-        let bytes = self.serialize(state).unwrap_or_else(|s| panic!("{}: serialize: {}", self.fmu.id, status_name(s)));
-        assert_eq!(self.free_fmu_state(&mut state), OK);
-        bytes
-    }
     pub fn real_status(&self, kind: fmi2StatusKind) -> (fmi2Status, f64) {
         let mut v = f64::NAN;
         let s = unsafe { self.fmu.lib.fmi2GetRealStatus(self.c, kind, &mut v) };
@@ -598,12 +567,6 @@ impl<'a> Instance<'a> {
         let mut v = -7;
         let s = unsafe { self.fmu.lib.fmi2GetBooleanStatus(self.c, kind, &mut v) };
         (s, v)
-    }
-    pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
-        let owned: Vec<CString> = categories.iter().map(|c| CString::new(*c).unwrap()).collect();
-        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
-        let p = if ptrs.is_empty() { std::ptr::null() } else { ptrs.as_ptr() };
-        unsafe { self.fmu.lib.fmi2SetDebugLogging(self.c, on as i32, ptrs.len(), p) }
     }
     /// Sets every parameter and input to its XML start value.
     pub fn set_starts(&self) {
@@ -833,8 +796,19 @@ pub trait Api: Variables + Sized + Sync {
         Self: 'a;
     /// "FMI 2.0" or "FMI 3.0", for messages.
     const VERSION: &'static str;
-    fn load(id: &str) -> Self;
-    fn load_at(id: &str, root: &std::path::Path) -> Self;
+    /// Unpacks the FMU `id` into `root` (`tmp`: the folder to delete after) and loads it.
+    fn load_into(id: &str, root: PathBuf, tmp: Option<tempfile::TempDir>) -> Self;
+    /// Unpacks the FMU to a fresh temporary folder and loads its library.
+    fn load(id: &str) -> Self {
+        let (root, tmp) = unpack_folder(id, None);
+        Self::load_into(id, root, tmp)
+    }
+    /// Unpacks into a fixed folder (emptied first): for runs that must compare equal across
+    /// processes down to the paths involved.
+    fn load_at(id: &str, root: &std::path::Path) -> Self {
+        let (root, tmp) = unpack_folder(id, Some(root));
+        Self::load_into(id, root, tmp)
+    }
     /// A co-simulation instance that must be created.
     fn instance(&self, name: &str) -> Self::Inst<'_>;
     /// An instantiation with a bad argument, which must return NULL (and allocate nothing).
@@ -848,12 +822,21 @@ pub trait Api: Variables + Sized + Sync {
 pub trait Sim {
     type Fmu: Variables;
     fn fmu(&self) -> &Self::Fmu;
-    /// The messages logged since the last call, joined.
-    fn messages(&self) -> String;
+    fn sink(&self) -> &LogSink;
+    /// The log entries so far.
+    fn log(&self) -> Vec<LogEntry> {
+        self.sink().entries.lock().unwrap().clone()
+    }
     /// The log entries since the last take.
-    fn take_log(&self) -> Vec<LogEntry>;
+    fn take_log(&self) -> Vec<LogEntry> {
+        std::mem::take(&mut *self.sink().entries.lock().unwrap())
+    }
     fn clear_log(&self) {
         self.take_log();
+    }
+    /// The messages logged since the last take, joined.
+    fn messages(&self) -> String {
+        self.take_log().iter().map(|e| e.message.clone()).collect::<Vec<_>>().join(" | ")
     }
     /// The communication point the next step starts from.
     fn time(&self) -> f64;
@@ -874,11 +857,29 @@ pub trait Sim {
     fn set_real(&self, vrs: &[u32], values: &[f64]) -> u32;
     /// Values that must be readable.
     fn reals(&self, vrs: &[u32]) -> Vec<f64>;
-    fn set_debug_logging(&self, on: bool, categories: &[&str]) -> u32;
+    /// fmiXSetDebugLogging with the categories as C strings.
+    fn set_debug_logging_raw(&self, on: bool, categories: &[*const c_char]) -> u32;
+    fn set_debug_logging(&self, on: bool, categories: &[&str]) -> u32 {
+        let owned: Vec<CString> = categories.iter().map(|c| CString::new(*c).unwrap()).collect();
+        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        self.set_debug_logging_raw(on, &ptrs)
+    }
     fn get_fmu_state(&self, state: &mut *mut c_void) -> u32;
     fn set_fmu_state(&self, state: *mut c_void) -> u32;
     fn free_fmu_state(&self, state: &mut *mut c_void) -> u32;
-    fn serialize(&self, state: *mut c_void) -> Result<Vec<u8>, u32>;
+    /// Serializes `state` into `buf` (of any size).
+    fn serialize_into(&self, state: *mut c_void, buf: &mut [u8]) -> u32;
+    fn serialize(&self, state: *mut c_void) -> Result<Vec<u8>, u32> {
+        let (s, size) = self.serialized_size(state);
+        if s != OK {
+            return Err(s);
+        }
+        let mut bytes = vec![0u8; size];
+        match self.serialize_into(state, &mut bytes) {
+            OK => Ok(bytes),
+            s => Err(s),
+        }
+    }
     fn deserialize(&self, bytes: &[u8], state: &mut *mut c_void) -> u32;
     /// The serialized bytes of the instance's current FMU state (a fingerprint of everything).
     fn snapshot_bytes(&self) -> Vec<u8> {
@@ -894,11 +895,8 @@ pub trait Sim {
 impl Api for Fmu {
     type Inst<'a> = Instance<'a>;
     const VERSION: &'static str = "FMI 2.0";
-    fn load(id: &str) -> Self {
-        Fmu::load(id)
-    }
-    fn load_at(id: &str, root: &std::path::Path) -> Self {
-        Fmu::load_at(id, root)
+    fn load_into(id: &str, root: PathBuf, tmp: Option<tempfile::TempDir>) -> Self {
+        Fmu::load_into(id, root, tmp)
     }
     fn instance(&self, name: &str) -> Instance<'_> {
         Instance::new(self, name)
@@ -917,11 +915,17 @@ impl<'a> Sim for Instance<'a> {
     fn fmu(&self) -> &Fmu {
         self.fmu
     }
-    fn messages(&self) -> String {
-        Instance::messages(self)
+    fn sink(&self) -> &LogSink {
+        &self.sink
     }
-    fn take_log(&self) -> Vec<LogEntry> {
-        Instance::take_log(self)
+    fn init(&mut self) {
+        Instance::init(self)
+    }
+    fn step(&mut self, h: f64) {
+        Instance::step(self, h)
+    }
+    fn terminate(&mut self) -> u32 {
+        Instance::terminate(self)
     }
     fn time(&self) -> f64 {
         self.t
@@ -938,47 +942,26 @@ impl<'a> Sim for Instance<'a> {
     fn get_real(&self, vrs: &[u32]) -> (u32, Vec<f64>) {
         Instance::get_real(self, vrs)
     }
-    fn serialized_size(&self, state: *mut c_void) -> (u32, usize) {
-        Instance::serialized_size(self, state)
-    }
-    fn free_now(&mut self) {
-        unsafe { self.fmu.lib.fmi2FreeInstance(self.c) };
-        self.c = std::ptr::null_mut();
-    }
-    fn init(&mut self) {
-        Instance::init(self)
-    }
-    fn step(&mut self, h: f64) {
-        Instance::step(self, h)
-    }
-    fn terminate(&mut self) -> u32 {
-        Instance::terminate(self)
-    }
     fn set_real(&self, vrs: &[u32], values: &[f64]) -> u32 {
         Instance::set_real(self, vrs, values)
     }
     fn reals(&self, vrs: &[u32]) -> Vec<f64> {
         Instance::reals(self, vrs)
     }
-    fn set_debug_logging(&self, on: bool, categories: &[&str]) -> u32 {
-        Instance::set_debug_logging(self, on, categories)
+    fn set_debug_logging_raw(&self, on: bool, categories: &[*const c_char]) -> u32 {
+        let p = if categories.is_empty() { std::ptr::null() } else { categories.as_ptr() };
+        unsafe { self.fmu.lib.fmi2SetDebugLogging(self.c, on as i32, categories.len(), p) }
     }
-    fn get_fmu_state(&self, state: &mut *mut c_void) -> u32 {
-        Instance::get_fmu_state(self, state)
-    }
-    fn set_fmu_state(&self, state: *mut c_void) -> u32 {
-        Instance::set_fmu_state(self, state)
-    }
-    fn free_fmu_state(&self, state: &mut *mut c_void) -> u32 {
-        Instance::free_fmu_state(self, state)
-    }
-    fn serialize(&self, state: *mut c_void) -> Result<Vec<u8>, u32> {
-        Instance::serialize(self, state)
-    }
-    fn deserialize(&self, bytes: &[u8], state: &mut *mut c_void) -> u32 {
-        Instance::deserialize(self, bytes, state)
-    }
-    fn snapshot_bytes(&self) -> Vec<u8> {
-        Instance::snapshot_bytes(self)
+    fmu_state_calls!(
+        fmi2GetFMUstate,
+        fmi2SetFMUstate,
+        fmi2FreeFMUstate,
+        fmi2SerializedFMUstateSize,
+        fmi2SerializeFMUstate,
+        fmi2DeSerializeFMUstate
+    );
+    fn free_now(&mut self) {
+        unsafe { self.fmu.lib.fmi2FreeInstance(self.c) };
+        self.c = std::ptr::null_mut();
     }
 }

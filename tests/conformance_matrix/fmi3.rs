@@ -581,8 +581,8 @@ fn instantiate_cases(fmu: &Fmu3, failures: &mut Vec<String>) -> usize {
         ("eventModeUsed without hasEventMode", c"m".as_ptr(), token, true, true, fmu.cap("hasEventMode")),
     ];
     for (what, name, token, event_mode, with_logger, ok) in cases {
-        let sink = Box::new(LogSink3 { name: "instantiate".into(), entries: Default::default() });
-        let env = &*sink as *const LogSink3 as *mut std::ffi::c_void;
+        let sink = Box::new(LogSink::new("instantiate"));
+        let env = &*sink as *const LogSink as *mut std::ffi::c_void;
         let logger = if with_logger { logger3() } else { None };
         let c = unsafe {
             fmu.lib.fmi3InstantiateCoSimulation(
