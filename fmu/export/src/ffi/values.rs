@@ -305,45 +305,25 @@ pub unsafe fn get_real_in<M: FmuModel>(
     })
 }
 
-pub unsafe fn get_integer<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    v: *mut fmi2Integer,
-) -> fmi2Status {
-    unsafe {
-        get_values::<M, fmi2Integer>(
-            c,
-            "fmi2GetInteger",
-            call::fmi2GetInteger.allowed,
-            VarType::Integer,
-            vr,
-            n,
-            v,
-            |i, r, slot| *slot = i.live.model.vars().get_integer(r).unwrap_or(0),
-        )
-    }
+/// An fmi2Get{Type} of a type without a hot path: `get_values` with the type's read.
+macro_rules! getter {
+    ($name:ident, $c_type:ty, $call:ident, $var_type:ident, $read:expr) => {
+        pub unsafe fn $name<M: FmuModel>(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            n: usize,
+            v: *mut $c_type,
+        ) -> fmi2Status {
+            let allowed = call::$call.allowed;
+            unsafe { get_values::<M, $c_type>(c, stringify!($call), allowed, VarType::$var_type, vr, n, v, $read) }
+        }
+    };
 }
 
-pub unsafe fn get_boolean<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    v: *mut fmi2Boolean,
-) -> fmi2Status {
-    unsafe {
-        get_values::<M, fmi2Boolean>(
-            c,
-            "fmi2GetBoolean",
-            call::fmi2GetBoolean.allowed,
-            VarType::Boolean,
-            vr,
-            n,
-            v,
-            |i, r, slot| *slot = i.live.model.vars().get_boolean(r).unwrap_or(false) as fmi2Boolean,
-        )
-    }
-}
+getter!(get_integer, fmi2Integer, fmi2GetInteger, Integer, |i, r, slot| *slot =
+    i.live.model.vars().get_integer(r).unwrap_or(0));
+getter!(get_boolean, fmi2Boolean, fmi2GetBoolean, Boolean, |i, r, slot| *slot =
+    i.live.model.vars().get_boolean(r).unwrap_or(false) as fmi2Boolean);
 
 pub unsafe fn get_string<M: FmuModel>(
     c: fmi2Component,
@@ -447,65 +427,31 @@ pub unsafe fn set_real_in<M: FmuModel>(
     })
 }
 
-pub unsafe fn set_integer<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    v: *const fmi2Integer,
-) -> fmi2Status {
-    unsafe {
-        set_values::<M, fmi2Integer>(
-            c,
-            "fmi2SetInteger",
-            call::fmi2SetInteger.allowed,
-            VarType::Integer,
-            vr,
-            n,
-            v,
-            |_| Ok(()),
-            |vars, r, x| vars.set_integer(r, x),
-        )
-    }
+/// An fmi2Set{Type} of a type without a hot path: `set_values` with the type's check of a
+/// value and its write.
+macro_rules! setter {
+    ($name:ident, $c_type:ty, $call:ident, $var_type:ident, $check:expr, $write:expr) => {
+        pub unsafe fn $name<M: FmuModel>(
+            c: fmi2Component,
+            vr: *const fmi2ValueReference,
+            n: usize,
+            v: *const $c_type,
+        ) -> fmi2Status {
+            let allowed = call::$call.allowed;
+            unsafe {
+                set_values::<M, $c_type>(c, stringify!($call), allowed, VarType::$var_type, vr, n, v, $check, $write)
+            }
+        }
+    };
 }
 
-pub unsafe fn set_boolean<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    v: *const fmi2Boolean,
-) -> fmi2Status {
-    unsafe {
-        set_values::<M, fmi2Boolean>(
-            c,
-            "fmi2SetBoolean",
-            call::fmi2SetBoolean.allowed,
-            VarType::Boolean,
-            vr,
-            n,
-            v,
-            |_| Ok(()),
-            |vars, r, x| vars.set_boolean(r, x != 0),
-        )
-    }
-}
-
-pub unsafe fn set_string<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    v: *const fmi2String,
-) -> fmi2Status {
-    unsafe {
-        set_values::<M, fmi2String>(
-            c,
-            "fmi2SetString",
-            call::fmi2SetString.allowed,
-            VarType::String,
-            vr,
-            n,
-            v,
-            |p| c_str(p).map(|_| ()).ok_or_else(|| "a value is NULL or not UTF-8".to_string()),
-            |vars, r, p| vars.set_string(r, c_str(p).unwrap_or("")),
-        )
-    }
-}
+setter!(set_integer, fmi2Integer, fmi2SetInteger, Integer, |_| Ok(()), |vars, r, x| vars.set_integer(r, x));
+setter!(set_boolean, fmi2Boolean, fmi2SetBoolean, Boolean, |_| Ok(()), |vars, r, x| vars.set_boolean(r, x != 0));
+setter!(
+    set_string,
+    fmi2String,
+    fmi2SetString,
+    String,
+    |p| c_str(p).map(|_| ()).ok_or_else(|| "a value is NULL or not UTF-8".to_string()),
+    |vars, r, p| vars.set_string(r, c_str(p).unwrap_or(""))
+);
