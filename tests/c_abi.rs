@@ -8,14 +8,11 @@ use common::*;
 use std::ffi::{c_char, CString};
 use std::ptr::{null, null_mut};
 
+/// The platform and version strings; that every function is exported: conformance_matrix.rs
+/// (`fmi2::every_function_is_exported`).
 #[test]
 fn exports_the_full_api() {
     for fmu in Fmu::all() {
-        let lib = unsafe { libloading::Library::new(&fmu.so_path) }.unwrap();
-        for name in functions::fmi2::FUNCTIONS.iter().chain(&["fmi2Instantiate"]) {
-            let sym = unsafe { lib.get::<unsafe extern "C" fn()>(name.as_bytes()) };
-            assert!(sym.is_ok(), "{}: {name} is not exported", fmu.id);
-        }
         let platform = unsafe { std::ffi::CStr::from_ptr(fmu.lib.fmi2GetTypesPlatform()) };
         let version = unsafe { std::ffi::CStr::from_ptr(fmu.lib.fmi2GetVersion()) };
         assert_eq!(platform.to_str().unwrap(), "default", "{}", fmu.id);

@@ -267,15 +267,24 @@ fn fmu_state_cases<V: Matrix>() -> Vec<Case<V>> {
 }
 
 /// One (row, case) cell: the failures it found.
-fn run_case<V: Matrix>(fmu: &V, row: V::Row, case: &Case<V>, ctx: &Ctx, reference: &V::Reference) -> Vec<String> {
+/// The row, the layer's machine state of it, and the functions the layer's table allows there.
+struct RowContext<'r, V: Matrix> {
+    row: V::Row,
+    machine: &'r str,
+    allowed: &'r [&'static str],
+}
+
+fn run_case<V: Matrix>(
+    fmu: &V,
+    at: &RowContext<V>,
+    case: &Case<V>,
+    ctx: &Ctx,
+    reference: &V::Reference,
+) -> Vec<String> {
     let mut failures = Vec::new();
+    let (row, machine) = (at.row, at.machine);
     let state = V::state_of(row);
-    let machine = V::machine(row);
-    let (_, allowed) = V::table()
-        .iter()
-        .find(|(n, _)| *n == case.func)
-        .unwrap_or_else(|| panic!("{} has no row in the layer's table", case.func));
-    let state_ok = allowed.iter().any(|m| format!("{m:?}") == machine);
+    let state_ok = at.allowed.contains(&case.func);
     let capable = V::capability_allows(fmu, case.func);
     let unsupported = !capable || case.expect.only_in.is_some_and(|o| o.is_empty());
     let nan_input = case.expect.refused_at_nan_input && V::nan_input_row(fmu, row);
@@ -339,6 +348,9 @@ fn state_function_matrix<V: Matrix>() {
     for f in &functions {
         assert!(cases.iter().any(|c| c.func == f) || V::WITHOUT_CASES.contains(&f.as_str()), "no case for {f}");
     }
+    for c in &cases {
+        assert!(rows.iter().any(|r| r == c.func), "{} has no row in the layer's table", c.func);
+    }
     let mut total = 0usize;
     let mut failures = Vec::new();
     for fmu in &fmus {
@@ -354,8 +366,15 @@ fn state_function_matrix<V: Matrix>() {
         let mut n = 0;
         for row in V::rows(fmu) {
             let reference = V::reference(fmu, row);
+            let machine = V::machine(row);
+            let allowed: Vec<&'static str> = V::table()
+                .iter()
+                .filter(|(_, states)| states.iter().any(|m| format!("{m:?}") == machine))
+                .map(|(name, _)| *name)
+                .collect();
+            let at = RowContext { row, machine: &machine, allowed: &allowed };
             for case in cases.iter().filter(|c| (c.applies)(fmu)) {
-                failures.extend(run_case(fmu, row, case, &ctx, &reference));
+                failures.extend(run_case(fmu, &at, case, &ctx, &reference));
                 n += 1;
             }
             let mut inst = fmu.instance("matrix");
