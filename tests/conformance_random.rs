@@ -101,19 +101,25 @@ enum Action<C> {
     Forward,
 }
 
-/// The calls both versions draw alike: each with the last of the numbers in 0..1000 that draw
-/// it; the versions' `Walk::ACTIONS` go on from there.
-fn shared_actions<C>() -> [(u32, Action<C>); 7] {
+/// The calls both versions draw first, each with how many of the numbers 0..1000 draw it; the
+/// versions' `Walk::ACTIONS` come next, then `shared_tail`, then `Forward` for the rest.
+fn shared_head<C>() -> [(u32, Action<C>); 7] {
     use Action::*;
     [
-        (179, SetInput),
-        (239, SetParameter),
-        (249, SetUnsettable),
-        (399, GetAll),
-        (404, GetUnknown),
-        (559, DoStep),
-        (584, StartExperiment),
+        (180, SetInput),
+        (60, SetParameter),
+        (10, SetUnsettable),
+        (150, GetAll),
+        (5, GetUnknown),
+        (155, DoStep),
+        (25, StartExperiment),
     ]
+}
+
+/// The calls both versions draw after their own `Walk::ACTIONS`.
+fn shared_tail<C>() -> [(u32, Action<C>); 3] {
+    use Action::*;
+    [(20, NullInstance), (10, InstantiateRefused), (5, FreeAndRestart)]
 }
 
 /// One version's state rules (from the standard's text) and its own calls.
@@ -130,8 +136,7 @@ trait Walk: Version {
     const SETTABLE: &'static [Self::State];
     /// Where the outputs are computed from the inputs (a NaN feedthrough input may be refused).
     const COMPUTING: &'static [Self::State];
-    /// The walk's calls after `shared_actions`: each with the last of the numbers in 0..1000
-    /// that draw it.
+    /// The walk's calls after `shared_head`: each with how many of the numbers 0..1000 draw it.
     const ACTIONS: &'static [(u32, Action<Self::Call>)];
     /// Where the standard leaves Get{Real} of all variables to the FMU (either answer accepted).
     fn get_is_a_choice(_: &Snap<Self::State>) -> bool {
@@ -145,7 +150,8 @@ trait Walk: Version {
     fn null_instance_call(fmu: &Self, k: u32) -> u32;
     /// An instantiation the FMU must refuse, its messages to `inst`'s log; whether it did.
     fn instantiation_refused(inst: &Self::Inst<'_>) -> bool;
-    fn own(d: &mut Driver<'_, Self>, call: Self::Call);
+    /// The version's own call; `r` is the drawn number less the first that draws `call`.
+    fn own(d: &mut Driver<'_, Self>, call: Self::Call, r: u32);
     /// From the model's state, a legal call on towards Step Mode.
     fn forward(d: &mut Driver<'_, Self>);
 }
@@ -525,12 +531,18 @@ impl<'a, V: Walk> Driver<'a, V> {
 
     fn step(&mut self) {
         let r = self.rng.gen_range(0..1000);
-        let shared = shared_actions::<V::Call>();
-        let shared_end = shared[shared.len() - 1].0;
-        let (table, start) = if r <= shared_end { (&shared[..], 0) } else { (V::ACTIONS, shared_end + 1) };
-        let i = table.iter().position(|(last, _)| r <= *last).unwrap_or(table.len() - 1);
-        let first = if i == 0 { start } else { table[i - 1].0 + 1 };
-        match table[i].1 {
+        let (head, tail) = (shared_head::<V::Call>(), shared_tail::<V::Call>());
+        let mut first = 0;
+        let mut drawn = (Action::Forward, 0);
+        for &(width, action) in head.iter().chain(V::ACTIONS).chain(tail.iter()) {
+            if r < first + width {
+                drawn = (action, r - first);
+                break;
+            }
+            first += width;
+        }
+        let (action, offset) = drawn;
+        match action {
             Action::SetInput => self.set_input(),
             Action::SetParameter => self.set_parameter(),
             Action::SetUnsettable => self.set_unsettable(),
@@ -541,12 +553,12 @@ impl<'a, V: Walk> Driver<'a, V> {
             Action::ExitInit => self.exit_init(),
             Action::Terminate => self.terminate(),
             Action::Reset => self.reset(),
-            Action::FmuState => self.fmu_state(r - first),
+            Action::FmuState => self.fmu_state(offset),
             Action::DebugLogging => self.debug_logging(),
             Action::NullInstance => self.null_instance(),
             Action::InstantiateRefused => self.instantiate_refused(),
             Action::FreeAndRestart => self.free_and_restart(),
-            Action::Own(call) => V::own(self, call),
+            Action::Own(call) => V::own(self, call, offset),
             Action::Forward => V::forward(self),
         }
     }
@@ -569,6 +581,8 @@ fn run<V: Walk>(id: &str, seed: u64, calls: u64) -> Stats {
 }
 
 fn random_call_sequences_agree_with_the_model<V: Walk>() {
+    let widths = shared_head::<V::Call>().iter().chain(V::ACTIONS).chain(&shared_tail()).map(|(w, _)| w).sum::<u32>();
+    assert!(widths < 1000, "the calls' shares leave Forward {} of 1000", 1000 - widths as i64);
     run_every_fmu(&format!("random {} call sequences", V::VERSION), run::<V>);
 }
 

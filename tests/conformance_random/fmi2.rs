@@ -20,9 +20,8 @@ const STATUS: &[State] = &[StepComplete, Terminated];
 #[derive(Clone, Copy)]
 pub enum Call {
     EnterInit,
-    RealStatus,
-    BooleanStatus,
-    GetStatus,
+    /// fmi2GetRealStatus, fmi2GetBooleanStatus, fmi2GetStatus.
+    StatusQueries,
     Derivatives,
 }
 
@@ -34,21 +33,14 @@ impl Walk for Fmu {
     const SETTABLE: &'static [State] = ALL;
     const COMPUTING: &'static [State] = &[InitializationMode, StepComplete];
     const ACTIONS: &'static [(u32, Action<Call>)] = &[
-        // After shared_actions:
-        (614, Own(Call::EnterInit)),
-        (649, ExitInit),
-        (664, Terminate),
-        (684, Reset),
-        (809, FmuState),
-        (839, Own(Call::RealStatus)),
-        (854, Own(Call::BooleanStatus)),
-        (864, Own(Call::GetStatus)),
-        (884, DebugLogging),
-        (904, Own(Call::Derivatives)),
-        (924, NullInstance),
-        (934, InstantiateRefused),
-        (939, FreeAndRestart),
-        (999, Forward),
+        (30, Own(Call::EnterInit)),
+        (35, ExitInit),
+        (15, Terminate),
+        (20, Reset),
+        (125, FmuState),
+        (55, Own(Call::StatusQueries)),
+        (20, DebugLogging),
+        (20, Own(Call::Derivatives)),
     ];
     fn after_init(_: bool) -> State {
         StepComplete
@@ -77,33 +69,33 @@ impl Walk for Fmu {
             unsafe { fmu.lib.fmi2Instantiate(c"r".as_ptr(), MODEL_EXCHANGE, fmu.guid.as_ptr(), null(), &*cb, 0, 0) };
         c.is_null()
     }
-    fn own(d: &mut Driver<Fmu>, call: Call) {
-        match call {
-            Call::EnterInit => {
+    fn own(d: &mut Driver<Fmu>, call: Call, r: u32) {
+        match (call, r) {
+            (Call::EnterInit, _) => {
                 let s = d.inst.enter_init();
                 if d.expect("EnterInitializationMode", s, &[Instantiated], OK) {
                     d.model.now.machine = InitializationMode;
                 }
             }
-            Call::RealStatus => {
+            (Call::StatusQueries, 0..=29) => {
                 let (s, t) = d.inst.real_status(LAST_SUCCESSFUL_TIME);
                 if d.expect("GetRealStatus(LastSuccessfulTime)", s, STATUS, OK) && t != d.model.now.time {
                     let text = format!("fmi2LastSuccessfulTime {t}, model {}", d.model.now.time);
                     d.mismatch(text);
                 }
             }
-            Call::BooleanStatus => {
+            (Call::StatusQueries, 30..=44) => {
                 let (s, v) = d.inst.boolean_status(TERMINATED);
                 if d.expect("GetBooleanStatus(Terminated)", s, STATUS, OK) && v != 0 {
                     d.mismatch(format!("fmi2Terminated = {v}"));
                 }
             }
-            Call::GetStatus => {
+            (Call::StatusQueries, _) => {
                 let kind = d.rng.gen_range(0..10);
                 let s = unsafe { d.fmu.lib.fmi2GetStatus(d.inst.c, kind, &mut 0) };
                 d.expect(&format!("GetStatus({kind})"), s, STATUS, DISCARD);
             }
-            Call::Derivatives => derivatives(d),
+            (Call::Derivatives, _) => derivatives(d),
         }
     }
     fn forward(d: &mut Driver<Fmu>) {

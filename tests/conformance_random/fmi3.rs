@@ -130,9 +130,8 @@ fn the_export_table_agrees_with_the_standard() {
 /// The calls of `Walk::own`.
 #[derive(Clone, Copy)]
 pub enum Call {
-    EnterEventMode,
-    EnterStepMode,
-    UpdateDiscreteStates,
+    /// fmi3EnterEventMode, fmi3EnterStepMode, fmi3UpdateDiscreteStates.
+    EventMode,
     RefusedEverywhere,
 }
 
@@ -144,20 +143,13 @@ impl Walk for Fmu3 {
     const SETTABLE: &'static [State3] = SETTABLE3;
     const COMPUTING: &'static [State3] = &[InitializationMode, EventMode, StepMode];
     const ACTIONS: &'static [(u32, Action<Call>)] = &[
-        // After shared_actions:
-        (619, ExitInit),
-        (634, Terminate),
-        (654, Reset),
-        (669, Own(Call::EnterEventMode)),
-        (684, Own(Call::EnterStepMode)),
-        (694, Own(Call::UpdateDiscreteStates)),
-        (809, FmuState),
-        (839, DebugLogging),
-        (879, Own(Call::RefusedEverywhere)),
-        (899, NullInstance),
-        (909, InstantiateRefused),
-        (914, FreeAndRestart),
-        (999, Forward),
+        (35, ExitInit),
+        (15, Terminate),
+        (20, Reset),
+        (40, Own(Call::EventMode)),
+        (115, FmuState),
+        (30, DebugLogging),
+        (40, Own(Call::RefusedEverywhere)),
     ];
     /// "Get variable start values" in Instantiated, and Get after Set in Step Mode.
     fn get_is_a_choice(now: &super::Snap<State3>) -> bool {
@@ -205,23 +197,23 @@ impl Walk for Fmu3 {
         };
         c.is_null()
     }
-    fn own(d: &mut Driver<Fmu3>, call: Call) {
-        match call {
-            Call::EnterEventMode => {
+    fn own(d: &mut Driver<Fmu3>, call: Call, r: u32) {
+        match (call, r) {
+            (Call::EventMode, 0..=14) => {
                 let s = d.inst.enter_event_mode();
                 let allowed: &[State3] = if d.model.event_mode_used { &[StepMode] } else { &[] };
                 if d.expect("EnterEventMode", s, allowed, OK) {
                     d.model.now.machine = EventMode;
                 }
             }
-            Call::EnterStepMode => {
+            (Call::EventMode, 15..=29) => {
                 let s = d.inst.enter_step_mode();
                 if d.expect("EnterStepMode", s, &[EventMode], OK) {
                     d.model.now.machine = StepMode;
                     d.model.now.set_since_step = false;
                 }
             }
-            Call::UpdateDiscreteStates => {
+            (Call::EventMode, _) => {
                 let mut flags = [true; 5];
                 let mut next = f64::NAN;
                 let [a, b, c, e, f] = &mut flags;
@@ -230,7 +222,7 @@ impl Walk for Fmu3 {
                     d.mismatch(format!("UpdateDiscreteStates raised a flag: {flags:?}"));
                 }
             }
-            Call::RefusedEverywhere => refused_everywhere(d),
+            (Call::RefusedEverywhere, _) => refused_everywhere(d),
         }
     }
     fn forward(d: &mut Driver<Fmu3>) {
