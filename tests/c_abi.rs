@@ -9,7 +9,7 @@ use std::ffi::{c_char, CString};
 use std::ptr::{null, null_mut};
 
 /// The platform and version strings; that every function is exported: conformance_matrix.rs
-/// (`fmi2::every_function_is_exported`).
+/// (`fmi2::state_function_matrix`).
 #[test]
 fn exports_the_full_api() {
     for fmu in Fmu::all() {

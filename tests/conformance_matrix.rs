@@ -354,6 +354,7 @@ fn state_function_matrix<V: Matrix>() {
     let mut total = 0usize;
     let mut failures = Vec::new();
     for fmu in &fmus {
+        every_function_is_exported(fmu);
         V::check_fmu(fmu);
         let step_mode = |f: &V| {
             let mut i = f.instance("stepMode");
@@ -394,19 +395,17 @@ fn state_function_matrix<V: Matrix>() {
     assert!(failures.is_empty(), "{} of {total} matrix cases failed:\n{}", failures.len(), failures.join("\n"));
 }
 
-/// Every function of the version's list, and the instantiate functions, is exported.
-fn every_function_is_exported<V: Matrix>() {
+/// Every function of the version's list, and the instantiate functions, is exported by `fmu`.
+fn every_function_is_exported<V: Matrix>(fmu: &V) {
     let declared = V::functions().len() + V::INSTANTIATE.len();
     assert_eq!(declared, V::HEADER_FUNCTIONS, "{} declares {} functions", V::VERSION, V::HEADER_FUNCTIONS);
-    for fmu in V::all() {
-        let lib = unsafe { libloading::Library::new(fmu.so_path()) }.unwrap();
-        let missing: Vec<String> = V::functions()
-            .into_iter()
-            .chain(V::INSTANTIATE.iter().map(|s| s.to_string()))
-            .filter(|n| unsafe { lib.get::<*const ()>(n.as_bytes()) }.is_err())
-            .collect();
-        assert!(missing.is_empty(), "{}: not exported: {missing:?}", fmu.id());
-    }
+    let lib = unsafe { libloading::Library::new(fmu.so_path()) }.unwrap();
+    let missing: Vec<String> = V::functions()
+        .into_iter()
+        .chain(V::INSTANTIATE.iter().map(|s| s.to_string()))
+        .filter(|n| unsafe { lib.get::<*const ()>(n.as_bytes()) }.is_err())
+        .collect();
+    assert!(missing.is_empty(), "{}: not exported: {missing:?}", fmu.id());
 }
 
-for_each_version!(state_function_matrix, every_function_is_exported);
+for_each_version!(state_function_matrix);
