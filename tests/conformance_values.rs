@@ -278,6 +278,16 @@ fn unknown_value_references_and_wrong_types_are_refused<V: TypedCalls>() {
         let (wrong, n) = V::more_refusals(&fmu);
         failures.extend(wrong);
         cases += n;
+        // After a refusal the instance works on: where the refusal left it, or after Reset.
+        let mut inst = fmu.instance("vr");
+        V::drive(&mut inst, V::STEP_MODE);
+        assert_eq!(inst.get_real(&[fmu.unknown_vr()]).0, ERROR, "{}", fmu.id());
+        if V::after_refusal(V::STEP_MODE) != V::STEP_MODE {
+            assert_eq!(inst.reset(), OK, "{}: reset: {}", fmu.id(), inst.messages());
+            inst.init();
+        }
+        inst.step(fmu.step_size());
+        assert!(inst.reals(&fmu.output_vrs()).iter().all(|y| y.is_finite()), "{}", fmu.id());
     }
     println!(
         "{} unknown value reference / wrong type / nValues cases: {cases}, failures: {}",
