@@ -148,14 +148,14 @@ impl Fmu3 {
 
     fn vrs(&self, type_name: &str, causality: Option<fmi_model_description::Causality>) -> Vec<u32> {
         let vars = self.md.model_variables.variables.iter();
-        vars.filter(|v| v.type_name() == type_name && causality.is_none_or(|c| v.causality() == c))
+        vars.filter(|v| v.type_name() == type_name && causality.is_none_or(|c| v.causality() == Ok(c)))
             .map(Variable::value_reference)
             .collect()
     }
 
     fn time_vr(&self) -> u32 {
         let time = self.md.variable("time").expect("an independent variable time");
-        assert_eq!(time.causality(), fmi_model_description::Causality::Independent);
+        assert_eq!(time.causality(), Ok(fmi_model_description::Causality::Independent));
         time.value_reference()
     }
 

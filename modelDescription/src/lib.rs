@@ -1,78 +1,108 @@
-//! The parts of the FMI 2.0 `modelDescription.xml` schema that co-simulation FMUs use, as serde
-//! types. The FMUs write their description with these types, and the co-simulation master reads
-//! other FMUs' descriptions with the same types, so both sides agree on one schema.
+//! The `modelDescription.xml` schemas of FMI 2.0 and FMI 3.0 co-simulation FMUs, as serde types.
+//! The FMUs write their descriptions with these types and the co-simulation master reads other
+//! FMUs' descriptions with the same types, so both sides agree on one schema per version.
 //!
-//! Element order follows `fmi2ModelDescription.xsd` (the schema is a sequence, so order matters).
-//! The FMI 3.0 document is in `fmi3`, with the same enums and units.
+//! - This file: what both versions share, spelled the same in both schemas: the causality,
+//!   variability and initial enums, `<UnitDefinitions>` (base and display units),
+//!   `<LogCategories>`, `<DefaultExperiment>`, the writer, and telling the versions apart.
+//! - [`fmi2`]: the 2.0 document. It is also the version-neutral description the master works
+//!   with (re-exported here as [`ModelDescription`]); [`fmi3::ModelDescription::to_neutral`]
+//!   converts a 3.0 document into it.
+//! - [`fmi3`]: the 3.0 document, one model for writing and reading.
+//!
+//! Element order follows the schemas (`fmi2ModelDescription.xsd`, `fmi3ModelDescription.xsd`:
+//! sequences, so order matters).
 
 use serde::{Deserialize, Serialize};
 
+pub mod fmi2;
 pub mod fmi3;
-pub mod fmi3_reader;
 
-/// `<fmiModelDescription>`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(rename = "fmiModelDescription")]
-pub struct ModelDescription {
-    #[serde(rename = "@fmiVersion")]
-    pub fmi_version: String,
-    #[serde(rename = "@modelName")]
-    pub model_name: String,
-    #[serde(rename = "@guid")]
-    pub guid: String,
-    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
-    pub description: Option<String>,
-    #[serde(rename = "@author", default, skip_serializing_if = "Option::is_none")]
-    pub author: Option<String>,
-    #[serde(rename = "@version", default, skip_serializing_if = "Option::is_none")]
-    pub version: Option<String>,
-    #[serde(rename = "@license", default, skip_serializing_if = "Option::is_none")]
-    pub license: Option<String>,
-    #[serde(rename = "@generationTool", default, skip_serializing_if = "Option::is_none")]
-    pub generation_tool: Option<String>,
-    #[serde(rename = "@variableNamingConvention", default, skip_serializing_if = "Option::is_none")]
-    pub variable_naming_convention: Option<String>,
-    #[serde(rename = "@numberOfEventIndicators", default, skip_serializing_if = "Option::is_none")]
-    pub number_of_event_indicators: Option<u32>,
-    #[serde(rename = "CoSimulation", default, skip_serializing_if = "Option::is_none")]
-    pub co_simulation: Option<CoSimulation>,
-    #[serde(rename = "UnitDefinitions", default, skip_serializing_if = "Option::is_none")]
-    pub unit_definitions: Option<UnitDefinitions>,
-    #[serde(rename = "LogCategories", default, skip_serializing_if = "Option::is_none")]
-    pub log_categories: Option<LogCategories>,
-    #[serde(rename = "DefaultExperiment", default, skip_serializing_if = "Option::is_none")]
-    pub default_experiment: Option<DefaultExperiment>,
-    #[serde(rename = "ModelVariables")]
-    pub model_variables: ModelVariables,
-    #[serde(rename = "ModelStructure")]
-    pub model_structure: ModelStructure,
+pub use fmi2::*;
+
+/// `causality` of a variable (FMI 2.0 section 2.2.7, FMI 3.0 section 2.4.7; 3.0's
+/// `structuralParameter` is not one: [`fmi3`] refuses it by name).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Causality {
+    Parameter,
+    CalculatedParameter,
+    Input,
+    Output,
+    /// The standard's default where the attribute is absent.
+    #[default]
+    Local,
+    Independent,
 }
 
-/// `<CoSimulation>`: the capability flags. Absent flags mean `false` in the standard.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct CoSimulation {
-    #[serde(rename = "@modelIdentifier")]
-    pub model_identifier: String,
-    #[serde(rename = "@needsExecutionTool", default, skip_serializing_if = "Option::is_none")]
-    pub needs_execution_tool: Option<bool>,
-    #[serde(rename = "@canHandleVariableCommunicationStepSize", default, skip_serializing_if = "Option::is_none")]
-    pub can_handle_variable_communication_step_size: Option<bool>,
-    #[serde(rename = "@canInterpolateInputs", default, skip_serializing_if = "Option::is_none")]
-    pub can_interpolate_inputs: Option<bool>,
-    #[serde(rename = "@maxOutputDerivativeOrder", default, skip_serializing_if = "Option::is_none")]
-    pub max_output_derivative_order: Option<u32>,
-    #[serde(rename = "@canRunAsynchronuously", default, skip_serializing_if = "Option::is_none")]
-    pub can_run_asynchronuously: Option<bool>,
-    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default, skip_serializing_if = "Option::is_none")]
-    pub can_be_instantiated_only_once_per_process: Option<bool>,
-    #[serde(rename = "@canNotUseMemoryManagementFunctions", default, skip_serializing_if = "Option::is_none")]
-    pub can_not_use_memory_management_functions: Option<bool>,
-    #[serde(rename = "@canGetAndSetFMUstate", default, skip_serializing_if = "Option::is_none")]
-    pub can_get_and_set_fmu_state: Option<bool>,
-    #[serde(rename = "@canSerializeFMUstate", default, skip_serializing_if = "Option::is_none")]
-    pub can_serialize_fmu_state: Option<bool>,
-    #[serde(rename = "@providesDirectionalDerivative", default, skip_serializing_if = "Option::is_none")]
-    pub provides_directional_derivative: Option<bool>,
+/// `variability` of a variable.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Variability {
+    Constant,
+    Fixed,
+    Tunable,
+    Discrete,
+    /// The standard's default where the attribute is absent.
+    #[default]
+    Continuous,
+}
+
+/// `initial` of a variable.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "camelCase")]
+pub enum Initial {
+    Exact,
+    Approx,
+    Calculated,
+}
+
+/// The base type of a variable in the version-neutral description: the element inside a
+/// 2.0 `<ScalarVariable>` (a 3.0 `Float64` is a `Real`, an `Int32` an `Integer`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub enum BaseType {
+    Real,
+    Integer,
+    Boolean,
+    String,
+    Enumeration,
+}
+
+/// The text of each enum's values in the XML.
+macro_rules! xml_names {
+    ($($ty:ident { $($variant:ident => $text:literal),* })*) => {$(
+        impl $ty {
+            /// The value as the XML writes it.
+            pub const fn as_str(self) -> &'static str {
+                match self { $( $ty::$variant => $text ),* }
+            }
+        }
+        impl std::str::FromStr for $ty {
+            type Err = String;
+            /// The value from its XML text; anything else is the error.
+            fn from_str(text: &str) -> Result<Self, String> {
+                match text {
+                    $( $text => Ok($ty::$variant), )*
+                    _ => Err(format!("{text:?} is not a {}", stringify!($ty))),
+                }
+            }
+        }
+        impl std::fmt::Display for $ty {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.as_str())
+            }
+        }
+    )*};
+}
+
+xml_names! {
+    Causality { Parameter => "parameter", CalculatedParameter => "calculatedParameter", Input => "input",
+                Output => "output", Local => "local", Independent => "independent" }
+    Variability { Constant => "constant", Fixed => "fixed", Tunable => "tunable", Discrete => "discrete",
+                  Continuous => "continuous" }
+    Initial { Exact => "exact", Approx => "approx", Calculated => "calculated" }
+    BaseType { Real => "Real", Integer => "Integer", Boolean => "Boolean", String => "String",
+               Enumeration => "Enumeration" }
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -153,251 +183,8 @@ pub struct DefaultExperiment {
     pub step_size: Option<f64>,
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ModelVariables {
-    #[serde(rename = "ScalarVariable", default)]
-    pub variables: Vec<ScalarVariable>,
-}
-
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ScalarVariable {
-    #[serde(rename = "@name")]
-    pub name: String,
-    #[serde(rename = "@valueReference")]
-    pub value_reference: u32,
-    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
-    pub description: Option<String>,
-    #[serde(rename = "@causality", default, skip_serializing_if = "Option::is_none")]
-    pub causality: Option<Causality>,
-    #[serde(rename = "@variability", default, skip_serializing_if = "Option::is_none")]
-    pub variability: Option<Variability>,
-    #[serde(rename = "@initial", default, skip_serializing_if = "Option::is_none")]
-    pub initial: Option<Initial>,
-    #[serde(rename = "$value")]
-    pub kind: VariableKind,
-}
-
-/// `causality` of a `<ScalarVariable>` (FMI 2.0 section 2.2.7).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub enum Causality {
-    Parameter,
-    CalculatedParameter,
-    Input,
-    Output,
-    /// The standard's default where the attribute is absent.
-    #[default]
-    Local,
-    Independent,
-}
-
-/// `variability` of a `<ScalarVariable>`.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub enum Variability {
-    Constant,
-    Fixed,
-    Tunable,
-    Discrete,
-    /// The standard's default where the attribute is absent.
-    #[default]
-    Continuous,
-}
-
-/// `initial` of a `<ScalarVariable>`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "camelCase")]
-pub enum Initial {
-    Exact,
-    Approx,
-    Calculated,
-}
-
-/// The base type of a variable: the element inside `<ScalarVariable>`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
-pub enum BaseType {
-    Real,
-    Integer,
-    Boolean,
-    String,
-    Enumeration,
-}
-
-/// The text of each enum's values in the XML.
-macro_rules! xml_names {
-    ($($ty:ident { $($variant:ident => $text:literal),* })*) => {$(
-        impl $ty {
-            /// The value as the XML writes it.
-            pub const fn as_str(self) -> &'static str {
-                match self { $( $ty::$variant => $text ),* }
-            }
-        }
-        impl std::str::FromStr for $ty {
-            type Err = String;
-            /// The value from its XML text; anything else is the error.
-            fn from_str(text: &str) -> Result<Self, String> {
-                match text {
-                    $( $text => Ok($ty::$variant), )*
-                    _ => Err(format!("{text:?} is not a {}", stringify!($ty))),
-                }
-            }
-        }
-        impl std::fmt::Display for $ty {
-            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-                f.write_str(self.as_str())
-            }
-        }
-    )*};
-}
-
-xml_names! {
-    Causality { Parameter => "parameter", CalculatedParameter => "calculatedParameter", Input => "input",
-                Output => "output", Local => "local", Independent => "independent" }
-    Variability { Constant => "constant", Fixed => "fixed", Tunable => "tunable", Discrete => "discrete",
-                  Continuous => "continuous" }
-    Initial { Exact => "exact", Approx => "approx", Calculated => "calculated" }
-    BaseType { Real => "Real", Integer => "Integer", Boolean => "Boolean", String => "String",
-               Enumeration => "Enumeration" }
-}
-
-impl ScalarVariable {
-    /// The causality, with the standard's default `local` where the attribute is absent.
-    pub fn causality(&self) -> Causality {
-        self.causality.unwrap_or_default()
-    }
-    /// The variability, with the standard's default `continuous` where the attribute is absent.
-    pub fn variability(&self) -> Variability {
-        self.variability.unwrap_or_default()
-    }
-    /// The base type: which element the `<ScalarVariable>` holds.
-    pub fn base_type(&self) -> BaseType {
-        self.kind.base_type()
-    }
-    /// The start value as text, whatever the type.
-    pub fn start(&self) -> Option<&str> {
-        match &self.kind {
-            VariableKind::Real(t) => t.start.as_deref(),
-            VariableKind::Integer(t) => t.start.as_deref(),
-            VariableKind::Boolean(t) => t.start.as_deref(),
-            VariableKind::String(t) => t.start.as_deref(),
-            VariableKind::Enumeration(t) => t.start.as_deref(),
-        }
-    }
-    /// The type's element name: `Real`, `Integer`, `Boolean`, `String` or `Enumeration`.
-    pub fn type_name(&self) -> &'static str {
-        self.base_type().as_str()
-    }
-}
-
-/// The type element inside `<ScalarVariable>`. Start values are kept as the text of the XML
-/// attribute: the writer formats them exactly (shortest round-trip form), readers parse them.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub enum VariableKind {
-    Real(RealType),
-    Integer(TypedStart),
-    Boolean(TypedStart),
-    String(TypedStart),
-    Enumeration(TypedStart),
-}
-
-impl VariableKind {
-    pub fn base_type(&self) -> BaseType {
-        match self {
-            VariableKind::Real(_) => BaseType::Real,
-            VariableKind::Integer(_) => BaseType::Integer,
-            VariableKind::Boolean(_) => BaseType::Boolean,
-            VariableKind::String(_) => BaseType::String,
-            VariableKind::Enumeration(_) => BaseType::Enumeration,
-        }
-    }
-}
-
-impl Default for VariableKind {
-    fn default() -> Self {
-        VariableKind::Real(RealType::default())
-    }
-}
-
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct RealType {
-    #[serde(rename = "@unit", default, skip_serializing_if = "Option::is_none")]
-    pub unit: Option<String>,
-    /// The unit a person reads the value in, one of the unit's `<DisplayUnit>`s.
-    #[serde(rename = "@displayUnit", default, skip_serializing_if = "Option::is_none")]
-    pub display_unit: Option<String>,
-    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
-    pub start: Option<String>,
-    #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
-    pub min: Option<String>,
-    #[serde(rename = "@max", default, skip_serializing_if = "Option::is_none")]
-    pub max: Option<String>,
-}
-
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct TypedStart {
-    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
-    pub start: Option<String>,
-}
-
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ModelStructure {
-    #[serde(rename = "Outputs", default, skip_serializing_if = "Option::is_none")]
-    pub outputs: Option<Unknowns>,
-    #[serde(rename = "InitialUnknowns", default, skip_serializing_if = "Option::is_none")]
-    pub initial_unknowns: Option<Unknowns>,
-}
-
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Unknowns {
-    #[serde(rename = "Unknown", default)]
-    pub unknowns: Vec<Unknown>,
-}
-
-/// `<Unknown>`: `index` is 1-based into ModelVariables. `dependencies` is a space-separated list
-/// of 1-based indices; `Some("")` means "depends on nothing", `None` means "depends on all".
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Unknown {
-    #[serde(rename = "@index")]
-    pub index: u32,
-    #[serde(rename = "@dependencies", default, skip_serializing_if = "Option::is_none")]
-    pub dependencies: Option<String>,
-}
-
-impl Unknown {
-    /// The dependencies as 1-based indices; `None` where the attribute is absent (all).
-    pub fn dependency_indices(&self) -> Option<Result<Vec<u32>, String>> {
-        self.dependencies.as_ref().map(|text| {
-            text.split_whitespace()
-                .map(|t| t.parse::<u32>().map_err(|e| format!("dependency index {t:?}: {e}")))
-                .collect()
-        })
-    }
-}
-
-impl ModelDescription {
-    /// Parses a `modelDescription.xml` document.
-    pub fn from_xml(xml: &str) -> Result<Self, String> {
-        quick_xml::de::from_str(xml).map_err(|e| format!("modelDescription.xml: {e}"))
-    }
-
-    /// Writes the document with an XML declaration, indented.
-    pub fn to_xml(&self) -> Result<String, String> {
-        write_xml(self)
-    }
-
-    /// The variable with this name.
-    pub fn variable(&self, name: &str) -> Option<&ScalarVariable> {
-        self.model_variables.variables.iter().find(|v| v.name == name)
-    }
-
-    /// The co-simulation model identifier (the shared library's name).
-    pub fn model_identifier(&self) -> Option<&str> {
-        self.co_simulation.as_ref().map(|c| c.model_identifier.as_str())
-    }
-}
-
 /// A model description (either version) as an indented document with an XML declaration.
-fn write_xml(document: &impl Serialize) -> Result<String, String> {
+pub(crate) fn write_xml(document: &impl Serialize) -> Result<String, String> {
     let mut body = String::new();
     let mut ser = quick_xml::se::Serializer::new(&mut body);
     ser.indent(' ', 2);
@@ -405,129 +192,44 @@ fn write_xml(document: &impl Serialize) -> Result<String, String> {
     Ok(format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"))
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
+/// Just the root's `fmiVersion`, to tell 2.0 from 3.0 before parsing the rest.
+#[derive(Deserialize)]
+struct VersionOnly {
+    #[serde(rename = "@fmiVersion")]
+    fmi_version: String,
+}
 
-    fn sample() -> ModelDescription {
-        ModelDescription {
-            fmi_version: "2.0".into(),
-            model_name: "Sample".into(),
-            guid: "{0}".into(),
-            co_simulation: Some(CoSimulation { model_identifier: "Sample".into(), ..Default::default() }),
-            unit_definitions: Some(UnitDefinitions {
-                units: vec![Unit {
-                    name: "m/s".into(),
-                    base_unit: Some(BaseUnit { m: 1, s: -1, ..Default::default() }),
-                    display_units: vec![DisplayUnit { name: "mm/s".into(), factor: Some(1e3), offset: None }],
-                }],
-            }),
-            model_variables: ModelVariables {
-                variables: vec![
-                    ScalarVariable {
-                        name: "v".into(),
-                        value_reference: 0,
-                        causality: Some(Causality::Input),
-                        kind: VariableKind::Real(RealType {
-                            unit: Some("m/s".into()),
-                            display_unit: Some("mm/s".into()),
-                            start: Some("0.5".into()),
-                            ..Default::default()
-                        }),
-                        ..Default::default()
-                    },
-                    ScalarVariable {
-                        name: "on".into(),
-                        value_reference: 1,
-                        causality: Some(Causality::Output),
-                        variability: Some(Variability::Discrete),
-                        kind: VariableKind::Boolean(TypedStart::default()),
-                        ..Default::default()
-                    },
-                ],
-            },
-            model_structure: ModelStructure {
-                outputs: Some(Unknowns { unknowns: vec![Unknown { index: 2, dependencies: Some(String::new()) }] }),
-                initial_unknowns: None,
-            },
-            ..Default::default()
+/// The `fmiVersion` attribute of a modelDescription.xml document.
+pub fn fmi_version(xml: &str) -> Result<String, String> {
+    quick_xml::de::from_str::<VersionOnly>(xml)
+        .map(|v| v.fmi_version)
+        .map_err(|e| format!("modelDescription.xml: no fmiVersion: {e}"))
+}
+
+/// Whether an `fmiVersion` is FMI 3.0 (`3.0`, or a `3.0.x` maintenance release).
+pub fn is_fmi3(version: &str) -> bool {
+    version == "3.0" || version.starts_with("3.0.")
+}
+
+impl ModelDescription {
+    /// Parses a 2.0 or 3.0 `modelDescription.xml`, as told by its `fmiVersion`; a 3.0 document
+    /// becomes the version-neutral (2.0-shaped) description, see [`fmi3::ModelDescription::to_neutral`].
+    pub fn from_any_xml(xml: &str) -> Result<Self, String> {
+        match fmi_version(xml)? {
+            v if is_fmi3(&v) => fmi3::ModelDescription::from_xml(xml)?.to_neutral(),
+            v if v == "2.0" => ModelDescription::from_xml(xml),
+            v => Err(format!("modelDescription.xml: fmiVersion {v:?}; only FMI 2.0 and 3.0 are supported")),
         }
     }
+}
 
-    #[test]
-    fn round_trips_through_xml() {
-        let md = sample();
-        let xml = md.to_xml().unwrap();
-        assert!(xml.contains("<Real unit=\"m/s\" displayUnit=\"mm/s\" start=\"0.5\"/>"), "{xml}");
-        assert!(xml.contains("<DisplayUnit name=\"mm/s\" factor=\"1000\"/>"), "{xml}");
-        assert!(xml.contains("<BaseUnit m=\"1\" s=\"-1\"/>"), "{xml}");
-        assert!(xml.contains("dependencies=\"\""), "{xml}");
-        let back = ModelDescription::from_xml(&xml).unwrap();
-        assert_eq!(back, md);
-        assert_eq!(back.variable("on").unwrap().type_name(), "Boolean");
-        assert_eq!(back.model_structure.outputs.unwrap().unknowns[0].dependency_indices(), Some(Ok(vec![])));
-    }
+/// A ModelStructure `dependencies` list: space-separated numbers (indices in 2.0, value
+/// references in 3.0).
+pub(crate) fn parse_list(text: &str) -> Result<Vec<u32>, String> {
+    text.split_whitespace().map(|t| t.parse::<u32>().map_err(|e| format!("dependency {t:?}: {e}"))).collect()
+}
 
-    #[test]
-    fn every_enum_value_is_read_and_written_as_the_standard_spells_it() {
-        use Causality as C;
-        use Variability as V;
-        let causalities = [C::Parameter, C::CalculatedParameter, C::Input, C::Output, C::Local, C::Independent];
-        let variabilities = [V::Constant, V::Fixed, V::Tunable, V::Discrete, V::Continuous];
-        let initials = [Initial::Exact, Initial::Approx, Initial::Calculated];
-        let mut md = sample();
-        let template = md.model_variables.variables[0].clone();
-        md.model_variables.variables = (0..causalities.len().max(variabilities.len()))
-            .map(|i| ScalarVariable {
-                name: format!("v{i}"),
-                value_reference: i as u32,
-                causality: Some(causalities[i % causalities.len()]),
-                variability: Some(variabilities[i % variabilities.len()]),
-                initial: Some(initials[i % initials.len()]),
-                ..template.clone()
-            })
-            .collect();
-        let xml = md.to_xml().unwrap();
-        for text in ["parameter", "calculatedParameter", "input", "output", "local", "independent"] {
-            assert!(xml.contains(&format!("causality=\"{text}\"")), "{text}: {xml}");
-        }
-        for text in ["constant", "fixed", "tunable", "discrete", "continuous"] {
-            assert!(xml.contains(&format!("variability=\"{text}\"")), "{text}: {xml}");
-        }
-        for text in ["exact", "approx", "calculated"] {
-            assert!(xml.contains(&format!("initial=\"{text}\"")), "{text}: {xml}");
-        }
-        let back = ModelDescription::from_xml(&xml).unwrap();
-        assert_eq!(back, md);
-        for (v, c) in back.model_variables.variables.iter().zip(causalities.iter().cycle()) {
-            assert_eq!(v.causality(), *c);
-            assert_eq!(format!("causality=\"{}\"", c.as_str()), format!("causality=\"{c}\""));
-        }
-    }
-
-    #[test]
-    fn absent_attributes_take_the_standards_defaults_and_unknown_values_are_errors() {
-        let xml = sample().to_xml().unwrap();
-        let back = ModelDescription::from_xml(&xml).unwrap();
-        let on = back.variable("on").unwrap();
-        assert_eq!(
-            (on.causality(), on.variability(), on.base_type()),
-            (Causality::Output, Variability::Discrete, BaseType::Boolean)
-        );
-        let v = back.variable("v").unwrap();
-        assert_eq!((v.variability(), v.initial, v.base_type()), (Variability::Continuous, None, BaseType::Real));
-        assert_eq!("calculatedParameter".parse::<Causality>(), Ok(Causality::CalculatedParameter));
-        assert_eq!("Enumeration".parse::<BaseType>(), Ok(BaseType::Enumeration));
-        assert!("inout".parse::<Causality>().is_err());
-        let bare = ScalarVariable { name: "x".into(), ..Default::default() };
-        assert_eq!(bare.causality(), Causality::Local);
-        let bad = xml.replace("causality=\"input\"", "causality=\"inputs\"");
-        assert!(ModelDescription::from_xml(&bad).is_err());
-    }
-
-    #[test]
-    fn garbled_xml_is_an_error_not_a_panic() {
-        assert!(ModelDescription::from_xml("<fmiModelDescription").is_err());
-        assert!(ModelDescription::from_xml("").is_err());
-    }
+/// A space-separated list (ModelStructure's dependencies).
+pub fn write_list(items: impl IntoIterator<Item = u32>) -> String {
+    items.into_iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" ")
 }

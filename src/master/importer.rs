@@ -49,7 +49,7 @@ impl FmiVersion {
 pub struct FmuPackage {
     pub path: PathBuf,
     /// The description; for an FMI 3.0 FMU converted to the 2.0 shape (its
-    /// `instantiationToken` in `guid`; see `fmi_model_description::fmi3_reader`).
+    /// `instantiationToken` in `guid`; see `fmi_model_description::fmi3`).
     pub description: ModelDescription,
     pub version: FmiVersion,
     pub model_identifier: String,
@@ -80,7 +80,7 @@ impl FmuPackage {
             .map_err(|e| Error::Config(format!("FMU {}: {e}", path.display())))?;
         let version = if description.fmi_version == "2.0" {
             FmiVersion::V2
-        } else if fmi_model_description::fmi3_reader::is_fmi3(&description.fmi_version) {
+        } else if fmi_model_description::is_fmi3(&description.fmi_version) {
             FmiVersion::V3
         } else {
             return config(format!(

@@ -140,14 +140,20 @@ fn check_real_offsets<M: FmuModel>() -> Result<(), String> {
     Ok(())
 }
 
-/// The Real units the declarations use, sorted, each once (FMI 3.0 adds the unit of `time`).
-pub(crate) fn unit_names<M: FmuModel>(extra: &[&'static str]) -> Vec<&'static str> {
+/// `<UnitDefinitions>`: the Real units the declarations use and `extra` (FMI 3.0 adds the unit
+/// of `time`), sorted, each once, with their base and display units.
+pub(crate) fn unit_definitions<M: FmuModel>(extra: &[&'static str]) -> md::UnitDefinitions {
     let decls = M::Vars::declarations();
-    let mut units: Vec<&str> = decls.iter().filter(|d| d.var_type == VarType::Real).map(|d| d.unit).collect();
-    units.extend_from_slice(extra);
-    units.sort_unstable();
-    units.dedup();
-    units
+    let mut names: Vec<&str> = decls.iter().filter(|d| d.var_type == VarType::Real).map(|d| d.unit).collect();
+    names.extend_from_slice(extra);
+    names.sort_unstable();
+    names.dedup();
+    let unit = |name: &&str| md::Unit {
+        name: name.to_string(),
+        base_unit: units::base_unit(name),
+        display_units: units::display_units(name),
+    };
+    md::UnitDefinitions { units: names.iter().map(unit).collect() }
 }
 
 /// The value references an output depends on: its feedthrough inputs as declared, and for the
@@ -183,11 +189,6 @@ pub(crate) fn default_experiment<M: FmuModel>() -> md::DefaultExperiment {
     }
 }
 
-/// A space-separated list (ModelStructure's dependencies).
-pub(crate) fn list(items: impl IntoIterator<Item = u32>) -> String {
-    items.into_iter().map(|i| i.to_string()).collect::<Vec<_>>().join(" ")
-}
-
 /// The model description of `M`.
 pub fn model_description<M: FmuModel>() -> md::ModelDescription {
     let info = M::info();
@@ -200,12 +201,11 @@ pub fn model_description<M: FmuModel>() -> md::ModelDescription {
             .filter(|d| d.causality == Causality::Output)
             .map(|d| md::Unknown {
                 index: d.value_reference + 1,
-                dependencies: Some(list(output_dependencies::<M>(d, initial).into_iter().map(|vr| vr + 1))),
+                dependencies: Some(md::write_list(output_dependencies::<M>(d, initial).into_iter().map(|vr| vr + 1))),
             })
             .collect()
     };
     let (outputs, initial_unknowns) = (unknowns(false), unknowns(true));
-    let units = unit_names::<M>(&[]);
 
     md::ModelDescription {
         fmi_version: "2.0".into(),
@@ -231,16 +231,7 @@ pub fn model_description<M: FmuModel>() -> md::ModelDescription {
             can_serialize_fmu_state: Some(true),
             provides_directional_derivative: Some(true),
         }),
-        unit_definitions: Some(md::UnitDefinitions {
-            units: units
-                .iter()
-                .map(|u| md::Unit {
-                    name: u.to_string(),
-                    base_unit: units::base_unit(u),
-                    display_units: units::display_units(u),
-                })
-                .collect(),
-        }),
+        unit_definitions: Some(unit_definitions::<M>(&[])),
         log_categories: Some(log_categories()),
         default_experiment: Some(default_experiment::<M>()),
         model_variables: md::ModelVariables {

@@ -4,8 +4,8 @@
 //! build, one token) and the display units. FMI 3.0 adds the independent variable `time`, at the value reference after
 //! the declared variables, and names ModelStructure's unknowns by value reference.
 
-use crate::description::{default_experiment, guid, list, log_categories, output_dependencies, unit_names, GENERATOR};
-use crate::{units, Causality, FmuModel, VarType, Variability, VariableDecl, Variables};
+use crate::description::{default_experiment, guid, log_categories, output_dependencies, unit_definitions, GENERATOR};
+use crate::{Causality, FmuModel, VarType, Variability, VariableDecl, Variables};
 use fmi_model_description::fmi3 as md;
 
 /// FMI 3.0's independent variable `time`: the value reference after the declared variables.
@@ -15,47 +15,41 @@ pub fn time_value_reference<M: FmuModel>() -> u32 {
 
 fn variable(d: &VariableDecl, start: &str) -> md::Variable {
     let start = d.has_exact_start().then(|| start.to_string());
-    let scalar = |unit: Option<String>, min: Option<String>, max: Option<String>| md::Scalar {
+    let mut attributes = md::Attributes {
         name: d.name.to_string(),
         value_reference: d.value_reference,
         description: Some(d.description.to_string()),
-        causality: Some(d.causality),
+        causality: Some(d.causality.to_string()),
         variability: Some(d.variability),
-        initial: None,
-        display_unit: (unit.is_some() && !d.display_unit.is_empty()).then(|| d.display_unit.to_string()),
-        unit,
-        min,
-        max,
-        start: start.clone(),
+        ..Default::default()
     };
     match d.var_type {
-        VarType::Real => md::Variable::Float64(scalar(
-            Some(d.unit.to_string()),
-            d.range.min().map(|v| format!("{v:?}")),
-            d.range.max().map(|v| format!("{v:?}")),
-        )),
-        VarType::Integer => md::Variable::Int32(scalar(None, None, None)),
-        VarType::Boolean => md::Variable::Boolean(scalar(None, None, None)),
-        VarType::String => md::Variable::String(md::StringVariable {
-            name: d.name.to_string(),
-            value_reference: d.value_reference,
-            description: Some(d.description.to_string()),
-            causality: Some(d.causality),
-            variability: Some(d.variability),
-            initial: None,
-            start: start.iter().map(|s| md::StringStart { value: s.clone() }).collect(),
+        VarType::Real => md::Variable::Float64(md::Attributes {
+            unit: Some(d.unit.to_string()),
+            display_unit: (!d.display_unit.is_empty()).then(|| d.display_unit.to_string()),
+            min: d.range.min().map(|v| format!("{v:?}")),
+            max: d.range.max().map(|v| format!("{v:?}")),
+            start,
+            ..attributes
         }),
+        VarType::Integer => md::Variable::Int32(md::Attributes { start, ..attributes }),
+        VarType::Boolean => md::Variable::Boolean(md::Attributes { start, ..attributes }),
+        VarType::String => {
+            // A String's start value is a `<Start value=".."/>` child in FMI 3.0.
+            attributes.start_values = start.into_iter().map(|value| md::StartValue { value }).collect();
+            md::Variable::String(attributes)
+        }
         VarType::Enumeration => unreachable!("no VarValue is an Enumeration"),
     }
 }
 
 /// The independent variable.
 fn time<M: FmuModel>() -> md::Variable {
-    md::Variable::Float64(md::Scalar {
+    md::Variable::Float64(md::Attributes {
         name: "time".into(),
         value_reference: time_value_reference::<M>(),
         description: Some("Simulation time".into()),
-        causality: Some(Causality::Independent),
+        causality: Some(Causality::Independent.to_string()),
         variability: Some(Variability::Continuous),
         unit: Some("s".into()),
         ..Default::default()
@@ -73,7 +67,7 @@ pub fn model_description_3<M: FmuModel>() -> md::ModelDescription {
             .filter(|d| d.causality == Causality::Output)
             .map(|d| md::Unknown {
                 value_reference: d.value_reference,
-                dependencies: Some(list(output_dependencies::<M>(d, initial))),
+                dependencies: Some(fmi_model_description::write_list(output_dependencies::<M>(d, initial))),
             })
             .collect()
     };
@@ -104,19 +98,14 @@ pub fn model_description_3<M: FmuModel>() -> md::ModelDescription {
             might_return_early_from_do_step: Some(false),
             has_event_mode: Some(false),
         }),
-        unit_definitions: Some(md::UnitDefinitions {
-            units: unit_names::<M>(&["s"])
-                .iter()
-                .map(|u| md::Unit {
-                    name: u.to_string(),
-                    base_unit: units::base_unit(u),
-                    display_units: units::display_units(u),
-                })
-                .collect(),
-        }),
+        unit_definitions: Some(unit_definitions::<M>(&["s"])),
         log_categories: Some(log_categories()),
         default_experiment: Some(default_experiment::<M>()),
         model_variables: md::ModelVariables { variables },
-        model_structure: md::ModelStructure { outputs: unknowns(false), initial_unknowns: unknowns(true) },
+        model_structure: md::ModelStructure {
+            outputs: unknowns(false),
+            initial_unknowns: unknowns(true),
+            ..Default::default()
+        },
     }
 }

@@ -135,7 +135,7 @@ impl Api3 {
         ];
         super::check_exports(REQUIRED_FUNCTIONS, &present, path, fmu)?;
         let version = unsafe { CStr::from_ptr(binding.fmi3GetVersion()) }.to_string_lossy().into_owned();
-        if !fmi_model_description::fmi3_reader::is_fmi3(&version) {
+        if !fmi_model_description::is_fmi3(&version) {
             return config(format!("FMU {}: fmi3GetVersion returns {version:?}, expected \"3.0\"", fmu.display()));
         }
         let (Ok(&do_step), Ok(&get_float64), Ok(&set_float64)) =
