@@ -9,7 +9,7 @@
 //! - `speed_range.csv`: per platform mass, the first grid speeds with |v_x| >= 0.5 mm/s and
 //!   with |v_x| >= 1.5 mm/s (the paper's range), the first speed at which a leg lifts (hop onset), and the
 //!   whole-robot lift-off speed sqrt((M + m_d + m_e) g / (2 m r)). Also printed as a table.
-//! - `feedforward.csv`: `microrobot_models::closed_loop::feedforward_csv()`, byte for byte the
+//! - `feedforward.csv`: `microrobot_models::feedforward::feedforward_csv()`, byte for byte the
 //!   format of `fmu/models/data/feedforward.csv`, so the shipped table can be regenerated
 //!   (copy it over) and checked (see the test below).
 //!
@@ -20,7 +20,7 @@
 //! the plot is drawn without text and a warning is printed, rather than failing.
 
 use microrobot_models::characterise::{creep_stats, CreepStats};
-use microrobot_models::closed_loop::feedforward_csv;
+use microrobot_models::feedforward::feedforward_csv;
 use microrobot_models::platform::PlatformParams;
 use plotters::prelude::*;
 use std::path::Path;

@@ -148,18 +148,19 @@ fn scenario_name(p: &Path) -> String {
     p.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scenario".into())
 }
 
-fn parse_set_at(s: &str) -> Result<master::run::Perturbation, String> {
+fn parse_set_at(s: &str) -> Result<master::Perturbation, String> {
     let bad = || format!("--set-at {s:?}: expected T:Component.variable=V");
     let (t, rest) = s.split_once(':').ok_or_else(bad)?;
     let (signal, v) = rest.split_once('=').ok_or_else(bad)?;
-    Ok(master::run::Perturbation {
+    Ok(master::Perturbation {
         time: t.trim().parse().map_err(|_| bad())?,
         signal: signal.trim().to_string(),
         value: v.trim().parse().map_err(|_| bad())?,
     })
 }
 
-fn print_report(r: &RunReport) {
+fn print_report(report: &RunReport) {
+    let r = &report.run;
     let interpolation = match r.interpolation {
         0 => "inputs held".to_string(),
         k => format!("input interpolation {k}"),
@@ -174,8 +175,8 @@ fn print_report(r: &RunReport) {
         r.wall.as_secs_f64(),
         r.load.as_secs_f64()
     );
-    println!("{} rows -> {}", r.recording.rows(), r.csv.display());
-    if let Some(p) = &r.png {
+    println!("{} rows -> {}", r.recording.rows(), report.csv.display());
+    if let Some(p) = &report.png {
         println!("plot -> {}", p.display());
     }
     for (inst, n, first) in &r.warnings {
@@ -211,7 +212,7 @@ fn paper(out: &Path) -> Result<(), String> {
     let opts = RunOptions { out_dir: out.to_path_buf(), progress: true, no_plot: true, ..Default::default() };
     let report = master::run_scenario(&ssp, &opts).map_err(|e| e.to_string())?;
     print_report(&report);
-    let rec = &report.recording;
+    let rec = &report.run.recording;
     let time = rec.column("time").unwrap();
     let col = |n: &str| rec.column(n).ok_or_else(|| format!("{n} is not recorded"));
     let e_x = col("PositionController.e_x")?;
@@ -220,7 +221,7 @@ fn paper(out: &Path) -> Result<(), String> {
     let x_end = col("Trajectory.x_des")?[at] - e_x[at];
     let hops = col("Platform.hopping")?.iter().filter(|&&h| h != 0.0).count();
     // Fig. 10 as the paper draws it (instead of the master's generic plot); zoom on a few beats.
-    if report.failure.is_none() {
+    if report.run.failure.is_none() {
         let png = out.join("plot.png");
         master::output::plot_fig10(
             rec,
@@ -246,8 +247,8 @@ fn paper(out: &Path) -> Result<(), String> {
     println!("hopping       = {hops} of {} recorded rows (paper: none reported)", time.len());
     println!(
         "wall time     = {:.3} s (initialization + steps; loading {:.3} s)",
-        report.wall.as_secs_f64(),
-        report.load.as_secs_f64()
+        report.run.wall.as_secs_f64(),
+        report.run.load.as_secs_f64()
     );
     report.into_result().map(|_| ()).map_err(|e| e.to_string())
 }

@@ -7,7 +7,7 @@
 mod common;
 use common::*;
 use microrobot::master::importer::{FmiVersion, FmuPackage};
-use microrobot::master::{self, run::Perturbation, RunOptions, Scenario};
+use microrobot::master::{self, Perturbation, RunOptions, Scenario};
 use std::path::{Path, PathBuf};
 
 const IDS: [&str; 5] = ["TrajectoryGenerator", "PositionController", "SpeedController", "VibrationMotor", "Platform"];
@@ -123,7 +123,7 @@ fn an_fmi3_failure_mid_run_names_the_fmi3_call_and_status() {
         ..Default::default()
     };
     let report = master::run_scenario(dir.path(), &opts).unwrap();
-    let f = report.failure.clone().expect("the NaN input must fail the run");
+    let f = report.run.failure.clone().expect("the NaN input must fail the run");
     assert_eq!((f.instance.as_str(), f.call, f.status), ("MotorE", "fmi3DoStep", Some(3)));
     let text = f.to_string();
     assert!(text.contains("fmi3DoStep returned fmi3Error") && text.contains("V_s"), "{text}");

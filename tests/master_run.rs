@@ -4,7 +4,7 @@
 #[path = "common/master.rs"]
 mod common;
 use common::*;
-use microrobot::master::{self, run::Perturbation, Error, Method, RunOptions, Scenario, System};
+use microrobot::master::{self, Error, Method, Perturbation, RunOptions, Scenario, System};
 
 #[test]
 fn vibration_motor_twice_side_by_side() {
@@ -45,7 +45,7 @@ fn fmu_error_mid_run_stops_with_the_fmus_message_and_keeps_the_rows() {
         ..Default::default()
     };
     let report = master::run_scenario(dir.path(), &opts).unwrap();
-    let f = report.failure.clone().expect("the NaN input must fail the run");
+    let f = report.run.failure.clone().expect("the NaN input must fail the run");
     assert_eq!(f.instance, "MotorE");
     assert_eq!(f.call, "fmi2DoStep");
     assert!((f.time - 0.01).abs() < 1e-9, "{}", f.time);
@@ -98,7 +98,7 @@ fn speed_loop(method: Method) -> (Vec<String>, Vec<Vec<f64>>) {
         ..Default::default()
     };
     let r = master::run_scenario(dir.path(), &opts).unwrap().into_result().unwrap();
-    assert_eq!(r.order, vec!["Speed", "Motor"]);
+    assert_eq!(r.run.order, vec!["Speed", "Motor"]);
     read_csv(&r.csv)
 }
 
@@ -133,7 +133,10 @@ fn closed_loop_scenario_runs_from_a_packaged_ssp_and_its_csv_parses_back() {
     master::package_ssp(&root().join("scenarios/fig10_closed_loop"), &fmus, &ssp).unwrap();
     let opts = RunOptions { out_dir: tmp.path().join("out"), stop: Some(0.01), ..Default::default() };
     let r = master::run_scenario(&ssp, &opts).unwrap().into_result().unwrap();
-    assert_eq!(r.order, vec!["Trajectory", "PositionController", "SpeedD", "MotorD", "SpeedE", "MotorE", "Platform"]);
+    assert_eq!(
+        r.run.order,
+        vec!["Trajectory", "PositionController", "SpeedD", "MotorD", "SpeedE", "MotorE", "Platform"]
+    );
     let (header, rows) = read_csv(&r.csv);
     assert_eq!(header[0], "time");
     for s in ["Platform.x", "Platform.theta", "PositionController.e_x", "Platform.hopping"] {
@@ -175,7 +178,7 @@ fn every_repository_scenario_runs_briefly() {
             .unwrap_or_else(|e| panic!("{name}: {e}"))
             .into_result()
             .unwrap_or_else(|e| panic!("{name}: {e}"));
-        assert!(r.recording.rows() >= 3, "{name}");
+        assert!(r.run.recording.rows() >= 3, "{name}");
         assert!(r.csv.is_file() && r.png.is_some(), "{name}");
     }
 }

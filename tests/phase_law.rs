@@ -69,7 +69,7 @@ fn phase_law_scenario_under_the_master_matches_the_in_process_loop() {
     let out = tempfile::tempdir().unwrap();
     let opts = RunOptions { fmu_dir: Some(fmus), out_dir: out.path().to_path_buf(), ..Default::default() };
     let r = master::run_scenario(&root().join("scenarios/fig10_phase_law"), &opts).unwrap().into_result().unwrap();
-    let rec = &r.recording;
+    let rec = &r.run.recording;
     let col = |n: &str| rec.column(n).unwrap_or_else(|| panic!("{n} not recorded"));
     let (time, e_x, theta, hop) =
         (col("time"), col("PositionController.e_x"), col("Platform.theta"), col("Platform.hopping"));

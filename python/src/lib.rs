@@ -5,7 +5,7 @@
 //! `microrobot run`, with the GIL released for the whole load-initialize-step sequence.
 
 use microrobot::master::api::{self, Simulated};
-use microrobot::master::run::{Perturbation, RunOptions};
+use microrobot::master::api::{Perturbation, RunOptions};
 use microrobot::master::ssd::Value;
 use microrobot::master::{Error, Method, Scenario as MasterScenario};
 use pyo3::prelude::*;

@@ -5,7 +5,7 @@
 //! the CI test tests/interpolation.rs.
 
 use super::api::simulate;
-use super::run::RunOptions;
+use super::api::RunOptions;
 use super::ssd::{Method, Scenario};
 use super::Error;
 use std::path::Path;

@@ -4,13 +4,45 @@
 //! the same options, check the same things with the same messages and record the same rows.
 
 use super::output::Recording;
-use super::run::{Perturbation, RunOptions};
-use super::ssd::{Method, ParameterSpec, Scenario, Value};
+use super::ssd::{Method, ParameterSpec, Scenario, SystemSpec, Value};
 use super::system::{steps_between, System};
 use super::{config, Error, FmuError};
 use std::io::Read as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
+
+/// An override applied during a run: at the first communication point >= `time`, set the Real
+/// variable `signal` (`Component.variable`, an unconnected input or a tunable parameter) to
+/// `value`. Meant for what-if experiments and for testing the master's failure handling.
+#[derive(Clone, Debug)]
+pub struct Perturbation {
+    pub time: f64,
+    pub signal: String,
+    pub value: f64,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct RunOptions {
+    /// Where FMUs named by a scenario folder's ssd are looked up (not needed for a `.ssp`).
+    pub fmu_dir: Option<PathBuf>,
+    /// Output folder: gets `results.csv` and `plot.png`.
+    pub out_dir: PathBuf,
+    pub method: Option<Method>,
+    pub step: Option<f64>,
+    /// Input interpolation order (0 = hold; default: the ssd annotation, else 0).
+    pub interpolation: Option<u32>,
+    pub stop: Option<f64>,
+    pub output_interval: Option<f64>,
+    /// Signals to record; default: every output connector declared in the ssd.
+    pub signals: Option<Vec<String>>,
+    /// Signals to plot; default: the ssd annotation's `plot`, else the first four recorded.
+    pub plot: Option<Vec<String>>,
+    /// Skip the PNG.
+    pub no_plot: bool,
+    /// Show a progress bar (only drawn when stderr is a terminal).
+    pub progress: bool,
+    pub perturbations: Vec<Perturbation>,
+}
 
 /// Where parameter values given to [`simulate`] come from, in error messages.
 pub const PARAMETERS_ORIGIN: &str = "parameters";
@@ -110,6 +142,25 @@ impl Prepared {
         Ok(Prepared { system, recording, to_plot, step: h, stop, every, perturbations })
     }
 
+    /// The run's result once `advance` is done: `load` and `wall` are the wall times of
+    /// loading and of initializing plus stepping, `failure` what `advance` returned.
+    pub fn finish(self, load: Duration, wall: Duration, failure: Option<FmuError>) -> Simulated {
+        let system = &self.system;
+        Simulated {
+            steps: system.steps(),
+            step: self.step,
+            method: system.method,
+            interpolation: system.interpolation(),
+            order: system.order().into_iter().map(String::from).collect(),
+            end_time: system.time(),
+            load,
+            wall,
+            warnings: system.warnings(),
+            failure,
+            recording: self.recording,
+        }
+    }
+
     /// The number of communication steps from the start to the stop time.
     pub fn total_steps(&self) -> u64 {
         steps_between(self.system.start, self.stop, self.step)
@@ -175,7 +226,7 @@ impl Prepared {
 
 /// `Component.variable` = value as an ssd system-level binding would give it, with the same
 /// errors for a name that is not `Component.variable` or names no component.
-fn parameter_spec(spec: &super::ssd::SystemSpec, name: &str, value: &Value) -> Result<ParameterSpec, Error> {
+fn parameter_spec(spec: &SystemSpec, name: &str, value: &Value) -> Result<ParameterSpec, Error> {
     let origin = PARAMETERS_ORIGIN;
     let Some((comp, var)) = name.split_once('.') else {
         return config(format!("{origin}: parameter {name:?} must be named Component.variable at system level"));
@@ -200,8 +251,9 @@ fn declared_type(fmu: &Path, variable: &str) -> Option<&'static str> {
     md.variable(variable).map(|v| v.type_name())
 }
 
-/// What [`simulate`] produced. `failure` is set when an FMU failed mid-run: `recording`
-/// then holds the rows up to the failure.
+/// What a run produced, for [`simulate`] (the Python package) and inside
+/// [`RunReport`](super::RunReport) (`microrobot run`). `failure` is set when an FMU failed
+/// mid-run: `recording` then holds the rows up to the failure.
 pub struct Simulated {
     pub recording: Recording,
     pub steps: u64,
@@ -210,9 +262,10 @@ pub struct Simulated {
     pub interpolation: u32,
     pub order: Vec<String>,
     pub end_time: f64,
-    /// Wall time of loading and checking the FMUs and instantiating.
+    /// Wall time of reading the description, unpacking and checking the FMUs, loading the
+    /// libraries and instantiating.
     pub load: Duration,
-    /// Wall time of initialization plus the step loop.
+    /// Wall time of initialization plus the step loop (no file unpacking, no plotting).
     pub wall: Duration,
     /// Warnings each instance logged: (instance, count, first few).
     pub warnings: Vec<(String, usize, Vec<String>)>,
@@ -231,19 +284,5 @@ pub fn simulate(scenario: &Scenario, opts: &RunOptions, parameters: &[(String, V
     let started = Instant::now();
     run.system.initialize()?;
     let failure = run.advance(&mut |_| Ok(()), &mut |_, _| ())?;
-    let wall = started.elapsed();
-    let system = &run.system;
-    Ok(Simulated {
-        steps: system.steps(),
-        step: run.step,
-        method: system.method,
-        interpolation: system.interpolation(),
-        order: system.order().into_iter().map(String::from).collect(),
-        end_time: system.time(),
-        load,
-        wall,
-        warnings: system.warnings(),
-        failure,
-        recording: run.recording,
-    })
+    Ok(run.finish(load, started.elapsed(), failure))
 }

@@ -25,7 +25,8 @@ pub mod run;
 pub mod ssd;
 pub mod system;
 
-pub use run::{package_ssp, run_scenario, RunOptions, RunReport};
+pub use api::{Perturbation, RunOptions, Simulated};
+pub use run::{package_ssp, run_scenario, RunReport};
 pub use ssd::{Method, Scenario};
 pub use system::System;
 

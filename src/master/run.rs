@@ -1,74 +1,28 @@
 //! Running a scenario end to end (`microrobot run`) and packaging one as `.ssp`
 //! (`microrobot ssp`).
 
-use super::api::Prepared;
-use super::output::{plot, CsvWriter, Recording};
-use super::ssd::{Method, Scenario, SSD_NAME};
+use super::api::{Prepared, RunOptions, Simulated};
+use super::output::{plot, CsvWriter};
+use super::ssd::{Scenario, SSD_NAME};
 use super::system::System;
-use super::{config, Error, FmuError};
+use super::{config, Error};
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-/// An override applied during a run: at the first communication point >= `time`, set the Real
-/// variable `signal` (`Component.variable`, an unconnected input or a tunable parameter) to
-/// `value`. Meant for what-if experiments and for testing the master's failure handling.
-#[derive(Clone, Debug)]
-pub struct Perturbation {
-    pub time: f64,
-    pub signal: String,
-    pub value: f64,
-}
-
-#[derive(Clone, Debug, Default)]
-pub struct RunOptions {
-    /// Where FMUs named by a scenario folder's ssd are looked up (not needed for a `.ssp`).
-    pub fmu_dir: Option<PathBuf>,
-    /// Output folder: gets `results.csv` and `plot.png`.
-    pub out_dir: PathBuf,
-    pub method: Option<Method>,
-    pub step: Option<f64>,
-    /// Input interpolation order (0 = hold; default: the ssd annotation, else 0).
-    pub interpolation: Option<u32>,
-    pub stop: Option<f64>,
-    pub output_interval: Option<f64>,
-    /// Signals to record; default: every output connector declared in the ssd.
-    pub signals: Option<Vec<String>>,
-    /// Signals to plot; default: the ssd annotation's `plot`, else the first four recorded.
-    pub plot: Option<Vec<String>>,
-    /// Skip the PNG.
-    pub no_plot: bool,
-    /// Show a progress bar (only drawn when stderr is a terminal).
-    pub progress: bool,
-    pub perturbations: Vec<Perturbation>,
-}
-
-/// What a run produced. `failure` is set when an FMU failed mid-run: the CSV then holds the
-/// rows up to the failure.
+/// What `run_scenario` produced: the run (the type `api::simulate` returns too) and the files
+/// it wrote. `run.failure` is set when an FMU failed mid-run: the CSV then holds the rows up to
+/// the failure.
 pub struct RunReport {
+    pub run: Simulated,
     pub csv: PathBuf,
     pub png: Option<PathBuf>,
-    pub recording: Recording,
-    pub steps: u64,
-    pub step: f64,
-    pub method: Method,
-    /// The input interpolation order used.
-    pub interpolation: u32,
-    pub order: Vec<String>,
-    pub end_time: f64,
-    /// Wall time of reading the description, unpacking and checking the FMUs, loading the
-    /// libraries and instantiating.
-    pub load: Duration,
-    /// Wall time of initialization plus the step loop (no file unpacking, no plotting).
-    pub wall: Duration,
-    pub warnings: Vec<(String, usize, Vec<String>)>,
-    pub failure: Option<FmuError>,
 }
 
 impl RunReport {
     /// `Err` with the FMU failure, if there was one.
     pub fn into_result(self) -> Result<RunReport, Error> {
-        match &self.failure {
+        match &self.run.failure {
             Some(f) => Err(Error::Fmu(f.clone())),
             None => Ok(self),
         }
@@ -110,15 +64,15 @@ pub fn run_scenario(path: &Path, opts: &RunOptions) -> Result<RunReport, Error> 
         b.finish_and_clear();
     }
     let csv = csv.finish()?;
-    let (system, recording, h) = (&run.system, run.recording, run.step);
-    let png = if opts.no_plot || recording.rows() < 2 {
+    let (system, h) = (&run.system, run.step);
+    let png = if opts.no_plot || run.recording.rows() < 2 {
         None
     } else {
         let title = match system.interpolation() {
             0 => format!("{} ({:?}, h = {h} s)", system.name, system.method),
             k => format!("{} ({:?}, h = {h} s, interpolation {k})", system.name, system.method),
         };
-        match plot(&recording, &run.to_plot, &opts.out_dir.join("plot.png"), &title) {
+        match plot(&run.recording, &run.to_plot, &opts.out_dir.join("plot.png"), &title) {
             Ok(p) => Some(p),
             Err(e) => {
                 log::warn!("{e}");
@@ -127,21 +81,7 @@ pub fn run_scenario(path: &Path, opts: &RunOptions) -> Result<RunReport, Error> 
         }
     };
     let _ = std::io::stderr().flush();
-    Ok(RunReport {
-        csv,
-        png,
-        steps: system.steps(),
-        step: h,
-        method: system.method,
-        interpolation: system.interpolation(),
-        order: system.order().into_iter().map(String::from).collect(),
-        end_time: system.time(),
-        load,
-        wall,
-        warnings: system.warnings(),
-        failure,
-        recording,
-    })
+    Ok(RunReport { run: run.finish(load, wall, failure), csv, png })
 }
 
 /// Zips a scenario folder's `SystemStructure.ssd` (plus any `.ssv` files beside it) and every

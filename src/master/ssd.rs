@@ -244,6 +244,11 @@ pub struct SsdAnnotation {
 /// The annotation type the master reads its settings from.
 pub const MASTER_ANNOTATION: &str = "org.microrobot.master";
 
+/// The highest input interpolation order (derivative order passed from outputs to inputs) the
+/// master passes; FMI 2 allows any, our FMUs give 2. Checked here for the annotation and by
+/// the system for `--interpolation`.
+pub const MAX_INTERPOLATION: u32 = 2;
+
 /// The Open Simulation Platform's annotation type (libcosim reads its algorithm from it).
 pub const OSP_ANNOTATION: &str = "com.opensimulationplatform";
 
@@ -408,7 +413,8 @@ impl Scenario {
             Ok(Scenario { spec, ssd_path: ssd, _unpacked: None })
         } else if path.is_file() {
             let dir = tempfile::Builder::new().prefix("microrobot-ssp-").tempdir().map_err(io_err("temp dir"))?;
-            unzip(path, dir.path()).map_err(|e| Error::Config(format!("{}: {e}", path.display())))?;
+            super::archive::extract(path, dir.path(), |_| true, &Default::default())
+                .map_err(|e| Error::Config(format!("{}: {e}", path.display())))?;
             let ssd = dir.path().join(SSD_NAME);
             let spec = read_spec(&ssd, dir.path(), fmu_dir)?;
             Ok(Scenario { spec, ssd_path: ssd, _unpacked: Some(dir) })
@@ -416,18 +422,6 @@ impl Scenario {
             config(format!("{}: no such .ssp file or scenario folder", path.display()))
         }
     }
-}
-
-/// Extracts a zip archive (an `.ssp` or `.fmu`) into `dir`, refusing entries that would land
-/// outside it.
-pub fn unzip(archive: &Path, dir: &Path) -> Result<(), String> {
-    unzip_filtered(archive, dir, |_| true)
-}
-
-/// Like [`unzip`], extracting only the entries whose name passes `keep`, within the limits of
-/// [`super::archive`] (no entry outside `dir`, no links, no zip bomb).
-pub fn unzip_filtered(archive: &Path, dir: &Path, keep: impl Fn(&str) -> bool) -> Result<(), String> {
-    super::archive::extract(archive, dir, keep, &super::archive::Limits::default())
 }
 
 fn parse_xml<'de, T: Deserialize<'de>>(text: &'de str, what: &Path) -> Result<T, Error> {
@@ -661,10 +655,9 @@ fn resolve(doc: SsdDocument, ssd: &Path, base: &Path, fmu_dir: Option<&Path>) ->
             }
             experiment.plot = m.plot.as_deref().unwrap_or("").split_whitespace().map(String::from).collect();
             if let Some(k) = m.interpolation {
-                if k > super::system::MAX_INTERPOLATION {
+                if k > MAX_INTERPOLATION {
                     return config(format!(
-                        "{where_}: annotation {MASTER_ANNOTATION}: interpolation {k}: expected 0 to {}",
-                        super::system::MAX_INTERPOLATION
+                        "{where_}: annotation {MASTER_ANNOTATION}: interpolation {k}: expected 0 to {MAX_INTERPOLATION}"
                     ));
                 }
                 experiment.interpolation = Some(k);

@@ -6,7 +6,7 @@
 //! fmi2DoStep and one fmi2GetReal with all its connected outputs.
 
 use super::importer::{FmuPackage, Instance, Library};
-use super::ssd::{Method, Scenario, SystemSpec, Value};
+use super::ssd::{Method, Scenario, SystemSpec, Value, MAX_INTERPOLATION};
 use super::{config, Error, FmuError};
 use fmi_model_description::{BaseType, Causality, Initial, Variability};
 use std::collections::HashMap;
@@ -16,7 +16,6 @@ use std::sync::Arc;
 mod interpolation;
 mod plan;
 use interpolation::Interpolation;
-pub use interpolation::MAX_INTERPOLATION;
 use plan::Plan;
 
 /// The type of a variable of one instance.

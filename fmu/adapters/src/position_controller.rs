@@ -3,7 +3,7 @@
 
 use crate::InputDerivatives;
 use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
-use microrobot_models::phase_control::MotorAngles;
+use microrobot_models::position_controller::MotorAngles;
 use microrobot_models::position_controller::{
     FeedforwardTable, PositionController, PositionControllerInputs, PositionControllerJets, PositionControllerParams,
 };

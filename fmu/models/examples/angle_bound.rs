@@ -8,7 +8,8 @@
 //! with sections `open`, `gains`, `split`, `speed`, `offset`, `vmax`, `step`, `law` (default: all).
 
 use microrobot_models::characterise::{run_prescribed, PrescribedDrive, CHARACTERISE_STEP};
-use microrobot_models::closed_loop::{run_config, scenario_c_platform, ClosedLoopConfig, Sample};
+use microrobot_models::closed_loop::{run_config, ClosedLoopConfig, Sample};
+use microrobot_models::feedforward::scenario_c_platform;
 use microrobot_models::platform::{Platform, PlatformParams};
 use microrobot_models::position_controller::PositionControllerParams;
 use std::f64::consts::TAU;
@@ -151,7 +152,7 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     if args.first().map(String::as_str) == Some("phase-map") {
         // The phase law's shipped map: > fmu/models/data/feedforward_phase.csv
-        print!("{}", microrobot_models::phase_control::phase_feedforward_csv());
+        print!("{}", microrobot_models::feedforward::phase_feedforward_csv());
         return;
     }
     if args.first().map(String::as_str) == Some("trace") {

@@ -8,11 +8,13 @@
 
 pub mod characterise;
 pub mod closed_loop;
+pub mod feedforward;
 pub mod motor;
 pub mod one_dof;
 pub mod phase_control;
 pub mod platform;
 pub mod position_controller;
+pub mod position_laws;
 pub mod speed_controller;
 pub mod taylor;
 pub mod trajectory;

@@ -21,7 +21,6 @@
 //! magnitudes together; once one motor is limited, more integral would only unbalance the
 //! pair and disturb the angle). With k_ix = 0 (the paper's P law, default) it stays 0.
 
-use crate::phase_control::MotorAngles;
 use crate::taylor::Jet;
 use model_params::{model_params, Params};
 use serde::{Deserialize, Serialize};
@@ -33,6 +32,11 @@ pub const FEEDFORWARD_HEADER: &str = "omega_rad_per_s,velocity_m_per_s";
 /// The map shipped in `data/feedforward.csv` (a placeholder until the characterisation
 /// regenerates it).
 pub const BUNDLED_FEEDFORWARD_CSV: &str = include_str!("../data/feedforward.csv");
+
+/// `PositionControllerParams::law`: the paper's eq (11) (default).
+pub const LAW_EQ11: f64 = 0.0;
+/// `PositionControllerParams::law`: the phase-locked law of this module (beyond the paper).
+pub const LAW_PHASE: f64 = 1.0;
 
 /// The plant's open-loop map from spin-speed magnitude to creep speed, inverted by linear
 /// interpolation to give the feed-forward speed w_ff(v).
@@ -293,8 +297,8 @@ model_params! {
         /// (w_d, w_e) = (+1200, -1050) moves in -x, so +x (the default task) needs w_d < 0 < w_e.
         spin_sign_d as "spin_sign_d": "1" = -1.0, finite, "Spin sign of motor D (+1 or -1)";
         spin_sign_e as "spin_sign_e": "1" = 1.0, finite, "Spin sign of motor E (+1 or -1)";
-        /// `phase_control::LAW_EQ11` or `LAW_PHASE`; a Real like the spin signs (two values, not a range).
-        law as "law": "1" = crate::phase_control::LAW_EQ11, finite, "Position law: 0 = eq (11) (default), 1 = phase-locked law (beyond the paper; needs theta_d, theta_e)";
+        /// `LAW_EQ11` or `LAW_PHASE`; a Real like the spin signs (two values, not a range).
+        law as "law": "1" = LAW_EQ11, finite, "Position law: 0 = eq (11) (default), 1 = phase-locked law (beyond the paper; needs theta_d, theta_e)";
         // The phase law's gains (beyond the paper; phase_control.rs), tuned on scenario (c) with
         // the in-process closed loop (docs/angle-bound.md). Its speed limits and spin signs are the ones above.
         /// The phase loop's bandwidth.
@@ -331,7 +335,7 @@ impl PositionControllerParams {
                 return Err(format!("parameter {name} = {value} must be +1 or -1"));
             }
         }
-        if self.law != crate::phase_control::LAW_EQ11 && self.law != crate::phase_control::LAW_PHASE {
+        if self.law != LAW_EQ11 && self.law != LAW_PHASE {
             return Err(format!("parameter law = {} must be 0 (eq 11) or 1 (phase law)", self.law));
         }
         Ok(())
@@ -370,13 +374,30 @@ pub struct PositionControllerOutputs {
     pub omega_ff: f64,
 }
 
+/// The phase law's state.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct PhaseLawState {
+    /// int(e_theta) dt, rad s.
+    pub integral_e_theta: f64,
+    /// Low-passed e_x (m) and e_theta (rad), when filter_tau > 0.
+    pub e_x_filtered: f64,
+    pub e_theta_filtered: f64,
+}
+
+/// The eccentrics' angles (the motors' outputs theta), rad: the phase law's extra inputs.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct MotorAngles {
+    pub theta_d: f64,
+    pub theta_e: f64,
+}
+
 /// The controller's internal state.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct PositionControllerState {
     /// int(e_x) dt, m s.
     pub integral_e_x: f64,
     /// The phase law's state (stays at its default under eq 11).
-    pub phase: crate::phase_control::PhaseLawState,
+    pub phase: PhaseLawState,
 }
 
 /// Eq (11) as P/PI on the speed references, with feed-forward and speed limits.
@@ -421,20 +442,9 @@ impl PositionController {
         }
     }
 
-    /// Speed references from the held inputs and the current integral. No state change.
-    pub fn output(&self, inputs: &PositionControllerInputs) -> PositionControllerOutputs {
-        self.output_with_angles(inputs, &Default::default())
-    }
-
-    /// `output` with the eccentrics' angles, which only the phase law uses (dispatch on `law`).
-    pub fn output_with_angles(
-        &self,
-        inputs: &PositionControllerInputs,
-        angles: &crate::phase_control::MotorAngles,
-    ) -> PositionControllerOutputs {
-        if self.params.law == crate::phase_control::LAW_PHASE {
-            return crate::phase_control::output(self, inputs, angles);
-        }
+    /// Eq (11)'s speed references from the held inputs and the current integral. No state
+    /// change. (`output` picks the law.)
+    pub fn eq11_output(&self, inputs: &PositionControllerInputs) -> PositionControllerOutputs {
         let p = &self.params;
         let l = self.law(inputs);
         // omega_min <= omega_max is validated, but not in a state from fmi2DeSerializeFMUstate,
@@ -462,7 +472,7 @@ impl PositionController {
         let slope = self.table.omega_slope_for_velocity(i.v_des.value);
         let omega_ff = Jet::new(self.table.omega_for_velocity(i.v_des.value), slope * speed.d1, slope * speed.d2);
         let errors = [e_x, e_theta, omega_ff];
-        if p.law == crate::phase_control::LAW_PHASE {
+        if p.law == LAW_PHASE {
             return (None, errors);
         }
         let (k_d, k_e) = if e_theta.lead(0.0) >= 0.0 {
@@ -482,7 +492,7 @@ impl PositionController {
     pub fn integral_jet(&self, i: &PositionControllerJets) -> Jet {
         let integral = self.state.integral_e_x;
         let p = &self.params;
-        if p.law == crate::phase_control::LAW_PHASE || p.k_ix == 0.0 || self.winding_up(&self.law(&i.values())) {
+        if p.law == LAW_PHASE || p.k_ix == 0.0 || self.winding_up(&self.law(&i.values())) {
             return Jet::constant(integral);
         }
         let (e_x, _) = i.errors();
@@ -497,35 +507,19 @@ impl PositionController {
         (l.e_x > 0.0 && above) || (l.e_x < 0.0 && below)
     }
 
-    /// `advance_with_angles` with the inputs polynomials in time over the step (their jets at
-    /// its start): the integrals gain the exact integrals of the error polynomials (conditional
+    /// `eq11_advance` with the inputs polynomials in time over the step (their jets at its
+    /// start): the integral gains the exact integral of the error polynomial (conditional
     /// integration decided at the start, as for held inputs).
-    pub fn advance_polynomial(&mut self, inputs: &PositionControllerJets, angles: &MotorAngles, h: f64) {
-        if self.params.law == crate::phase_control::LAW_PHASE {
-            return crate::phase_control::advance_polynomial(self, inputs, angles, h);
-        }
+    pub fn eq11_advance_polynomial(&mut self, inputs: &PositionControllerJets, h: f64) {
         if self.params.k_ix != 0.0 && !self.winding_up(&self.law(&inputs.values())) {
             self.state.integral_e_x += inputs.errors().0.integral(h);
         }
     }
 
-    /// Integrates e_x over [t, t+h] with the inputs held (exactly e_x h), unless a speed limit
-    /// is active in the direction the integral would push (conditional integration). Does
-    /// nothing when k_ix = 0.
-    pub fn advance(&mut self, inputs: &PositionControllerInputs, h: f64) {
-        self.advance_with_angles(inputs, &Default::default(), h)
-    }
-
-    /// `advance` with the eccentrics' angles, which only the phase law uses (dispatch on `law`).
-    pub fn advance_with_angles(
-        &mut self,
-        inputs: &PositionControllerInputs,
-        angles: &crate::phase_control::MotorAngles,
-        h: f64,
-    ) {
-        if self.params.law == crate::phase_control::LAW_PHASE {
-            return crate::phase_control::advance(self, inputs, angles, h);
-        }
+    /// Eq (11): integrates e_x over [t, t+h] with the inputs held (exactly e_x h), unless a
+    /// speed limit is active in the direction the integral would push (conditional
+    /// integration). Does nothing when k_ix = 0.
+    pub fn eq11_advance(&mut self, inputs: &PositionControllerInputs, h: f64) {
         let p = &self.params;
         if p.k_ix == 0.0 {
             return;

@@ -27,9 +27,6 @@ pub(super) struct Interpolation {
     pub(super) out_der_buf: Vec<f64>,
 }
 
-/// The highest derivative order the master passes (FMI 2 allows any; our FMUs give 2).
-pub const MAX_INTERPOLATION: u32 = 2;
-
 impl Node {
     /// The inputs of a step of size `h` with their derivatives: fmi2SetReal, then one
     /// fmi2SetRealInputDerivatives. The FMU evaluates input u over the step as

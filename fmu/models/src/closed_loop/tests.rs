@@ -1,4 +1,7 @@
 use super::*;
+use crate::characterise::{run_prescribed, PrescribedDrive};
+use crate::feedforward::{feedforward_omegas, feedforward_velocity};
+use std::f64::consts::TAU;
 use std::time::Instant;
 
 /// Closed loop with e_x held at 0 (x_des follows the body-x projection of the pose) at the

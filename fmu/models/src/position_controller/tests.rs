@@ -49,7 +49,7 @@ fn signed_velocity_column_is_accepted() {
 
 #[test]
 fn bundled_map_parses_and_is_plausible() {
-    // data/feedforward.csv is regenerated from the plant (closed_loop::feedforward_csv) for
+    // data/feedforward.csv is regenerated from the plant (feedforward::feedforward_csv) for
     // the default offset 230 rad/s and the scenario (c) CM (2, 2) mm.
     let t = FeedforwardTable::bundled().unwrap();
     assert!(t.velocity_for_omega(650.0) == 0.0);
