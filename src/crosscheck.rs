@@ -129,6 +129,17 @@ fn csv_header(names: &[String]) -> String {
     s
 }
 
+/// The cross-check run of one FMU: its default experiment, cut at `MAX_STOP`.
+struct Experiment {
+    start: f64,
+    stop: f64,
+    h: f64,
+    /// Steps between two output rows.
+    every: u64,
+    /// Steps in all.
+    n: u64,
+}
+
 /// Writes the files of one FMU into `dir/<Id>/`; returns that folder.
 pub fn write_fmu(fmu: &Path, dir: &Path) -> Result<PathBuf, String> {
     let err = |e: microrobot::master::Error| format!("{}: {e}", fmu.display());
@@ -143,7 +154,7 @@ pub fn write_fmu(fmu: &Path, dir: &Path) -> Result<PathBuf, String> {
     let h = de.step_size.ok_or_else(|| format!("{}: no DefaultExperiment stepSize", fmu.display()))?;
     let stop = de.stop_time.unwrap_or(MAX_STOP).min(MAX_STOP);
     let every = ((OUTPUT_INTERVAL / h).round() as u64).max(1);
-    let n = (stop / h).round() as u64;
+    let run = Experiment { start, stop, h, every, n: (stop / h).round() as u64 };
     let vars = &md.model_variables.variables;
     let inputs: Vec<&str> =
         vars.iter().filter(|v| v.causality() == Causality::Input).map(|v| v.name.as_str()).collect();
@@ -166,8 +177,6 @@ pub fn write_fmu(fmu: &Path, dir: &Path) -> Result<PathBuf, String> {
         let p = out.join(name);
         microrobot::atomic::write(&p, text.as_bytes()).map(|_| ()).map_err(|e| format!("{}: {e}", p.display()))
     };
-
-    // _ref.opt
     let tolerance = de.tolerance.unwrap_or(1e-4);
     write(
         format!("{id}_ref.opt"),
@@ -180,42 +189,64 @@ pub fn write_fmu(fmu: &Path, dir: &Path) -> Result<PathBuf, String> {
             num(every as f64 * h)
         ),
     )?;
-
-    // _in.csv: the union of the profiles' times, each profile interpolated there (a step row
-    // of one input repeats the others' values)
     if !inputs.is_empty() {
-        let mut times: Vec<f64> = Vec::new();
-        for rows in &profiles {
-            times.extend(rows.iter().map(|r| r.0));
-        }
-        times.sort_by(f64::total_cmp);
-        let mut text = csv_header(&inputs.iter().map(|s| s.to_string()).collect::<Vec<_>>());
-        let mut k = 0;
-        while k < times.len() {
-            let t = times[k];
-            let repeats = times[k..].iter().take_while(|&&u| u == t).count();
-            // at a step: one row with the values before it, one with those after
-            let is_step = profiles.iter().any(|rows| rows.windows(2).any(|w| w[0].0 == t && w[1].0 == t));
-            let before: Vec<f64> = profiles
-                .iter()
-                .map(|rows| rows.iter().find(|r| r.0 == t).map(|r| r.1).unwrap_or_else(|| interpolate(rows, t)))
-                .collect();
-            let after: Vec<f64> = profiles.iter().map(|rows| interpolate(rows, t)).collect();
-            for vals in if is_step { vec![before, after] } else { vec![after] } {
-                text += &num(t);
-                for v in vals {
-                    text += ",";
-                    text += &num(v);
-                }
-                text.push('\n');
-            }
-            k += repeats;
-        }
-        write(format!("{id}_in.csv"), text)?;
+        write(format!("{id}_in.csv"), input_csv(&inputs, &profiles))?;
     }
+    let (text, rec, plotted) = reference_run(fmu, &id, &run, &inputs, &profiles, &outputs)?;
+    write(format!("{id}_ref.csv"), text)?;
+    let span = if de.stop_time.is_some_and(|t| t > stop) { "the first " } else { "" };
+    let title = format!("{id}: reference result, {span}{stop} s of the default experiment");
+    plot(&rec, &plotted, &out.join(format!("{id}_ref.png")), &title).map_err(err)?;
+    Ok(out)
+}
 
-    // _ref.csv: the reference run, the inputs at t = 0 bound before initialization
-    let name = id.clone();
+/// `_in.csv`: the union of the profiles' times, each profile interpolated there (a step row
+/// of one input repeats the others' values).
+fn input_csv(inputs: &[&str], profiles: &[Vec<(f64, f64)>]) -> String {
+    let mut times: Vec<f64> = Vec::new();
+    for rows in profiles {
+        times.extend(rows.iter().map(|r| r.0));
+    }
+    times.sort_by(f64::total_cmp);
+    let mut text = csv_header(&inputs.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    let mut k = 0;
+    while k < times.len() {
+        let t = times[k];
+        let repeats = times[k..].iter().take_while(|&&u| u == t).count();
+        // at a step: one row with the values before it, one with those after
+        let is_step = profiles.iter().any(|rows| rows.windows(2).any(|w| w[0].0 == t && w[1].0 == t));
+        let before: Vec<f64> = profiles
+            .iter()
+            .map(|rows| rows.iter().find(|r| r.0 == t).map(|r| r.1).unwrap_or_else(|| interpolate(rows, t)))
+            .collect();
+        let after: Vec<f64> = profiles.iter().map(|rows| interpolate(rows, t)).collect();
+        for vals in if is_step { vec![before, after] } else { vec![after] } {
+            text += &num(t);
+            for v in vals {
+                text += ",";
+                text += &num(v);
+            }
+            text.push('\n');
+        }
+        k += repeats;
+    }
+    text
+}
+
+/// The reference run (`_ref.csv`'s text), the inputs at t = 0 bound before initialization,
+/// then set from their profiles at each communication point; with the recording of the
+/// plotted outputs and their names.
+fn reference_run(
+    fmu: &Path,
+    id: &str,
+    run: &Experiment,
+    inputs: &[&str],
+    profiles: &[Vec<(f64, f64)>],
+    outputs: &[String],
+) -> Result<(String, Recording, Vec<String>), String> {
+    let err = |e: microrobot::master::Error| format!("{}: {e}", fmu.display());
+    let Experiment { start, stop, h, every, n } = *run;
+    let name = id.to_string();
     let spec = SystemSpec {
         name: format!("crosscheck {id}"),
         components: vec![ComponentSpec {
@@ -227,7 +258,7 @@ pub fn write_fmu(fmu: &Path, dir: &Path) -> Result<PathBuf, String> {
         connections: vec![],
         parameters: inputs
             .iter()
-            .zip(&profiles)
+            .zip(profiles)
             .map(|(i, rows)| ParameterSpec {
                 component: 0,
                 variable: i.to_string(),
@@ -244,7 +275,7 @@ pub fn write_fmu(fmu: &Path, dir: &Path) -> Result<PathBuf, String> {
     let inputs_full: Vec<String> = inputs.iter().map(|i| format!("{name}.{i}")).collect();
     let plotted: Vec<String> = outputs.iter().take(PLOTTED).map(|o| format!("{name}.{o}")).collect();
     let mut rec = Recording::new(&system, &plotted).map_err(err)?;
-    let mut text = csv_header(&outputs);
+    let mut text = csv_header(outputs);
     let mut sample = |system: &mut System, t: f64, text: &mut String| -> Result<(), String> {
         rec.sample(system).map_err(|e| format!("{}: {e}", fmu.display()))?;
         *text += &num(t);
@@ -260,7 +291,7 @@ pub fn write_fmu(fmu: &Path, dir: &Path) -> Result<PathBuf, String> {
     for k in 0..n {
         // communication points k h, as the master's runs (no accumulated drift)
         let t = system.time();
-        for (i, rows) in inputs_full.iter().zip(&profiles) {
+        for (i, rows) in inputs_full.iter().zip(profiles) {
             system.set_real(i, interpolate(rows, t)).map_err(err)?;
         }
         let next = (k + 1) as f64 * h;
@@ -269,11 +300,7 @@ pub fn write_fmu(fmu: &Path, dir: &Path) -> Result<PathBuf, String> {
             sample(&mut system, next, &mut text)?;
         }
     }
-    write(format!("{id}_ref.csv"), text)?;
-    let span = if de.stop_time.is_some_and(|t| t > stop) { "the first " } else { "" };
-    let title = format!("{id}: reference result, {span}{stop} s of the default experiment");
-    plot(&rec, &plotted, &out.join(format!("{id}_ref.png")), &title).map_err(err)?;
-    Ok(out)
+    Ok((text, rec, plotted))
 }
 
 /// Every `*.fmu` in `fmu_dir`, in name order.

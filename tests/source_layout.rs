@@ -1,6 +1,6 @@
 //! The source tree's shape, checked on every test run (issue 22): no import circle between the
-//! files of a crate, no non-test `.rs` file over 700 lines. Rerun alone with
-//! `cargo test --release --test source_layout`.
+//! files of a crate, no non-test `.rs` file over 700 lines, no function in `src/` over 100
+//! lines. Rerun alone with `cargo test --release --test source_layout`.
 //!
 //! An import is a path that starts with `crate::` or `super::` (in a `use` or in code), to the
 //! module file it names; a module's own children (`mod x;`, reached as `x::...`) are below it,
@@ -11,6 +11,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 const MAX_FILE_LINES: usize = 700;
+const MAX_FUNCTION_LINES: usize = 100;
 
 fn root() -> &'static Path {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -236,4 +237,34 @@ fn no_non_test_file_is_over_700_lines() {
         .collect();
     assert!(files.len() > 50, "{} files", files.len());
     assert!(long.is_empty(), "over {MAX_FILE_LINES} lines without tests: {long:?}");
+}
+
+#[test]
+fn no_function_in_src_is_over_100_lines() {
+    let mut files = Vec::new();
+    rust_files(&root().join("src"), &mut files);
+    let mut long = Vec::new();
+    for file in &files {
+        let code = non_test_code(file);
+        let lines: Vec<&str> = code.lines().collect();
+        for (i, line) in lines.iter().enumerate() {
+            let indent = &line[..line.len() - line.trim_start().len()];
+            let head = line.trim_start();
+            let is_fn = head.starts_with("fn ")
+                || head.starts_with("pub fn ")
+                || head.starts_with("pub(crate) fn ")
+                || head.starts_with("pub(super) fn ")
+                || head.contains(" extern \"C\" fn ");
+            if !is_fn || line.trim_end().ends_with(';') {
+                continue;
+            }
+            // rustfmt closes a body at the function's own indentation.
+            let close = format!("{indent}}}");
+            let end = lines[i..].iter().position(|l| *l == close).map_or(lines.len() - i, |n| n + 1);
+            if end > MAX_FUNCTION_LINES {
+                long.push(format!("{}:{} ({end} lines)", shown(file), i + 1));
+            }
+        }
+    }
+    assert!(long.is_empty(), "functions over {MAX_FUNCTION_LINES} lines: {long:?}");
 }

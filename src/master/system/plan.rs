@@ -43,156 +43,15 @@ fn feeds_through(deps: &HashMap<usize, Option<Vec<usize>>>, output: usize, input
 }
 
 impl Plan {
+    /// Every check of the system before anything is instantiated, in order: each distinct FMU
+    /// unpacked once, the connectors against the model descriptions, the connections, the
+    /// parameter values, algebraic loops; then the flat arrays of the step loop and the
+    /// Gauss-Seidel order.
     pub(super) fn check(spec: &SystemSpec) -> Result<(Plan, Vec<Arc<FmuPackage>>), Error> {
-        // Unpack each distinct FMU file once.
-        let mut by_path: HashMap<PathBuf, Arc<FmuPackage>> = HashMap::new();
-        let mut packages = Vec::new();
-        for c in &spec.components {
-            let p = match by_path.get(&c.fmu) {
-                Some(p) => p.clone(),
-                None => {
-                    let p = Arc::new(FmuPackage::unpack(&c.fmu).map_err(|e| match e {
-                        Error::Config(m) => Error::Config(format!("component {}: {m}", c.name)),
-                        e => e,
-                    })?);
-                    by_path.insert(c.fmu.clone(), p.clone());
-                    p
-                }
-            };
-            packages.push(p);
-        }
-        // Connectors against the model descriptions.
-        for (c, p) in spec.components.iter().zip(&packages) {
-            for k in &c.connectors {
-                let Some((_, v)) = p.variable(&k.name) else {
-                    return config(format!(
-                        "unknown connector {}.{}: FMU {} ({}) has no variable {:?}",
-                        c.name, k.name, p.model_identifier, c.source, k.name
-                    ));
-                };
-                if k.kind.parse::<Causality>() != Ok(v.causality()) {
-                    return config(format!(
-                        "connector {}.{} has kind {:?} but the FMU variable's causality is {:?}",
-                        c.name,
-                        k.name,
-                        k.kind,
-                        v.causality().as_str()
-                    ));
-                }
-                if let Some(t) = k.type_name {
-                    if t != v.type_name() {
-                        return config(format!(
-                            "type mismatch: connector {}.{} is declared {t} but FMU {} declares {} as {}",
-                            c.name,
-                            k.name,
-                            p.model_identifier,
-                            k.name,
-                            v.type_name()
-                        ));
-                    }
-                }
-            }
-        }
-        // Connections.
-        let mut in_connections: HashMap<(usize, String), usize> = HashMap::new();
-        let mut outputs: Vec<Vec<(String, u32)>> = vec![Vec::new(); spec.components.len()];
-        for (n, k) in spec.connections.iter().enumerate() {
-            let (sc, sv) = (&spec.components[k.start.0], packages[k.start.0].variable(&k.start.1).unwrap().1);
-            let (ec, ev) = (&spec.components[k.end.0], packages[k.end.0].variable(&k.end.1).unwrap().1);
-            let text = format!("connection {}.{} -> {}.{}", sc.name, k.start.1, ec.name, k.end.1);
-            if sv.causality() != Causality::Output {
-                return config(format!(
-                    "{text}: the start {}.{} is not an output (causality {})",
-                    sc.name,
-                    sv.name,
-                    sv.causality()
-                ));
-            }
-            if ev.causality() != Causality::Input {
-                return config(format!(
-                    "{text}: the end {}.{} is not an input (causality {})",
-                    ec.name,
-                    ev.name,
-                    ev.causality()
-                ));
-            }
-            if sv.base_type() != ev.base_type() {
-                return config(format!(
-                    "type mismatch in {text}: {} is {} but {} is {}",
-                    sv.name,
-                    sv.type_name(),
-                    ev.name,
-                    ev.type_name()
-                ));
-            }
-            if sv.base_type() != BaseType::Real {
-                return config(format!("{text}: only Real connections are supported, this one is {}", sv.type_name()));
-            }
-            if let Some(prev) = in_connections.insert(k.end.clone(), n) {
-                let p = &spec.connections[prev];
-                return config(format!(
-                    "{text}: input {}.{} is already connected from {}.{}",
-                    ec.name, k.end.1, spec.components[p.start.0].name, p.start.1
-                ));
-            }
-            if !outputs[k.start.0].iter().any(|(name, _)| *name == k.start.1) {
-                outputs[k.start.0].push((k.start.1.clone(), sv.value_reference));
-            }
-        }
-        // Parameters.
-        let mut bindings: Vec<Bindings> = (0..spec.components.len()).map(|_| Bindings::default()).collect();
-        for ps in &spec.parameters {
-            let c = &spec.components[ps.component];
-            let p = &packages[ps.component];
-            let Some((_, v)) = p.variable(&ps.variable) else {
-                return config(format!(
-                    "{}: unknown parameter {}.{}: FMU {} has no variable {:?}",
-                    ps.origin, c.name, ps.variable, p.model_identifier, ps.variable
-                ));
-            };
-            let settable = matches!(v.causality(), Causality::Parameter | Causality::Input)
-                && v.variability() != Variability::Constant
-                && v.initial != Some(Initial::Calculated);
-            if !settable {
-                return config(format!(
-                    "{}: {}.{} cannot be given a value (causality {}, variability {}): only parameters and inputs can",
-                    ps.origin,
-                    c.name,
-                    ps.variable,
-                    v.causality(),
-                    v.variability()
-                ));
-            }
-            if ps.value.type_name() != v.type_name() {
-                return config(format!(
-                    "{}: type mismatch: {}.{} is {} in FMU {} but the parameter value is {}",
-                    ps.origin,
-                    c.name,
-                    ps.variable,
-                    v.type_name(),
-                    p.model_identifier,
-                    ps.value.type_name()
-                ));
-            }
-            let b = &mut bindings[ps.component];
-            let vr = v.value_reference;
-            // A later binding of the same variable replaces the earlier one.
-            fn put<T>(list: &mut (Vec<u32>, Vec<T>), vr: u32, value: T) {
-                if let Some(i) = list.0.iter().position(|&r| r == vr) {
-                    list.1[i] = value;
-                } else {
-                    list.0.push(vr);
-                    list.1.push(value);
-                }
-            }
-            match &ps.value {
-                Value::Real(x) => put(&mut b.real, vr, *x),
-                Value::Integer(x) => put(&mut b.integer, vr, *x),
-                Value::Boolean(x) => put(&mut b.boolean, vr, *x as i32),
-                Value::String(x) => put(&mut b.string, vr, x.clone()),
-            }
-        }
-        // Algebraic loops: a cycle in the graph of connection edges and feedthrough edges.
+        let packages = unpack_packages(spec)?;
+        check_connectors(spec, &packages)?;
+        let outputs = check_connections(spec, &packages)?;
+        let bindings = bind_parameters(spec, &packages)?;
         let deps: Vec<_> = packages.iter().map(|p| output_dependencies(p)).collect::<Result<_, _>>()?;
         let names: Vec<String> = spec.components.iter().map(|c| c.name.clone()).collect();
         if let Some(cycle) = find_algebraic_loop(spec, &packages, &deps) {
@@ -201,33 +60,7 @@ impl Plan {
                 describe_cycle(&cycle, &names)
             ));
         }
-        // Flat arrays and the signal table.
-        let mut signals = HashMap::new();
-        let mut nodes = Vec::new();
-        let mut n_values = 0;
-        for (i, outs) in outputs.iter().enumerate() {
-            for (k, (name, vr)) in outs.iter().enumerate() {
-                signals.insert(
-                    format!("{}.{name}", names[i]),
-                    SignalRef { node: i, vr: *vr, ty: VarType::Real, slot: Some(n_values + k) },
-                );
-            }
-            nodes.push(NodePlan {
-                in_vrs: vec![],
-                in_src: vec![],
-                in_src_node: vec![],
-                out_vrs: outs.iter().map(|o| o.1).collect(),
-                out_start: n_values,
-            });
-            n_values += outs.len();
-        }
-        for k in &spec.connections {
-            let src = signals[&format!("{}.{}", names[k.start.0], k.start.1)].slot.unwrap();
-            let vr = packages[k.end.0].variable(&k.end.1).unwrap().1.value_reference;
-            nodes[k.end.0].in_vrs.push(vr);
-            nodes[k.end.0].in_src.push(src);
-            nodes[k.end.0].in_src_node.push(k.start.0);
-        }
+        let (nodes, signals, n_values) = flat_arrays(spec, &packages, &outputs, &names);
         let order = execution_order(spec, &packages, &deps);
         let fmu_step = packages
             .iter()
@@ -235,6 +68,209 @@ impl Plan {
             .fold(None, |m: Option<f64>, s| Some(m.map_or(s, |m| m.min(s))));
         Ok((Plan { nodes, order, n_values, signals, bindings, fmu_step }, packages))
     }
+}
+
+/// Each component's FMU, unpacked once per distinct file (components may share one).
+fn unpack_packages(spec: &SystemSpec) -> Result<Vec<Arc<FmuPackage>>, Error> {
+    let mut by_path: HashMap<PathBuf, Arc<FmuPackage>> = HashMap::new();
+    let mut packages = Vec::new();
+    for c in &spec.components {
+        let p = match by_path.get(&c.fmu) {
+            Some(p) => p.clone(),
+            None => {
+                let p = Arc::new(FmuPackage::unpack(&c.fmu).map_err(|e| match e {
+                    Error::Config(m) => Error::Config(format!("component {}: {m}", c.name)),
+                    e => e,
+                })?);
+                by_path.insert(c.fmu.clone(), p.clone());
+                p
+            }
+        };
+        packages.push(p);
+    }
+    Ok(packages)
+}
+
+/// Each declared connector names a variable of its FMU, with the causality and type declared.
+fn check_connectors(spec: &SystemSpec, packages: &[Arc<FmuPackage>]) -> Result<(), Error> {
+    for (c, p) in spec.components.iter().zip(packages) {
+        for k in &c.connectors {
+            let Some((_, v)) = p.variable(&k.name) else {
+                return config(format!(
+                    "unknown connector {}.{}: FMU {} ({}) has no variable {:?}",
+                    c.name, k.name, p.model_identifier, c.source, k.name
+                ));
+            };
+            if k.kind.parse::<Causality>() != Ok(v.causality()) {
+                return config(format!(
+                    "connector {}.{} has kind {:?} but the FMU variable's causality is {:?}",
+                    c.name,
+                    k.name,
+                    k.kind,
+                    v.causality().as_str()
+                ));
+            }
+            if let Some(t) = k.type_name {
+                if t != v.type_name() {
+                    return config(format!(
+                        "type mismatch: connector {}.{} is declared {t} but FMU {} declares {} as {}",
+                        c.name,
+                        k.name,
+                        p.model_identifier,
+                        k.name,
+                        v.type_name()
+                    ));
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Each connection runs from an output to an input of the same type (Real), each input has at
+/// most one. Returns each component's connected outputs (name, value reference), in order.
+fn check_connections(spec: &SystemSpec, packages: &[Arc<FmuPackage>]) -> Result<Vec<Vec<(String, u32)>>, Error> {
+    let mut in_connections: HashMap<(usize, String), usize> = HashMap::new();
+    let mut outputs: Vec<Vec<(String, u32)>> = vec![Vec::new(); spec.components.len()];
+    for (n, k) in spec.connections.iter().enumerate() {
+        let (sc, sv) = (&spec.components[k.start.0], packages[k.start.0].variable(&k.start.1).unwrap().1);
+        let (ec, ev) = (&spec.components[k.end.0], packages[k.end.0].variable(&k.end.1).unwrap().1);
+        let text = format!("connection {}.{} -> {}.{}", sc.name, k.start.1, ec.name, k.end.1);
+        if sv.causality() != Causality::Output {
+            return config(format!(
+                "{text}: the start {}.{} is not an output (causality {})",
+                sc.name,
+                sv.name,
+                sv.causality()
+            ));
+        }
+        if ev.causality() != Causality::Input {
+            return config(format!(
+                "{text}: the end {}.{} is not an input (causality {})",
+                ec.name,
+                ev.name,
+                ev.causality()
+            ));
+        }
+        if sv.base_type() != ev.base_type() {
+            return config(format!(
+                "type mismatch in {text}: {} is {} but {} is {}",
+                sv.name,
+                sv.type_name(),
+                ev.name,
+                ev.type_name()
+            ));
+        }
+        if sv.base_type() != BaseType::Real {
+            return config(format!("{text}: only Real connections are supported, this one is {}", sv.type_name()));
+        }
+        if let Some(prev) = in_connections.insert(k.end.clone(), n) {
+            let p = &spec.connections[prev];
+            return config(format!(
+                "{text}: input {}.{} is already connected from {}.{}",
+                ec.name, k.end.1, spec.components[p.start.0].name, p.start.1
+            ));
+        }
+        if !outputs[k.start.0].iter().any(|(name, _)| *name == k.start.1) {
+            outputs[k.start.0].push((k.start.1.clone(), sv.value_reference));
+        }
+    }
+    Ok(outputs)
+}
+
+/// Each parameter value names a settable variable of its FMU with the value's type; per
+/// component, the values by type (a later binding of a variable replaces an earlier one).
+fn bind_parameters(spec: &SystemSpec, packages: &[Arc<FmuPackage>]) -> Result<Vec<Bindings>, Error> {
+    let mut bindings: Vec<Bindings> = (0..spec.components.len()).map(|_| Bindings::default()).collect();
+    for ps in &spec.parameters {
+        let c = &spec.components[ps.component];
+        let p = &packages[ps.component];
+        let Some((_, v)) = p.variable(&ps.variable) else {
+            return config(format!(
+                "{}: unknown parameter {}.{}: FMU {} has no variable {:?}",
+                ps.origin, c.name, ps.variable, p.model_identifier, ps.variable
+            ));
+        };
+        let settable = matches!(v.causality(), Causality::Parameter | Causality::Input)
+            && v.variability() != Variability::Constant
+            && v.initial != Some(Initial::Calculated);
+        if !settable {
+            return config(format!(
+                "{}: {}.{} cannot be given a value (causality {}, variability {}): only parameters and inputs can",
+                ps.origin,
+                c.name,
+                ps.variable,
+                v.causality(),
+                v.variability()
+            ));
+        }
+        if ps.value.type_name() != v.type_name() {
+            return config(format!(
+                "{}: type mismatch: {}.{} is {} in FMU {} but the parameter value is {}",
+                ps.origin,
+                c.name,
+                ps.variable,
+                v.type_name(),
+                p.model_identifier,
+                ps.value.type_name()
+            ));
+        }
+        let b = &mut bindings[ps.component];
+        let vr = v.value_reference;
+        // A later binding of the same variable replaces the earlier one.
+        fn put<T>(list: &mut (Vec<u32>, Vec<T>), vr: u32, value: T) {
+            if let Some(i) = list.0.iter().position(|&r| r == vr) {
+                list.1[i] = value;
+            } else {
+                list.0.push(vr);
+                list.1.push(value);
+            }
+        }
+        match &ps.value {
+            Value::Real(x) => put(&mut b.real, vr, *x),
+            Value::Integer(x) => put(&mut b.integer, vr, *x),
+            Value::Boolean(x) => put(&mut b.boolean, vr, *x as i32),
+            Value::String(x) => put(&mut b.string, vr, x.clone()),
+        }
+    }
+    Ok(bindings)
+}
+
+/// The step loop's flat arrays: per node its connected inputs (value reference and source
+/// slot) and outputs, the signal table of connected outputs, the number of output slots.
+fn flat_arrays(
+    spec: &SystemSpec,
+    packages: &[Arc<FmuPackage>],
+    outputs: &[Vec<(String, u32)>],
+    names: &[String],
+) -> (Vec<NodePlan>, HashMap<String, SignalRef>, usize) {
+    let mut signals = HashMap::new();
+    let mut nodes = Vec::new();
+    let mut n_values = 0;
+    for (i, outs) in outputs.iter().enumerate() {
+        for (k, (name, vr)) in outs.iter().enumerate() {
+            signals.insert(
+                format!("{}.{name}", names[i]),
+                SignalRef { node: i, vr: *vr, ty: VarType::Real, slot: Some(n_values + k) },
+            );
+        }
+        nodes.push(NodePlan {
+            in_vrs: vec![],
+            in_src: vec![],
+            in_src_node: vec![],
+            out_vrs: outs.iter().map(|o| o.1).collect(),
+            out_start: n_values,
+        });
+        n_values += outs.len();
+    }
+    for k in &spec.connections {
+        let src = signals[&format!("{}.{}", names[k.start.0], k.start.1)].slot.unwrap();
+        let vr = packages[k.end.0].variable(&k.end.1).unwrap().1.value_reference;
+        nodes[k.end.0].in_vrs.push(vr);
+        nodes[k.end.0].in_src.push(src);
+        nodes[k.end.0].in_src_node.push(k.start.0);
+    }
+    (nodes, signals, n_values)
 }
 
 /// Finds a cycle through connections and direct-feedthrough dependencies. Nodes are
