@@ -161,10 +161,7 @@ fn parse_set_at(s: &str) -> Result<master::Perturbation, String> {
 
 fn print_report(report: &RunReport) {
     let r = &report.run;
-    let interpolation = match r.interpolation {
-        0 => "inputs held".to_string(),
-        k => format!("input interpolation {k}"),
-    };
+    let interpolation = master::system::OrderUse::describe(&r.interpolation_use);
     println!(
         "{} steps of {} s ({:?}, {interpolation}, order {}) to t = {} s: {:.3} s wall (+ {:.3} s loading)",
         r.steps,

@@ -73,12 +73,7 @@ fn closed_loop_of_fmi3_fmus_equals_the_fmi2_run_bit_for_bit() {
 #[test]
 fn closed_loop_mixing_fmi3_plant_and_fmi2_controllers_equals_the_fmi2_run_bit_for_bit() {
     let (fmi2, _) = (fmu_dir(&IDS), fmi3_dir(&IDS));
-    let ssd = std::fs::read_to_string(closed_loop().join("SystemStructure.ssd")).unwrap();
-    let mut mixed = ssd.clone();
-    for id in ["Platform", "VibrationMotor"] {
-        mixed =
-            mixed.replace(&format!("source=\"resources/{id}.fmu\""), &format!("source=\"resources/fmi3/{id}.fmu\""));
-    }
+    let mixed = mixed_ssd();
     assert_eq!(mixed.matches("resources/fmi3/").count(), 3, "Platform, MotorD and MotorE");
     let dir = scenario(&mixed);
     let got = versions(dir.path(), &fmi2);
@@ -88,6 +83,58 @@ fn closed_loop_mixing_fmi3_plant_and_fmi2_controllers_equals_the_fmi2_run_bit_fo
     master::package_ssp(dir.path(), &fmi2, &ssp).unwrap();
     let from_ssp = run_csv(&ssp, Path::new("/nonexistent"), None);
     assert_same_csv(&from_ssp, &run_csv(&closed_loop(), &fmi2, None), "mixed versions");
+}
+
+/// The ssd of scenario (c) with the platform and the motors in FMI 3.0 (sources resources/fmi3/...).
+fn mixed_ssd() -> String {
+    let mut mixed = std::fs::read_to_string(closed_loop().join("SystemStructure.ssd")).unwrap();
+    for id in ["Platform", "VibrationMotor"] {
+        mixed =
+            mixed.replace(&format!("source=\"resources/{id}.fmu\""), &format!("source=\"resources/fmi3/{id}.fmu\""));
+    }
+    mixed
+}
+
+/// The order each connection passed in 1 ms of `scenario` with interpolation 2 asked for, as
+/// (order, connections, why).
+fn interpolation_use(scenario: &Path, fmus: &Path) -> Vec<(u32, usize, Option<String>)> {
+    let out = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        fmu_dir: Some(fmus.to_path_buf()),
+        out_dir: out.path().join("res"),
+        stop: Some(1e-3),
+        no_plot: true,
+        interpolation: Some(2),
+        ..Default::default()
+    };
+    let report = master::run_scenario(scenario, &opts).unwrap().into_result().unwrap();
+    report.run.interpolation_use.into_iter().map(|u| (u.order, u.connections, u.why)).collect()
+}
+
+/// With interpolation 2 asked for, the run reports the order each connection really passed:
+/// 0 into an FMI 3.0 FMU (no input derivatives), 0 out of one (the master reads none), 2
+/// between FMI 2.0 FMUs; and the summary line says so.
+#[test]
+fn the_run_names_the_interpolation_order_each_connection_used() {
+    use master::system::OrderUse;
+    let fmi2 = fmu_dir(&IDS);
+    let dir = scenario(&mixed_ssd());
+    let mixed = interpolation_use(dir.path(), &fmi2);
+    assert_eq!(mixed.iter().map(|u| u.1).sum::<usize>(), 20, "{mixed:?}");
+    let groups: Vec<(u32, Option<&str>)> = mixed.iter().map(|u| (u.0, u.2.as_deref())).collect();
+    let (no_input, no_output) =
+        ("FMI 3.0 has no input derivatives", "the master reads no output derivatives from FMI 3.0");
+    assert_eq!(groups, [(0, Some(no_input)), (0, Some(no_output)), (2, None)]);
+    let uses: Vec<OrderUse> =
+        mixed.into_iter().map(|(order, connections, why)| OrderUse { order, connections, why }).collect();
+    let text = OrderUse::describe(&uses);
+    let expected = format!(
+        "input interpolation: 0 on {} connections ({no_input}), 0 on {} ({no_output}), 2 on {}",
+        uses[0].connections, uses[1].connections, uses[2].connections
+    );
+    assert_eq!(text, expected);
+    assert_eq!(interpolation_use(&closed_loop(), &fmi2), [(2, 20, None)], "all FMI 2.0");
+    assert_eq!(OrderUse::describe(&[OrderUse { order: 0, connections: 20, why: None }]), "inputs held");
 }
 
 #[test]

@@ -5,7 +5,7 @@
 
 use super::output::Recording;
 use super::ssd::{Method, ParameterSpec, Scenario, SystemSpec, Value};
-use super::system::{steps_between, System};
+use super::system::{steps_between, OrderUse, System};
 use super::{config, Error, FmuError};
 use std::io::Read as _;
 use std::path::{Path, PathBuf};
@@ -151,6 +151,7 @@ impl Prepared {
             step: self.step,
             method: system.method,
             interpolation: system.interpolation(),
+            interpolation_use: system.interpolation_use(),
             order: system.order().into_iter().map(String::from).collect(),
             end_time: system.time(),
             load,
@@ -259,7 +260,10 @@ pub struct Simulated {
     pub steps: u64,
     pub step: f64,
     pub method: Method,
+    /// The input interpolation order asked for.
     pub interpolation: u32,
+    /// The order each connection actually passed (see [`System::interpolation_use`]).
+    pub interpolation_use: Vec<OrderUse>,
     pub order: Vec<String>,
     pub end_time: f64,
     /// Wall time of reading the description, unpacking and checking the FMUs, loading the

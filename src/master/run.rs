@@ -68,9 +68,20 @@ pub fn run_scenario(path: &Path, opts: &RunOptions) -> Result<RunReport, Error> 
     let png = if opts.no_plot || run.recording.rows() < 2 {
         None
     } else {
-        let title = match system.interpolation() {
-            0 => format!("{} ({:?}, h = {h} s)", system.name, system.method),
-            k => format!("{} ({:?}, h = {h} s, interpolation {k})", system.name, system.method),
+        // The order the connections passed (not the one asked for), and on how many.
+        let uses = system.interpolation_use();
+        let top = uses.iter().map(|u| u.order).max().unwrap_or(0);
+        let on_top: usize = uses.iter().filter(|u| u.order == top).map(|u| u.connections).sum();
+        let all: usize = uses.iter().map(|u| u.connections).sum();
+        let title = match (top, on_top == all) {
+            (0, _) => format!("{} ({:?}, h = {h} s)", system.name, system.method),
+            (k, true) => format!("{} ({:?}, h = {h} s, interpolation {k})", system.name, system.method),
+            (k, false) => {
+                format!(
+                    "{} ({:?}, h = {h} s, interpolation {k} on {on_top} of {all} connections)",
+                    system.name, system.method
+                )
+            }
         };
         match plot(&run.recording, &run.to_plot, &opts.out_dir.join("plot.png"), &title) {
             Ok(p) => Some(p),

@@ -5,7 +5,7 @@
 //! step is, per instance, at most one fmi2SetReal with all its connected inputs, one
 //! fmi2DoStep and one fmi2GetReal with all its connected outputs.
 
-use super::importer::{FmuPackage, Instance, Library};
+use super::importer::{FmiVersion, FmuPackage, Instance, Library};
 use super::ssd::{Method, Scenario, SystemSpec, Value, MAX_INTERPOLATION};
 use super::{config, Error, FmuError};
 use fmi_model_description::{BaseType, Causality, Initial, Variability};
@@ -16,6 +16,7 @@ use std::sync::Arc;
 mod interpolation;
 mod plan;
 use interpolation::Interpolation;
+pub use interpolation::OrderUse;
 use plan::Plan;
 
 /// The type of a variable of one instance.

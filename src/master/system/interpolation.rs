@@ -3,6 +3,39 @@
 
 use super::*;
 
+/// How many connections pass one derivative order, and why it is below the order asked for
+/// (`None` where it is that order).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct OrderUse {
+    pub order: u32,
+    pub connections: usize,
+    pub why: Option<String>,
+}
+
+impl OrderUse {
+    /// `input interpolation: 2 on 10 connections, 0 on 4 (FMI 3.0 has no input derivatives)`,
+    /// or `inputs held` where every connection holds its input and none was asked to do more.
+    pub fn describe(uses: &[OrderUse]) -> String {
+        if uses.iter().all(|u| u.order == 0 && u.why.is_none()) {
+            return "inputs held".to_string();
+        }
+        let parts: Vec<String> = uses
+            .iter()
+            .enumerate()
+            .map(|(i, u)| {
+                let noun = match (i, u.connections) {
+                    (0, 1) => " connection",
+                    (0, _) => " connections",
+                    _ => "",
+                };
+                let why = u.why.as_ref().map(|w| format!(" ({w})")).unwrap_or_default();
+                format!("{} on {}{noun}{why}", u.order, u.connections)
+            })
+            .collect();
+        format!("input interpolation: {}", parts.join(", "))
+    }
+}
+
 /// A node's part of input interpolation. Per connected input, the derivative order the master
 /// passes (0: the input is held) and whether its source runs before this node in the
 /// Gauss-Seidel order; the staging of fmi2SetRealInputDerivatives (orders 1..k of each
@@ -208,6 +241,43 @@ impl System {
         }
         self.interpolation = order;
         Ok(())
+    }
+
+    /// The derivative order each connection actually passes, grouped: per (order, reason) the
+    /// number of connections, lowest order first. The reason says why an order is below the
+    /// one asked for ([`interpolation`](Self::interpolation)): the input's FMU cannot take
+    /// derivatives (FMI 3.0 co-simulation has none; an FMI 2.0 FMU may lack
+    /// canInterpolateInputs), or the output's FMU gives fewer (maxOutputDerivativeOrder).
+    pub fn interpolation_use(&self) -> Vec<OrderUse> {
+        let mut groups: Vec<OrderUse> = Vec::new();
+        for node in &self.nodes {
+            let library = &node.instance.library;
+            for (j, &from) in node.in_src_node.iter().enumerate() {
+                let order = node.interp.in_order.get(j).map_or(0, |&k| k as u32);
+                let why = (order < self.interpolation).then(|| {
+                    if library.package.version == FmiVersion::V3 {
+                        "FMI 3.0 has no input derivatives".to_string()
+                    } else if !library.can_interpolate_inputs() {
+                        "the input's FMU cannot interpolate inputs".to_string()
+                    } else {
+                        let source = &self.nodes[from].instance.library;
+                        match source.package.version {
+                            FmiVersion::V3 => "the master reads no output derivatives from FMI 3.0".to_string(),
+                            FmiVersion::V2 => format!(
+                                "the output's FMU gives derivatives up to order {}",
+                                source.max_output_derivative_order()
+                            ),
+                        }
+                    }
+                });
+                match groups.iter_mut().find(|g| g.order == order && g.why == why) {
+                    Some(g) => g.connections += 1,
+                    None => groups.push(OrderUse { order, connections: 1, why }),
+                }
+            }
+        }
+        groups.sort_by(|a, b| (a.order, &a.why).cmp(&(b.order, &b.why)));
+        groups
     }
 
     /// The connections that pass derivatives, as `Source.output -> Target.input (order k)`.
