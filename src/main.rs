@@ -9,7 +9,10 @@ use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(version, about = "Vibration-driven micro-robot as FMI 2.0 and 3.0 co-simulation FMUs: packager, master and scenarios")]
+#[command(
+    version,
+    about = "Vibration-driven micro-robot as FMI 2.0 and 3.0 co-simulation FMUs: packager, master and scenarios"
+)]
 struct Cli {
     /// Print the FMUs' log messages at this level and above (off, error, warn, info, debug); failures are reported either way.
     #[arg(long, global = true, default_value = "off")]

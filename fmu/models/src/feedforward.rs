@@ -106,8 +106,13 @@ pub fn feedforward_map(
     position: &PositionControllerParams,
     omegas: &[f64],
 ) -> (Vec<(f64, f64)>, Vec<f64>) {
-    let raw: Vec<f64> = omegas.iter().map(|&w| feedforward_velocity(platform, position, w)).collect();
-    (monotone_rows(omegas, &raw, 0.0), raw)
+    measured_map(omegas, 0.0, |w| feedforward_velocity(platform, position, w))
+}
+
+/// `velocity` at each of `omegas`: the `monotone_rows` of the raw speeds, and the raw speeds.
+fn measured_map(omegas: &[f64], dead_zone_speed: f64, velocity: impl Fn(f64) -> f64) -> (Vec<(f64, f64)>, Vec<f64>) {
+    let raw: Vec<f64> = omegas.iter().map(|&w| velocity(w)).collect();
+    (monotone_rows(omegas, &raw, dead_zone_speed), raw)
 }
 
 /// The speeds of the shipped map: 0, then 600..=1300 rad/s in steps of 10.
@@ -221,8 +226,7 @@ pub fn phase_feedforward_map(
     position: &PositionControllerParams,
     omegas: &[f64],
 ) -> (Vec<(f64, f64)>, Vec<f64>) {
-    let raw: Vec<f64> = omegas.iter().map(|&w| phase_feedforward_velocity(platform, position, w)).collect();
-    (monotone_rows(omegas, &raw, DEAD_ZONE_SPEED), raw)
+    measured_map(omegas, DEAD_ZONE_SPEED, |w| phase_feedforward_velocity(platform, position, w))
 }
 
 /// The shipped `data/feedforward_phase.csv`: `phase_feedforward_map` of scenario (c)'s platform
