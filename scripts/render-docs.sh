@@ -16,7 +16,7 @@ OUT="${1:-out/docs}"
 FMUS="${MICROROBOT_FMU_DIR:-out/fmus}"
 CHROMIUM="${CHROMIUM:-$(command -v chromium || command -v chromium-browser || true)}"
 if [ -z "$CHROMIUM" ]; then
-    echo "render-docs.sh: no chromium (apt-get install chromium; scripts/setup.sh installs it)" >&2
+    echo "render-docs.sh: no chromium (apt-get install chromium; bash scripts/setup.sh --all installs it)" >&2
     exit 1
 fi
 shopt -s nullglob

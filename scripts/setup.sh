@@ -1,60 +1,69 @@
 #!/usr/bin/env bash
-# Installs the system packages the build and the tests need, once: libclang for fmi-sys's
-# bindgen, fontconfig and a font for the plots, valgrind for the leak checks, and the
-# de_DE.UTF-8 locale for the decimal-comma test. Idempotent; quiet when all is there.
+# Installs the system packages the project needs, once. Idempotent; quiet when all is there.
+#
+#   bash scripts/setup.sh          the main job (scripts/run-paper.sh): what building the linux64
+#                                  FMUs and running the paper's closed loop needs: libclang for
+#                                  fmi-sys's bindgen, fontconfig and a font for the plot
+#   bash scripts/setup.sh --cross  that, plus the cross toolchains of the other platforms: MinGW
+#                                  and wine64 (win64, docs/windows.md), Debian's aarch64 gcc and
+#                                  qemu-user (aarch64-linux, docs/fmi3.md) and rustup's targets;
+#                                  `cargo fmus --platform ...` runs it when a toolchain is missing
+#   bash scripts/setup.sh --all    that, plus what the test command needs: valgrind, the de_DE
+#                                  locale, python3-venv, headless Chromium, rustfmt and clippy
 set -euo pipefail
 
-packages=(libclang-dev pkg-config libfontconfig1-dev fonts-dejavu-core valgrind locales python3-venv)
-missing=()
-for p in "${packages[@]}"; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
-done
+level=main
+case "${1:-}" in
+  "") ;;
+  --cross) level=cross ;;
+  --all) level=all ;;
+  *) echo "usage: bash scripts/setup.sh [--cross|--all]" >&2; exit 2 ;;
+esac
 
 as_root() { if [ "$(id -u)" -eq 0 ]; then "$@"; else sudo "$@"; fi; }
 
-if [ ${#missing[@]} -gt 0 ]; then
+updated=no
+# Installs the Debian packages of "$@" that are missing (without recommends).
+install() {
+  local missing=()
+  for p in "$@"; do
+    dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
   echo "setup: installing ${missing[*]}"
-  as_root apt-get update -qq
-  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq "${missing[@]}" >/dev/null
-fi
+  if [ "$updated" = no ]; then
+    as_root apt-get update -qq
+    updated=yes
+  fi
+  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null
+}
 
+# Adds rustup's target "$1" unless its standard library is there.
+rust_target() {
+  [ -d "$(rustc --print sysroot)/lib/rustlib/$1/lib" ] && return 0
+  echo "setup: adding the Rust target $1"
+  rustup target add "$1" >/dev/null 2>&1
+}
+
+# The main job: gcc and libc6-dev are on a fresh machine already (checked, not assumed).
+install gcc libc6-dev libclang-dev pkg-config libfontconfig1-dev fonts-dejavu-core
+[ "$level" = main ] && exit 0
+
+# win64: cross-built with MinGW, tested under wine64; aarch64-linux (FMI 3.0 files only):
+# Debian's cross gcc and sysroot, tested under qemu-user.
+install wine64 gcc-mingw-w64-x86-64 gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user
+rust_target x86_64-pc-windows-gnu
+rust_target aarch64-unknown-linux-gnu
+[ "$level" = cross ] && exit 0
+
+# The tests: valgrind (leak checks), the de_DE.UTF-8 locale (decimal-comma test), the Python
+# venv (FMPy, fmutool, libcosim, ecos), Chromium (scripts/render-docs.sh).
+install valgrind locales python3-venv chromium
 if ! locale -a 2>/dev/null | grep -qi '^de_DE\.utf-\?8$'; then
   echo "setup: generating the de_DE.UTF-8 locale"
   as_root sed -i 's/^# *de_DE.UTF-8 UTF-8/de_DE.UTF-8 UTF-8/' /etc/locale.gen
   as_root locale-gen >/dev/null
 fi
-
-# Windows cross build and its test under wine (docs/windows.md, scripts/test-windows.sh).
-win_missing=()
-for p in wine64 gcc-mingw-w64-x86-64; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || win_missing+=("$p")
-done
-if [ ${#win_missing[@]} -gt 0 ]; then
-  echo "setup: installing ${win_missing[*]}"
-  as_root apt-get update -qq
-  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${win_missing[@]}" >/dev/null
-fi
-if ! [ -d "$(rustc --print sysroot)/lib/rustlib/x86_64-pc-windows-gnu/lib" ]; then
-  echo "setup: adding the Rust target x86_64-pc-windows-gnu"
-  rustup target add x86_64-pc-windows-gnu >/dev/null 2>&1
-fi
-
-# FMI 3.0 aarch64-linux binaries, cross-built and run under qemu-user (docs/fmi3.md), and
-# headless Chromium for the documentation pages' screenshots (scripts/render-docs.sh).
-extra_missing=()
-for p in gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user chromium; do
-  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || extra_missing+=("$p")
-done
-if [ ${#extra_missing[@]} -gt 0 ]; then
-  echo "setup: installing ${extra_missing[*]}"
-  as_root apt-get update -qq
-  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${extra_missing[@]}" >/dev/null
-fi
-if ! [ -d "$(rustc --print sysroot)/lib/rustlib/aarch64-unknown-linux-gnu/lib" ]; then
-  echo "setup: adding the Rust target aarch64-unknown-linux-gnu"
-  rustup target add aarch64-unknown-linux-gnu >/dev/null 2>&1
-fi
-
 # The formatter and the linter .ci/run calls.
 if ! cargo fmt --version >/dev/null 2>&1 || ! cargo clippy --version >/dev/null 2>&1; then
   echo "setup: adding the rustfmt and clippy components"

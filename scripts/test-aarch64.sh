@@ -5,14 +5,14 @@
 # those binaries, then compares the result with the x86_64 master on the x86_64-linux binaries
 # of the same files: bit-identical is reported as such, otherwise tests/windows/compare.py
 # applies the tolerances of the win64 comparison (docs/windows.md). Needs `cargo fmus` first and
-# what scripts/setup.sh installs (gcc-aarch64-linux-gnu, qemu-user, the rustup target).
+# what `bash scripts/setup.sh --cross` installs (gcc-aarch64-linux-gnu, qemu-user, the rustup target).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 target=aarch64-unknown-linux-gnu
 sysroot=/usr/aarch64-linux-gnu
-command -v qemu-aarch64 >/dev/null || { echo "test-aarch64: qemu-aarch64 is not installed (bash scripts/setup.sh)" >&2; exit 1; }
-command -v aarch64-linux-gnu-gcc >/dev/null || { echo "test-aarch64: aarch64-linux-gnu-gcc is not installed (bash scripts/setup.sh)" >&2; exit 1; }
+command -v qemu-aarch64 >/dev/null || { echo "test-aarch64: qemu-aarch64 is not installed (bash scripts/setup.sh --cross)" >&2; exit 1; }
+command -v aarch64-linux-gnu-gcc >/dev/null || { echo "test-aarch64: aarch64-linux-gnu-gcc is not installed (bash scripts/setup.sh --cross)" >&2; exit 1; }
 [ -d "$(rustc --print sysroot)/lib/rustlib/$target/lib" ] || { echo "test-aarch64: Rust target $target is not installed (rustup target add $target)" >&2; exit 1; }
 ls out/fmus/fmi3/*.fmu >/dev/null 2>&1 || { echo "test-aarch64: no FMUs in out/fmus/fmi3: run \`cargo fmus\` first" >&2; exit 1; }
 

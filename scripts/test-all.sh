@@ -5,7 +5,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-bash scripts/setup.sh
+bash scripts/setup.sh --all
 export VENV="${VENV:-$PWD/.venv}"
 bash scripts/python-env.sh >/dev/null
 

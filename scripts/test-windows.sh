@@ -7,14 +7,14 @@
 # the DLLs out of the .fmu files: the master runs scenarios (b) fig6_7 and (c) fig10, whose
 # figures must agree with the linux64 run (tests/windows/compare.py states the tolerances).
 # Needs `cargo fmus` first and
-# what scripts/setup.sh installs (wine64, gcc-mingw-w64-x86-64, rustup target).
+# what `bash scripts/setup.sh --cross` installs (wine64, gcc-mingw-w64-x86-64, rustup target).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
 target=x86_64-pc-windows-gnu
 wine=$(command -v wine64 || echo /usr/lib/wine/wine64)
-[ -x "$wine" ] || { echo "test-windows: wine64 is not installed (bash scripts/setup.sh)" >&2; exit 1; }
-command -v x86_64-w64-mingw32-gcc >/dev/null || { echo "test-windows: x86_64-w64-mingw32-gcc is not installed (bash scripts/setup.sh)" >&2; exit 1; }
+[ -x "$wine" ] || { echo "test-windows: wine64 is not installed (bash scripts/setup.sh --cross)" >&2; exit 1; }
+command -v x86_64-w64-mingw32-gcc >/dev/null || { echo "test-windows: x86_64-w64-mingw32-gcc is not installed (bash scripts/setup.sh --cross)" >&2; exit 1; }
 [ -d "$(rustc --print sysroot)/lib/rustlib/$target/lib" ] || { echo "test-windows: Rust target $target is not installed (rustup target add $target)" >&2; exit 1; }
 ls out/fmus/*.fmu >/dev/null 2>&1 || { echo "test-windows: no FMUs in out/fmus: run \`cargo fmus\` first" >&2; exit 1; }
 

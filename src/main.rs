@@ -28,7 +28,9 @@ enum Cmd {
         /// Folder for the .fmu files.
         #[arg(long, default_value = "out/fmus")]
         out: PathBuf,
-        /// Platforms to build (linux64, win64, aarch64-linux; comma-separated). Default: every available one.
+        /// Platforms to build (linux64, win64, aarch64-linux, comma-separated, or all); an asked
+        /// platform's missing toolchain is installed (bash scripts/setup.sh --cross). Default:
+        /// every available one.
         #[arg(long, value_delimiter = ',')]
         platform: Vec<String>,
         /// Cargo profile of the FMU libraries (fmu, release, dev, ...).
@@ -189,7 +191,10 @@ fn max_abs(v: &[f64]) -> f64 {
 
 fn fmus(out: &Path, platforms: &[String], profile: &str) -> Result<(), String> {
     use microrobot::package::{self, Platform};
-    let asked = platforms.iter().map(|p| Platform::parse(p)).collect::<Result<Vec<_>, _>>()?;
+    let asked = match platforms {
+        [all] if all.as_str() == "all" => Platform::ALL.to_vec(),
+        _ => platforms.iter().map(|p| Platform::parse(p)).collect::<Result<Vec<_>, _>>()?,
+    };
     let built = package::build(out, (!asked.is_empty()).then_some(&asked[..]), profile)?;
     for p in &built.fmus {
         println!("{}", p.display());
@@ -203,8 +208,10 @@ fn fmus(out: &Path, platforms: &[String], profile: &str) -> Result<(), String> {
 }
 
 fn paper(out: &Path) -> Result<(), String> {
+    use microrobot::package::{self, FmiVersion, Platform, CROSS_SETUP};
     let fmus = PathBuf::from("out/fmus");
-    microrobot::package::build_all(&fmus)?;
+    // The closed loop runs here, on linux64: the other platforms wait for `cargo fmus --platform all`.
+    let built = package::build(&fmus, Some(&[Platform::Linux64]), package::PROFILE)?;
     let root = microrobot::package::workspace_root();
     let ssp = PathBuf::from("out/fig10_closed_loop.ssp");
     master::package_ssp(&root.join("scenarios/fig10_closed_loop"), &fmus, &ssp).map_err(|e| e.to_string())?;
@@ -249,6 +256,17 @@ fn paper(out: &Path) -> Result<(), String> {
         report.wall.as_secs_f64(),
         report.load.as_secs_f64()
     );
+    let folders = |v: FmiVersion| built.platforms.iter().filter_map(|p| p.folder_for(v)).collect::<Vec<_>>().join(", ");
+    println!(
+        "FMUs          = {} files in {} (FMI 2.0: binaries/{}) and {} (FMI 3.0: binaries/{})",
+        built.fmus.len(),
+        FmiVersion::Fmi2.out_dir(&fmus).display(),
+        folders(FmiVersion::Fmi2),
+        FmiVersion::Fmi3.out_dir(&fmus).display(),
+        folders(FmiVersion::Fmi3)
+    );
+    let rest: Vec<_> = Platform::ALL.iter().filter(|p| !built.platforms.contains(p)).map(|p| p.folder()).collect();
+    println!("other platforms: `cargo fmus --platform all` adds {} (it runs {CROSS_SETUP} first)", rest.join(", "));
     report.into_result().map(|_| ()).map_err(|e| e.to_string())
 }
 

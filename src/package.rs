@@ -89,6 +89,9 @@ impl Platform {
         }
     }
 
+    /// Every platform, in the order they are built.
+    pub const ALL: [Platform; 3] = [Platform::Linux64, Platform::Win64, Platform::Aarch64Linux];
+
     pub fn parse(s: &str) -> Result<Platform, String> {
         match s {
             "linux64" => Ok(Platform::Linux64),
@@ -360,7 +363,11 @@ pub fn build(out_dir: &Path, platforms: Option<&[Platform]>, profile: &str) -> R
     let (platforms, skipped) = match platforms {
         None => available_platforms(),
         Some(p) => {
-            for &cross in p.iter().filter(|&&p| p != Platform::Linux64) {
+            let missing: Vec<_> = p.iter().filter(|&&p| cross_env(p).is_err()).collect();
+            if !missing.is_empty() {
+                install_cross_toolchains()?;
+            }
+            for &cross in missing {
                 cross_env(cross).map_err(|e| format!("{}: {e}", cross.folder()))?;
             }
             (p.to_vec(), vec![])
@@ -382,10 +389,18 @@ pub fn build(out_dir: &Path, platforms: Option<&[Platform]>, profile: &str) -> R
     Ok(Built { fmus, platforms, skipped })
 }
 
-/// Builds and packages every FMU into `out_dir` (FMI 2.0) and `out_dir/fmi3` (FMI 3.0) for
-/// every available platform with the `fmu` profile; returns the `.fmu` paths.
-pub fn build_all(out_dir: &Path) -> Result<Vec<PathBuf>, String> {
-    build(out_dir, None, PROFILE).map(|b| b.fmus)
+/// The command that installs every platform's cross toolchain (Debian packages, rustup targets).
+pub const CROSS_SETUP: &str = "bash scripts/setup.sh --cross";
+
+/// Runs [`CROSS_SETUP`]: an explicitly asked platform brings its toolchain along.
+fn install_cross_toolchains() -> Result<(), String> {
+    eprintln!("installing the cross toolchains: {CROSS_SETUP}");
+    let status = Command::new("bash")
+        .args(["scripts/setup.sh", "--cross"])
+        .current_dir(workspace_root())
+        .status()
+        .map_err(|e| format!("running {CROSS_SETUP}: {e}"))?;
+    status.success().then_some(()).ok_or_else(|| format!("{CROSS_SETUP} failed ({status})"))
 }
 
 #[cfg(test)]
