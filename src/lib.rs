@@ -3,6 +3,7 @@
 
 pub mod atomic;
 pub mod characterise;
+pub mod ls_ref;
 pub mod master;
 pub mod package;
 pub mod registry;

@@ -301,6 +301,10 @@ pub fn package_version(
     for (name, bytes) in documentation_files(entry, version.number(), &folders)? {
         add(&format!("documentation/{name}"), &bytes)?;
     }
+    // The reference result once more, where FMI-LS-REF tools look for it (src/ls_ref.rs).
+    for (name, bytes) in crate::ls_ref::files(id, &reference_dir(id))? {
+        add(&name, &bytes)?;
+    }
     let resources = workspace_root().join(entry.crate_dir).join("resources");
     if resources.is_dir() {
         let mut files: Vec<_> = std::fs::read_dir(&resources).map_err(zip_error)?.flatten().map(|e| e.path()).collect();
