@@ -5,7 +5,8 @@
 //! input `<Id>_in.csv` and must reproduce `<Id>_ref.csv`, whatever the committed files hold
 //! (`cargo microrobot crosscheck` regenerates them). fmi-sim ends a run at the first status
 //! other than OK, as the C fmusim does: a reference experiment that makes the FMU warn (the
-//! Platform hopping) fails here.
+//! Platform hopping) fails here. The experiment, its input and its reference are read back from
+//! the file's own FMI-LS-REF folder (src/ls_ref.rs), checked against crosscheck/.
 
 mod common;
 
@@ -15,7 +16,7 @@ use fmi::schema::variable_counts::VariableCounts;
 use fmi::traits::FmiImport;
 use fmi_model_description::Causality;
 use fmi_sim::options::{CoSimulationOptions, CommonOptions, FmiSimOptions, Interface};
-use microrobot::ls_ref::Options;
+use microrobot::ls_ref::{self, Options};
 use microrobot::master::importer::FmuPackage;
 use microrobot::package::FmiVersion;
 use std::path::{Path, PathBuf};
@@ -51,7 +52,13 @@ fn read_reference(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
 
 /// Model-description check of fmi-rs (its schema types and their checks, as fmusim reads a
 /// file before simulating), then the Co-Simulation run; returns fmi-rs's column of each name.
-fn simulate(fmu: &Path, id: &str, version: FmiVersion, opt: &Options) -> Vec<(String, Vec<f64>)> {
+fn simulate(
+    fmu: &Path,
+    id: &str,
+    version: FmiVersion,
+    opt: &Options,
+    input: Option<PathBuf>,
+) -> Vec<(String, Vec<f64>)> {
     let description = fmi::import::peek_descr_path(fmu).unwrap_or_else(|e| panic!("{}: fmi-rs: {e}", fmu.display()));
     assert_eq!(description.fmi_version, version.number(), "{}", fmu.display());
     // fmi-rs reads the description into its schema types strictly (an unknown element or
@@ -72,7 +79,6 @@ fn simulate(fmu: &Path, id: &str, version: FmiVersion, opt: &Options) -> Vec<(St
     let count = |c: Causality| ours.description.model_variables.variables.iter().filter(|v| v.causality() == c).count();
     assert_eq!((counts.num_inputs, counts.num_outputs), (count(Causality::Input), count(Causality::Output)), "{id}");
 
-    let input = reference_dir(id).join(format!("{id}_in.csv"));
     let options = FmiSimOptions {
         interface: Interface::CoSimulation(CoSimulationOptions {
             common: CommonOptions {
@@ -86,7 +92,7 @@ fn simulate(fmu: &Path, id: &str, version: FmiVersion, opt: &Options) -> Vec<(St
             ..Default::default()
         }),
         model: fmu.to_path_buf(),
-        input_file: input.is_file().then_some(input),
+        input_file: input,
         ..Default::default()
     };
     let (batch, stats) = fmi_sim::simulate(&options).unwrap_or_else(|e| panic!("{}: fmi-sim: {e}", fmu.display()));
@@ -171,20 +177,109 @@ fn drop_attribute(line: &str, tag: &str, attr: &str) -> String {
     line
 }
 
+/// Every element of an XML text with its attributes, in document order.
+fn elements(xml: &str) -> Vec<(String, Vec<(String, String)>)> {
+    let mut reader = quick_xml::Reader::from_str(xml);
+    let mut out = vec![];
+    loop {
+        match reader.read_event().unwrap() {
+            quick_xml::events::Event::Start(e) | quick_xml::events::Event::Empty(e) => {
+                let attrs = e
+                    .attributes()
+                    .map(|a| {
+                        let a = a.unwrap();
+                        (String::from_utf8_lossy(a.key.as_ref()).into_owned(), a.unescape_value().unwrap().into_owned())
+                    })
+                    .collect();
+                out.push((String::from_utf8_lossy(e.name().as_ref()).into_owned(), attrs));
+            }
+            quick_xml::events::Event::Eof => return out,
+            _ => {}
+        }
+    }
+}
+
+fn attribute<'a>(element: &'a (String, Vec<(String, String)>), name: &str) -> &'a str {
+    element
+        .1
+        .iter()
+        .find(|(k, _)| k == name)
+        .map(|(_, v)| v.as_str())
+        .unwrap_or_else(|| panic!("{} has no {name}", element.0))
+}
+
+/// The FMU's FMI-LS-REF folder read back (src/ls_ref.rs): the manifest's name and version, each
+/// related file present, the experiment's settings, stimuli and references, each file as in
+/// crosscheck/<Id>/. Returns the experiment, and its reference and input files extracted to `dir`.
+fn embedded_reference(fmu: &Path, id: &str, dir: &Path) -> (Options, PathBuf, Option<PathBuf>) {
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
+    let mut read = |name: &str| {
+        let mut bytes = Vec::new();
+        let path = format!("{}{name}", ls_ref::FOLDER);
+        let mut file = archive.by_name(&path).unwrap_or_else(|_| panic!("{}: no {path}", fmu.display()));
+        std::io::Read::read_to_end(&mut file, &mut bytes).unwrap();
+        bytes
+    };
+    let manifest = elements(&String::from_utf8(read("fmi-ls-manifest.xml")).unwrap());
+    assert_eq!(manifest[0].0, "fmiReferences", "{}", fmu.display());
+    assert_eq!(attribute(&manifest[0], "xmlns:fmi-ls"), ls_ref::MANIFEST_NS);
+    assert_eq!(attribute(&manifest[0], "fmi-ls:fmi-ls-name"), ls_ref::NAME);
+    assert_eq!(attribute(&manifest[0], "fmi-ls:fmi-ls-version"), ls_ref::VERSION);
+    let related: Vec<_> = manifest.iter().filter(|e| e.0 == "Related").collect();
+    let experiments = related
+        .iter()
+        .find(|e| attribute(e, "role") == "experiment" && attribute(e, "type") == ls_ref::EXPERIMENTS_TYPE)
+        .unwrap_or_else(|| panic!("{}: the manifest names no experiment file", fmu.display()));
+    for r in &related {
+        assert!(!read(attribute(r, "source")).is_empty(), "{}: {} is empty", fmu.display(), attribute(r, "source"));
+    }
+    let experiments = elements(&String::from_utf8(read(attribute(experiments, "source"))).unwrap());
+    assert_eq!(
+        (experiments[0].0.as_str(), attribute(&experiments[0], "xmlns")),
+        ("Experiments", ls_ref::EXPERIMENTS_NS)
+    );
+    let transient = experiments.iter().find(|e| e.0 == "TransientExperiment").expect("no TransientExperiment");
+    let number = |name: &str| attribute(transient, name).parse::<f64>().unwrap();
+    let opt = Options {
+        start: number("startTime"),
+        stop: number("stopTime"),
+        step: number("stepSize"),
+        tolerance: number("tolerance"),
+    };
+    let committed = reference_dir(id);
+    assert_eq!(
+        opt,
+        Options::parse(&std::fs::read_to_string(committed.join(format!("{id}_ref.opt"))).unwrap()).unwrap()
+    );
+    let mut extract = |tag: &str| {
+        let source = attribute(experiments.iter().find(|e| e.0 == tag)?, "source").to_string();
+        let bytes = read(&source);
+        assert_eq!(bytes, std::fs::read(committed.join(&source)).unwrap(), "{}: {source}", fmu.display());
+        let path = dir.join(&source);
+        std::fs::write(&path, bytes).unwrap();
+        Some(path)
+    };
+    let reference = extract("References").unwrap_or_else(|| panic!("{}: no References", fmu.display()));
+    let input = extract("Stimuli");
+    assert_eq!(input.is_some(), committed.join(format!("{id}_in.csv")).is_file(), "{}: Stimuli", fmu.display());
+    (opt, reference, input)
+}
+
 fn check(version: FmiVersion) {
     let out = version.out_dir(&common::fmu_dir());
     let scratch = tempfile::tempdir().unwrap();
     for id in common::model_ids() {
         let fmu = out.join(format!("{id}.fmu"));
         assert!(fmu.is_file(), "{} is missing: run cargo fmus first", fmu.display());
+        let embedded = scratch.path().join(format!("{id}-extra"));
+        std::fs::create_dir_all(&embedded).unwrap();
+        let (opt, reference, input) = embedded_reference(&fmu, id, &embedded);
         let fmu = match version {
             FmiVersion::Fmi2 => fmu,
             FmiVersion::Fmi3 => without_fmi_rs_gaps(&fmu, scratch.path()),
         };
-        let (header, rows) = read_reference(&reference_dir(id).join(format!("{id}_ref.csv")));
-        let opt =
-            Options::parse(&std::fs::read_to_string(reference_dir(id).join(format!("{id}_ref.opt"))).unwrap()).unwrap();
-        let columns = simulate(&fmu, id, version, &opt);
+        let (header, rows) = read_reference(&reference);
+        let columns = simulate(&fmu, id, version, &opt, input);
         let column = |name: &str| {
             &columns.iter().find(|(n, _)| n == name).unwrap_or_else(|| panic!("{id}: fmi-sim recorded no {name:?}")).1
         };
