@@ -85,14 +85,16 @@ fn profile(id: &str, input: &str, stop: f64, h: f64) -> Option<Rows> {
         // the eccentrics' angles (read by the phase-locked law only; eq 11 ignores them)
         ("PositionController", "theta_d") => ramp(0.0, -1100.0 * stop, stop),
         ("PositionController", "theta_e") => ramp(0.0, 900.0 * stop, stop),
-        // eqs (3)-(5): motor D at +1200 rad/s and motor E at -1050 rad/s on the platform, at
-        // half the ~0.5 N above: at full amplitude leg 3 lifts off at t = 5.05 ms, outside the
-        // quasi-static contact model, and the FMU warns (docs/assumptions.md, "Reference
-        // experiments stay inside the model"); at half, every N_i stays above 0.1 N
-        ("Platform", "f_x_d") => harmonic(0.25, 1200.0, 0.0, stop),
+        // eqs (3)-(5): motor D at +1200 rad/s and motor E at -1050 rad/s on the platform; the
+        // vertical force and moment at half the ~0.5 N above: at full amplitude leg 3 lifts off
+        // at t = 5.05 ms, outside the quasi-static contact model, and the FMU warns
+        // (docs/assumptions.md, "Reference experiments"); at half every N_i stays above 0.1 N.
+        // The horizontal force stays full, so the legs mostly slide (near the stick limit the
+        // run is so sensitive that importers' rounding moves the pose by percent).
+        ("Platform", "f_x_d") => harmonic(0.5, 1200.0, 0.0, stop),
         ("Platform", "f_z_d") => harmonic(0.25, 1200.0, half_pi, stop),
         ("Platform", "n_y_d") => harmonic(0.0025, 1200.0, half_pi, stop),
-        ("Platform", "f_x_e") => harmonic(0.2, -1050.0, 0.0, stop),
+        ("Platform", "f_x_e") => harmonic(0.4, -1050.0, 0.0, stop),
         ("Platform", "f_z_e") => harmonic(0.2, -1050.0, half_pi, stop),
         ("Platform", "n_y_e") => harmonic(-0.002, -1050.0, half_pi, stop),
         // eq (1): one eccentric at 1000 rad/s on the 1-dof body

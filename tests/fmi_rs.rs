@@ -29,10 +29,6 @@ const RELATIVE: f64 = 1e-9;
 /// later (the Platform), this many steps of the column's fastest change (the bound
 /// docs/compatibility.md gives the engines).
 const STEPS_OF_SLOPE: f64 = 2.0;
-/// The FMUs with Coulomb stick-slip: there the flipped decisions accumulate into the pose over
-/// the run (sub-nanometre here: fmi-rs's FMI 3.0 path puts the Platform's y 6e-11 m off), so
-/// these also get this share of the column's peak.
-const STICK_SLIP: (&[&str], f64) = (&["OneDof", "Platform"], 0.1);
 
 fn reference_dir(id: &str) -> PathBuf {
     common::workspace_root().join("crosscheck").join(id)
@@ -294,8 +290,7 @@ fn check(version: FmiVersion) {
                 .windows(2)
                 .zip(time.windows(2))
                 .fold(0.0f64, |m, (s, t)| m.max(((s[1] - s[0]) / (t[1] - t[0])).abs()));
-            let drift = if STICK_SLIP.0.contains(&id) { STICK_SLIP.1 * peak } else { 0.0 };
-            let bound = RELATIVE * peak + STEPS_OF_SLOPE * opt.step * slope + drift;
+            let bound = RELATIVE * peak + STEPS_OF_SLOPE * opt.step * slope;
             for row in &rows {
                 let i = time.partition_point(|&t| t < row[0] - 1e-12);
                 assert!(
