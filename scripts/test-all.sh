@@ -9,6 +9,10 @@ bash scripts/setup.sh --all
 export VENV="${VENV:-$PWD/.venv}"
 bash scripts/python-env.sh >/dev/null
 
+# The tests record the importers' results here for the compatibility folder (src/compatibility.rs):
+# start empty, so that only this run's results count.
+rm -rf out/compatibility-records
+
 echo "== building and packaging the FMUs"
 cargo fmus
 
@@ -29,6 +33,10 @@ bash scripts/python-package.sh >/dev/null
 
 echo "== Python tests (FMPy, fmutool, microrobot package)"
 "$VENV/bin/python" -m pytest tests/python -q -p no:cacheprovider
+
+echo "== compatibility information: out/compatibility (FMPy's cross-check validator; docs/compatibility.md)"
+cargo microrobot compatibility --out out/compatibility
+"$VENV/bin/python" -m pytest tests/python/compatibility_check.py -q -p no:cacheprovider
 
 echo "== fuzz targets, a short run of each (scripts/fuzz-short.sh; nightly + cargo-fuzz)"
 FUZZ_SECONDS="${FUZZ_SECONDS:-30}" bash scripts/fuzz-short.sh

@@ -1,6 +1,7 @@
 //! `microrobot`: builds the FMUs, packages and runs the paper's scenarios with the
 //! co-simulation master.
 
+mod compatibility;
 mod crosscheck;
 
 use clap::{Parser, Subcommand};
@@ -119,6 +120,18 @@ enum Cmd {
     Characterise {
         #[arg(long, default_value = "out/characterise")]
         out: PathBuf,
+    },
+    /// Compatibility information in the FMI project's layout (fmus/ and results/ folders, see
+    /// src/compatibility.rs) from the .fmu files, crosscheck/ and the records the tests wrote.
+    Compatibility {
+        #[arg(long, default_value = "out/compatibility")]
+        out: PathBuf,
+        /// Where the .fmu files are.
+        #[arg(long, default_value = "out/fmus")]
+        fmus: PathBuf,
+        /// Where the tests wrote their records.
+        #[arg(long, default_value = compatibility::RECORDS)]
+        records: PathBuf,
     },
     /// FMI Cross-Check files of every FMU (<Id>/<Id>_ref.csv, _in.csv, _ref.opt); see src/crosscheck.rs.
     Crosscheck {
@@ -327,6 +340,9 @@ fn main() -> ExitCode {
         Cmd::Paper { out } => paper(&out),
         Cmd::Accuracy { fmus, method, orders, reference } => accuracy(&fmus, method, reference, &orders),
         Cmd::Characterise { out } => microrobot::characterise::write_all(&out),
+        Cmd::Compatibility { out, fmus, records } => compatibility::write(&fmus, &records, &out).map(|dirs| {
+            eprintln!("{} folders in {}", dirs.len(), out.display());
+        }),
         Cmd::Crosscheck { out, fmus } => {
             crosscheck::write_all(&fmus, &out).map(|dirs| dirs.iter().for_each(|d| println!("{}", d.display())))
         }

@@ -261,6 +261,41 @@ fn embedded_reference(fmu: &Path, id: &str, dir: &Path) -> (Options, PathBuf, Op
     (opt, reference, input)
 }
 
+/// The version Cargo.lock resolved for `package`.
+fn locked_version(package: &str) -> String {
+    let lock = std::fs::read_to_string(common::workspace_root().join("Cargo.lock")).unwrap();
+    let key = format!("name = \"{package}\"\nversion = \"");
+    let at = lock.find(&key).unwrap_or_else(|| panic!("{package} is not in Cargo.lock")) + key.len();
+    lock[at..at + lock[at..].find('"').unwrap()].to_string()
+}
+
+/// The record `cargo microrobot compatibility` reads (src/compatibility.rs): written only once
+/// the run's assertions held, with fmi-rs's output at the reference's times.
+fn record(version: FmiVersion, id: &str, header: &[String], rows: &[Vec<f64>], out: &[Vec<f64>], checked: &str) {
+    let dir = common::workspace_root().join("out/compatibility-records");
+    std::fs::create_dir_all(&dir).unwrap();
+    let stem = format!("fmi-rs_{}_{id}", version.number());
+    let mut csv = header.iter().map(|h| format!("\"{h}\"")).collect::<Vec<_>>().join(",") + "\n";
+    for (row, values) in rows.iter().zip(out) {
+        csv += &format!("{:e}", row[0]);
+        for v in values {
+            csv += &format!(",{v:e}");
+        }
+        csv += "\n";
+    }
+    std::fs::write(dir.join(format!("{stem}_out.csv")), csv).unwrap();
+    let json = serde_json::json!({
+        "importer": "fmi-rs",
+        "version": format!("{} (fmi-sim {})", locked_version("fmi"), locked_version("fmi-sim")),
+        "fmi_version": version.number(),
+        "platform": match version { FmiVersion::Fmi2 => "linux64", FmiVersion::Fmi3 => "x86_64-linux" },
+        "model": id,
+        "checked": checked,
+        "out_csv": format!("{stem}_out.csv"),
+    });
+    std::fs::write(dir.join(format!("{stem}.json")), json.to_string()).unwrap();
+}
+
 fn check(version: FmiVersion) {
     let out = version.out_dir(&common::fmu_dir());
     let scratch = tempfile::tempdir().unwrap();
@@ -281,6 +316,7 @@ fn check(version: FmiVersion) {
         };
         let time = column("time");
         let (mut worst, mut most_used) = ((0.0f64, String::new()), 0.0f64);
+        let mut out: Vec<Vec<f64>> = vec![vec![]; rows.len()];
         for (k, name) in header.iter().enumerate().skip(1) {
             let sim = column(name);
             let peak = rows.iter().fold(0.0f64, |m, r| m.max(r[k].abs())).max(f64::MIN_POSITIVE);
@@ -291,7 +327,7 @@ fn check(version: FmiVersion) {
                 .zip(time.windows(2))
                 .fold(0.0f64, |m, (s, t)| m.max(((s[1] - s[0]) / (t[1] - t[0])).abs()));
             let bound = RELATIVE * peak + STEPS_OF_SLOPE * opt.step * slope;
-            for row in &rows {
+            for (r, row) in rows.iter().enumerate() {
                 let i = time.partition_point(|&t| t < row[0] - 1e-12);
                 assert!(
                     i < time.len() && (time[i] - row[0]).abs() < 1e-12,
@@ -309,21 +345,28 @@ fn check(version: FmiVersion) {
                     row[k]
                 );
                 let used = (sim[i] - row[k]).abs() / bound;
+                out[r].push(sim[i]);
                 if relative > worst.0 {
                     worst = (relative, format!("{name} at t = {}", row[0]));
                 }
                 most_used = most_used.max(used);
             }
         }
-        eprintln!(
-            "{id} (FMI {}): {} rows x {} outputs as the reference; largest difference {:.1e} of the peak ({}); at most {:.0} % of the bound",
-            version.number(),
+        let checked = format!(
+            "{}; Co-Simulation run of {id}_ref.opt with {id}_in.csv reproduces {id}_ref.csv: {} rows x {} outputs, largest difference {:.1e} of the column's peak ({}), at most {:.0} % of the bound (tests/fmi_rs.rs)",
+            match version {
+                FmiVersion::Fmi2 => "modelDescription.xml read by fmi-rs as it is",
+                FmiVersion::Fmi3 =>
+                    "modelDescription.xml read by fmi-rs once the standard attributes it lacks (Float64 unit, displayUnit; BaseUnit A) are taken out",
+            },
             rows.len(),
             header.len() - 1,
             worst.0,
             worst.1,
             most_used * 100.0
         );
+        eprintln!("{id} (FMI {}): {checked}", version.number());
+        record(version, id, &header, &rows, &out, &checked);
     }
 }
 

@@ -186,3 +186,25 @@ def run_open_loop(v_d: float, v_e: float, duration: float = 0.3, h: float = H,
     finally:
         for s in (d, e, p):
             s.close()
+
+
+RECORDS = REPO / "out" / "compatibility-records"
+
+
+def record_result(importer: str, version: str, fmi_version: str, platform: str, model: str,
+                  checked: str, names=None, rows=None) -> None:
+    """A record for `cargo microrobot compatibility` (src/compatibility.rs): call it only once
+    the test's assertions held. `names` and `rows` (time first) are the importer's output at the
+    reference's times, written beside it as the result's `_out.csv`."""
+    import json
+
+    RECORDS.mkdir(parents=True, exist_ok=True)
+    stem = f"{importer}_{fmi_version}_{model}"
+    record = dict(importer=importer, version=version, fmi_version=fmi_version, platform=platform,
+                  model=model, checked=checked, out_csv=None)
+    if rows is not None:
+        lines = [",".join(f'"{n}"' for n in names)]
+        lines += [",".join(repr(float(v)) for v in row) for row in rows]
+        (RECORDS / f"{stem}_out.csv").write_text("\n".join(lines) + "\n")
+        record["out_csv"] = f"{stem}_out.csv"
+    (RECORDS / f"{stem}.json").write_text(json.dumps(record))

@@ -11,6 +11,13 @@ import numpy as np
 from fmpy import read_model_description, simulate_fmu
 from fmpy.validation import validate_fmu
 
+from fmu_helpers import record_result
+
+
+def fmutool_version():
+    import importlib.metadata
+    return importlib.metadata.version("fmu-manipulation-toolbox")
+
 
 def test_fmpy_validate(any_fmu):
     problems = validate_fmu(str(any_fmu))
@@ -38,6 +45,9 @@ def test_fmutool_check(any_fmu):
     # else than INFO is a finding.
     levels = {line.split("|", 1)[0].strip() for line in out.splitlines() if "|" in line}
     assert levels <= {"INFO"}, out
+    record_result("fmutool", fmutool_version(), "2.0", "linux64", any_fmu.stem,
+                  "fmutool -check: compliant with FMI-2.0, no semantic error, nothing above INFO "
+                  "(static checks, no simulation; tests/python/test_compliance.py)")
 
 
 def test_default_experiment(any_fmu):

@@ -24,7 +24,9 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.cross_check.validate_vendor_repo import validate_test_fmu
 from fmpy.util import read_csv, read_ref_opt_file
 
-from fmu_helpers import FMU_DIR, REPO
+import fmpy
+
+from fmu_helpers import FMU_DIR, REPO, record_result
 
 CROSSCHECK = REPO / "crosscheck"
 FRESH_REL = 1e-9
@@ -38,6 +40,11 @@ FMPY_REL = 1e-5
 @pytest.fixture(scope="module")
 def fresh(fresh_crosscheck):
     return fresh_crosscheck
+
+
+def master_version():
+    import tomllib
+    return tomllib.loads((REPO / "Cargo.toml").read_text())["workspace"]["package"]["version"]
 
 
 def ids():
@@ -72,6 +79,10 @@ def test_reference_equals_a_fresh_run_to_rounding(fresh):
         for s in ours.dtype.names[1:]:
             d = float(np.max(np.abs(ours[s] - new[s])))
             assert d <= FRESH_REL * float(np.max(np.abs(new[s]))), (i, s, d)
+        record_result("microrobot-master", master_version(), "2.0", "linux64", i,
+                      f"a fresh cargo microrobot crosscheck reproduces {i}_ref.csv to {FRESH_REL:g} of each "
+                      "column's peak (tests/python/test_crosscheck.py)",
+                      new.dtype.names, [tuple(r) for r in new])
 
 
 def test_files_pass_fmpys_cross_check_validator(fresh, tmp_path):
@@ -108,3 +119,7 @@ def test_fmpy_reproduces_the_reference_from_the_files(any_fmu):
     print(f"\n{i}: FMPy vs _ref.csv, max |d| / max |ref| per column: "
           + ", ".join(f"{s} {v:.1e}" for s, v in worst.items()))
     assert all(v <= FMPY_REL for v in worst.values()), worst
+    record_result("FMPy", fmpy.__version__, "2.0", "linux64", i,
+                  f"simulate_fmu with {i}_ref.opt and {i}_in.csv reproduces {i}_ref.csv: largest difference "
+                  f"{max(worst.values()):.1e} of the column's peak, bound {FMPY_REL:g} (tests/python/test_crosscheck.py)",
+                  ref.dtype.names, [tuple(float(r[n]) for n in ref.dtype.names) for r in res])

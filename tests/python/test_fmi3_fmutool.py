@@ -9,8 +9,8 @@ import subprocess
 import pytest
 
 from conftest import registered_ids
-from fmu_helpers import FMU_DIR
-from test_compliance import _fmutool
+from fmu_helpers import FMU_DIR, record_result
+from test_compliance import _fmutool, fmutool_version
 
 
 @pytest.mark.parametrize("fmu_id", registered_ids())
@@ -26,3 +26,6 @@ def test_fmutool_check_fmi3(fmu_id):
     assert "No semantic error against the FMI-3 standard" in out, out
     levels = {line.split("|", 1)[0].strip() for line in out.splitlines() if "|" in line}
     assert levels <= {"INFO"}, out
+    record_result("fmutool", fmutool_version(), "3.0", "x86_64-linux", fmu_id,
+                  "fmutool -check: compliant with FMI-3.0, no semantic error, nothing above INFO "
+                  "(static checks, no simulation; tests/python/test_fmi3_fmutool.py)")
