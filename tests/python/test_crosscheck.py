@@ -32,8 +32,8 @@ CROSSCHECK = REPO / "crosscheck"
 FRESH_REL = 1e-9
 # FMPy vs our reference: rounding (its input interpolation's arithmetic differs from ours) is
 # amplified only by the Platform's nonsmooth friction, where a stick-slip decision at a
-# threshold can flip a step earlier: measured 4.2e-6 (Platform.F_1x), 1e-7..6e-7 on its
-# pose and speeds; every other FMU <= 3e-15.
+# threshold can flip a step earlier: measured 6.7e-8 with the reference input of issue 26
+# (no lift-off; 4.2e-6 before); every other FMU <= 3e-15.
 FMPY_REL = 1e-5
 
 
