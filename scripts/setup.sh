@@ -6,11 +6,13 @@
 #                                  fmi-sys's bindgen, fontconfig and a font for the plot
 #   bash scripts/setup.sh --cross  that, plus the cross toolchains of the other platforms: MinGW
 #                                  and wine64 (win64, docs/windows.md), Debian's aarch64 gcc and
-#                                  qemu-user (aarch64-linux, docs/fmi3.md) and rustup's targets;
+#                                  qemu-user (aarch64-linux, docs/fmi3.md), cargo-zigbuild and
+#                                  zig (macOS, docs/compatibility.md) and rustup's targets;
 #                                  `cargo fmus --platform ...` runs it when a toolchain is missing
 #   bash scripts/setup.sh --all    that, plus what the test command needs: valgrind, the de_DE
 #                                  locale, python3-venv, headless Chromium, rustfmt and clippy
 set -euo pipefail
+cd "$(dirname "$0")/.."
 
 level=main
 case "${1:-}" in
@@ -54,6 +56,21 @@ install gcc libc6-dev libclang-dev pkg-config libfontconfig1-dev fonts-dejavu-co
 install wine64 gcc-mingw-w64-x86-64 gcc-aarch64-linux-gnu libc6-dev-arm64-cross qemu-user
 rust_target x86_64-pc-windows-gnu
 rust_target aarch64-unknown-linux-gnu
+# macOS (darwin64, x86_64-darwin, aarch64-darwin): rustup's targets, cargo-zigbuild (crates.io)
+# and zig as the linker from PyPI's ziglang in a venv (.tools/zig-venv; src/package.rs finds it
+# there). Built and checked by tests/darwin_binaries.rs, not run (no macOS loader).
+rust_target x86_64-apple-darwin
+rust_target aarch64-apple-darwin
+if ! command -v cargo-zigbuild >/dev/null; then
+  echo "setup: installing cargo-zigbuild (cargo install)"
+  cargo install --locked --quiet cargo-zigbuild@0.25.0
+fi
+if ! .tools/zig-venv/bin/python -m ziglang version >/dev/null 2>&1; then
+  install python3-venv
+  echo "setup: installing zig (PyPI ziglang) into .tools/zig-venv"
+  python3 -m venv .tools/zig-venv
+  .tools/zig-venv/bin/pip install --quiet ziglang==0.17.1
+fi
 [ "$level" = cross ] && exit 0
 
 # The tests: valgrind (leak checks), the de_DE.UTF-8 locale (decimal-comma test), the Python

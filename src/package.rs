@@ -30,6 +30,10 @@ pub enum Platform {
     Linux64,
     Win64,
     Aarch64Linux,
+    /// macOS on Intel: FMI 2.0's darwin64, FMI 3.0's x86_64-darwin.
+    Darwin64,
+    /// macOS on Apple silicon: FMI 3.0's aarch64-darwin (FMI 2.0 has no name for it).
+    Aarch64Darwin,
 }
 
 /// The Rust target the win64 libraries are cross-built for (MinGW-w64, Debian's
@@ -43,6 +47,13 @@ pub const AARCH64_TARGET: &str = "aarch64-unknown-linux-gnu";
 const AARCH64_GCC: &str = "aarch64-linux-gnu-gcc";
 /// Debian's aarch64 sysroot (libc6-dev-arm64-cross): headers for bindgen, libraries for qemu.
 pub const AARCH64_SYSROOT: &str = "/usr/aarch64-linux-gnu";
+
+/// The Rust targets of the macOS libraries, cross-built with cargo-zigbuild, zig (PyPI's
+/// ziglang) as the linker against its macOS libc stubs: built and checked
+/// (tests/darwin_binaries.rs), not run here.
+pub const DARWIN_TARGETS: [&str; 2] = ["x86_64-apple-darwin", "aarch64-apple-darwin"];
+/// Where `bash scripts/setup.sh --cross` installs ziglang (a venv, relative to the workspace).
+pub const ZIG_VENV: &str = ".tools/zig-venv";
 
 /// The version of the standard an .fmu file is written for.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -86,18 +97,25 @@ impl Platform {
             (FmiVersion::Fmi3, Platform::Linux64) => Some("x86_64-linux"),
             (FmiVersion::Fmi3, Platform::Win64) => Some("x86_64-windows"),
             (FmiVersion::Fmi3, Platform::Aarch64Linux) => Some("aarch64-linux"),
+            (FmiVersion::Fmi2, Platform::Darwin64) => Some("darwin64"),
+            (FmiVersion::Fmi3, Platform::Darwin64) => Some("x86_64-darwin"),
+            (FmiVersion::Fmi2, Platform::Aarch64Darwin) => None,
+            (FmiVersion::Fmi3, Platform::Aarch64Darwin) => Some("aarch64-darwin"),
         }
     }
 
     /// Every platform, in the order they are built.
-    pub const ALL: [Platform; 3] = [Platform::Linux64, Platform::Win64, Platform::Aarch64Linux];
+    pub const ALL: [Platform; 5] =
+        [Platform::Linux64, Platform::Win64, Platform::Aarch64Linux, Platform::Darwin64, Platform::Aarch64Darwin];
 
     pub fn parse(s: &str) -> Result<Platform, String> {
         match s {
             "linux64" => Ok(Platform::Linux64),
             "win64" => Ok(Platform::Win64),
             "aarch64-linux" => Ok(Platform::Aarch64Linux),
-            _ => Err(format!("unknown platform {s:?} (linux64, win64 or aarch64-linux)")),
+            "darwin64" | "x86_64-darwin" => Ok(Platform::Darwin64),
+            "aarch64-darwin" => Ok(Platform::Aarch64Darwin),
+            _ => Err(format!("unknown platform {s:?} (linux64, win64, aarch64-linux, darwin64 or aarch64-darwin)")),
         }
     }
 
@@ -106,6 +124,7 @@ impl Platform {
         match self {
             Platform::Linux64 | Platform::Aarch64Linux => format!("lib{library}.so"),
             Platform::Win64 => format!("{library}.dll"),
+            Platform::Darwin64 | Platform::Aarch64Darwin => format!("lib{library}.dylib"),
         }
     }
 
@@ -114,6 +133,7 @@ impl Platform {
         match self {
             Platform::Linux64 | Platform::Aarch64Linux => format!("{id}.so"),
             Platform::Win64 => format!("{id}.dll"),
+            Platform::Darwin64 | Platform::Aarch64Darwin => format!("{id}.dylib"),
         }
     }
 
@@ -123,6 +143,8 @@ impl Platform {
             Platform::Linux64 => None,
             Platform::Win64 => Some(WINDOWS_TARGET),
             Platform::Aarch64Linux => Some(AARCH64_TARGET),
+            Platform::Darwin64 => Some(DARWIN_TARGETS[0]),
+            Platform::Aarch64Darwin => Some(DARWIN_TARGETS[1]),
         }
     }
 
@@ -150,7 +172,7 @@ impl Platform {
 /// reason.
 pub fn available_platforms() -> (Vec<Platform>, Vec<(Platform, String)>) {
     let (mut built, mut skipped) = (vec![Platform::Linux64], vec![]);
-    for p in [Platform::Win64, Platform::Aarch64Linux] {
+    for p in Platform::ALL.into_iter().filter(|&p| p != Platform::Linux64) {
         match cross_env(p) {
             Ok(_) => built.push(p),
             Err(why) => skipped.push((p, why)),
@@ -206,7 +228,29 @@ fn cross_env(platform: Platform) -> Result<Vec<(String, String)>, String> {
             Ok(vec![(var, windows_toolchain()?)])
         }
         Platform::Aarch64Linux => aarch64_toolchain(),
+        Platform::Darwin64 | Platform::Aarch64Darwin => darwin_toolchain(platform.rust_target().unwrap_or_default()),
     }
+}
+
+/// Checks the macOS cross toolchain: rustup's target, cargo-zigbuild, and zig from the ziglang
+/// venv; returns what the build needs: zig's path for cargo-zigbuild, and bindgen pointed at
+/// zig's macOS libc headers (fmi-sys's headers include <stdint.h> and <stddef.h>).
+fn darwin_toolchain(target: &str) -> Result<Vec<(String, String)>, String> {
+    rust_target_installed(target)?;
+    let zigbuild = Command::new("cargo-zigbuild").arg("--version").output();
+    if !zigbuild.is_ok_and(|o| o.status.success()) {
+        return Err("cargo-zigbuild is not installed (cargo install --locked cargo-zigbuild)".into());
+    }
+    let site = workspace_root().join(ZIG_VENV).join("lib");
+    let zig_dir = std::fs::read_dir(&site)
+        .ok()
+        .and_then(|d| d.flatten().map(|e| e.path().join("site-packages/ziglang")).find(|p| p.join("zig").is_file()))
+        .ok_or_else(|| format!("no zig in {} (pip install ziglang there)", site.display()))?;
+    let headers = zig_dir.join("lib/libc/include/any-darwin-any");
+    Ok(vec![
+        ("CARGO_ZIGBUILD_ZIG_PATH".into(), zig_dir.join("zig").display().to_string()),
+        (format!("BINDGEN_EXTRA_CLANG_ARGS_{}", target.replace('-', "_")), format!("-isystem {}", headers.display())),
+    ])
 }
 
 /// Checks the Windows cross toolchain; returns the clang arguments fmi-sys's bindgen needs for
@@ -236,7 +280,9 @@ pub fn build_env(platform: Platform) -> Result<Vec<(String, String)>, String> {
 pub fn build_libraries(platform: Platform, profile: &str) -> Result<(), String> {
     let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
     let mut cmd = Command::new(cargo);
-    cmd.current_dir(workspace_root()).args(["build", "--profile", profile, "--quiet"]);
+    // cargo-zigbuild links the macOS libraries with zig (a drop-in for cargo build)
+    let build = if matches!(platform, Platform::Darwin64 | Platform::Aarch64Darwin) { "zigbuild" } else { "build" };
+    cmd.current_dir(workspace_root()).args([build, "--profile", profile, "--quiet"]);
     if let Some(t) = platform.rust_target() {
         cmd.args(["--target", t]);
     }

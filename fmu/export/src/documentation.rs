@@ -50,12 +50,17 @@ fn platform_name(folder: &str) -> String {
 /// reference result section.
 pub fn packaging_html(id: &str, packaging: &Packaging) -> (String, String) {
     let platforms: Vec<String> = packaging.platforms.iter().map(|p| platform_name(p)).collect();
-    let using = format!(
+    let mut using = format!(
         "<p>This file is an <strong>FMI {} Co-Simulation</strong> FMU with the shared libraries {}. \
          It needs no tool of its own; several instances may run in one process.</p>\n",
         packaging.fmi_version,
         platforms.join(", ")
     );
+    if packaging.platforms.iter().any(|p| p.contains("darwin")) {
+        using += "<p>The macOS libraries are built and checked, not run here: cross-built, then checked to be \
+                  Mach-O dynamic libraries of their architecture exporting every function of the API and \
+                  loading only system libraries; the project has no macOS machine to run them on.</p>\n";
+    }
     if packaging.reference_files.is_empty() {
         return (using, String::new());
     }
@@ -259,6 +264,10 @@ mod tests {
         let html = finish_page(&format!("a{PACKAGING_MARKER}b{REFERENCE_MARKER}c"), "X", &p);
         assert!(html.contains("FMI 2.0 Co-Simulation") && html.contains("(Windows x86-64)"), "{html}");
         assert!(html.contains("<img src=\"X_ref.png\"") && !html.contains("<!-- packaging"), "{html}");
+        assert!(!html.contains("not run here"), "{html}");
+        let mac = Packaging { platforms: &["x86_64-darwin", "aarch64-darwin"], ..p };
+        let html = finish_page(&format!("a{PACKAGING_MARKER}b"), "X", &mac);
+        assert!(html.contains("(macOS aarch64)") && html.contains("built and checked, not run here"), "{html}");
         let none = Packaging { reference_files: &[], ..p };
         assert!(!finish_page(REFERENCE_MARKER, "X", &none).contains("Reference result"));
     }
