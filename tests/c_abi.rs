@@ -480,8 +480,9 @@ fn instantiate_refuses_bad_arguments() {
         let wrong_guid = c"{00000000-0000-0000-0000-000000000000}";
         let res = fmu.resource_uri.as_ptr();
         let take = || std::mem::take(&mut *sink.entries.lock().unwrap());
-        let cases: [(&str, *const c_char, i32, *const c_char, bool); 5] = [
-            ("model exchange", name.as_ptr(), MODEL_EXCHANGE as i32, fmu.guid.as_ptr(), true),
+        let cases: [(&str, *const c_char, i32, *const c_char, bool); 6] = [
+            ("fmuType 7", name.as_ptr(), 7, fmu.guid.as_ptr(), true),
+            ("model exchange, wrong token", name.as_ptr(), MODEL_EXCHANGE as i32, wrong_guid.as_ptr(), true),
             ("wrong GUID", name.as_ptr(), CO_SIMULATION as i32, wrong_guid.as_ptr(), true),
             ("NULL GUID", name.as_ptr(), CO_SIMULATION as i32, null(), true),
             ("empty name", c"".as_ptr(), CO_SIMULATION as i32, fmu.guid.as_ptr(), true),
@@ -499,8 +500,8 @@ fn instantiate_refuses_bad_arguments() {
             if what.contains("GUID") {
                 assert!(log.iter().any(|e| e.message.contains("GUID")), "{}: {what}: {log:?}", fmu.id);
             }
-            if what == "model exchange" {
-                assert!(log.iter().any(|e| e.message.to_lowercase().contains("model exchange")), "{log:?}");
+            if what == "fmuType 7" {
+                assert!(log.iter().any(|e| e.message.contains("fmuType 7")), "{log:?}");
             }
         }
         // No callbacks at all, and callbacks without a logger.

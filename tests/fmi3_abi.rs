@@ -388,16 +388,20 @@ fn refuses_what_it_does_not_support_with_the_tables_reason() {
                 Some(record),
             )
         };
-        assert!(c.is_null() && log.take().contains("Model Exchange is not supported"), "{}", fmu.id);
+        // A Model Exchange instance from the same token where the FMU offers Model Exchange.
+        let offers_me =
+            std::fs::read_to_string(fmu._dir.path().join("modelDescription.xml")).unwrap().contains("<ModelExchange");
+        assert_eq!(c.is_null(), !offers_me, "{}: {}", fmu.id, log.take());
+        unsafe { lib.fmi3FreeInstance(c) };
 
         let inst = Inst::new(&fmu);
         let c = inst.c;
         inst.refused(unsafe { lib.fmi3EnterConfigurationMode(c) }, "no structural parameters");
-        inst.refused(unsafe { lib.fmi3EnterEventMode(c) }, "hasEventMode=false");
+        inst.refused(unsafe { lib.fmi3EnterEventMode(c) }, "a Model Exchange function");
         inst.init();
         inst.save();
         inst.refused(unsafe { lib.fmi3EnterStepMode(c) }, "never in Event Mode");
-        inst.refused(unsafe { lib.fmi3SetTime(c, 1.0) }, "Model Exchange is not supported");
+        inst.refused(unsafe { lib.fmi3SetTime(c, 1.0) }, "made for Co-Simulation");
         inst.refused(unsafe { lib.fmi3ActivateModelPartition(c, 0, 0.0) }, "Scheduled Execution");
         let mut clocks = [false];
         inst.refused(unsafe { lib.fmi3GetClock(c, [0].as_ptr(), 1, clocks.as_mut_ptr()) }, "no clocks");

@@ -734,6 +734,7 @@ pub fn drive(inst: &mut Instance, state: State) {
             inst.clear_log();
         }
         State::StepFailed | State::Fatal => panic!("{state:?} cannot be reached from outside"),
+        State::EventMode | State::ContinuousTimeMode => panic!("{state:?} is a Model Exchange state"),
     }
     inst.clear_log();
 }

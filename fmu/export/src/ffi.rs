@@ -19,6 +19,7 @@
 //! * `values`: get/set of values; `fmu_state`: FMU states and their encoding;
 //!   `status`: the status queries;
 //! * `lifecycle`: instantiate, initialise, step, terminate, reset, free;
+//! * `model_exchange`: time, continuous states, derivatives, event indicators, event update;
 //! * `derivatives`: output and input derivatives and the directional derivative, over the
 //!   model's (or "not supported");
 //! * `export`: the `export_fmu!` macro that exports all of the above for one model (and, through
@@ -40,6 +41,7 @@ pub(crate) mod fmu_state;
 pub(crate) mod instance;
 pub(crate) mod lifecycle;
 pub(crate) mod logging;
+pub(crate) mod model_exchange;
 pub(crate) mod resource_uri;
 pub(crate) mod states;
 pub(crate) mod status;
@@ -50,6 +52,7 @@ pub use derivatives::{
     get_directional_derivative, get_directional_derivative_in, get_output_derivatives_in, get_real_output_derivatives,
     set_real_input_derivatives,
 };
+pub use fmi_sys::fmi2::fmi2EventInfo;
 pub use fmu_state::{
     deserialize_fmu_state, deserialize_fmu_state_in, free_fmu_state, free_fmu_state_in, get_fmu_state,
     get_fmu_state_in, serialize_fmu_state, serialize_fmu_state_in, serialized_fmu_state_size,
@@ -61,8 +64,13 @@ pub use lifecycle::{
     free_instance, free_instance_in, get_types_platform, get_version, instantiate, reset, reset_in, set_debug_logging,
     set_debug_logging_in, setup_experiment, terminate, terminate_in, unsupported,
 };
+pub use model_exchange::{
+    completed_integrator_step, completed_integrator_step_in, enter_mode_in, get_continuous_states_in, get_count_in,
+    get_derivatives_in, get_event_indicators_in, get_nominals_in, new_discrete_states, set_continuous_states_in,
+    set_time_in, update_discrete_states_in,
+};
 pub use resource_uri::resource_dir;
-pub use states::{allowed, Api, Call, Machine, States, ALLOWED_STATES};
+pub use states::{allowed, call, Api, Call, Interface, Machine, States, ALLOWED_STATES};
 pub use status::{get_boolean_status, get_integer_status, get_real_status, get_status, get_string_status};
 pub use types::{
     fmi2Boolean, fmi2Byte, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate, fmi2Integer, fmi2Real, fmi2Status,

@@ -1,4 +1,4 @@
-//! The FMI 3.0 co-simulation C API over the same safe `FmuModel`, beside the FMI 2.0 one
+//! The FMI 3.0 C API (Co-Simulation and Model Exchange) over the same safe `FmuModel`, beside the FMI 2.0 one
 //! (`ffi`), sharing with it everything that is not version-specific: the instance and its
 //! handle checks, catch_unwind, the logging policy and categories, the value checks and the
 //! Reals' hot path, the FMU state and its versioned encoding, the resource folder, the step.
@@ -30,7 +30,8 @@ mod types;
 mod values;
 
 pub use lifecycle::{
-    do_step, enter_initialization_mode, get_version, instantiate_co_simulation, instantiate_other, refuse,
+    completed_integrator_step, do_step, enter_initialization_mode, get_version, instantiate_co_simulation,
+    instantiate_model_exchange, instantiate_other, refuse, update_discrete_states,
 };
 pub use states::{call3, functions_markdown, Support, ALLOWED_STATES_FMI3, FUNCTIONS_FMI3, INSTANTIATE_FMI3};
 pub use types::*;

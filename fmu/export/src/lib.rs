@@ -19,7 +19,9 @@ pub use documentation::{
     documentation_html, finish_page, readable, Packaging, PACKAGING_MARKER, PAPER_CITATION, REFERENCE_MARKER,
 };
 pub use ffi::ALLOWED_STATES;
-pub use model::{DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo, LOG_CATEGORIES};
+pub use model::{
+    ContinuousState, DefaultExperiment, EventUpdate, FmuModel, InstanceContext, Messages, ModelInfo, LOG_CATEGORIES,
+};
 #[doc(hidden)]
 pub use model_params::__display_unit;
 pub use variables::{

@@ -59,6 +59,32 @@ impl Messages {
     }
 }
 
+/// One continuous state of a Model Exchange model: the declared Real variable that holds it and
+/// the declared Real variable that holds its time derivative (both written by
+/// `calculate_outputs`), and its nominal magnitude for the importer's error control.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContinuousState {
+    pub state: &'static str,
+    pub derivative: &'static str,
+    pub nominal: f64,
+}
+
+/// What an event update (fmi2NewDiscreteStates, fmi3UpdateDiscreteStates) found: the flags of
+/// the standard's event info. The update iterates to a fixed point itself, so no further
+/// iteration is ever needed (newDiscreteStatesNeeded = false).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventUpdate {
+    /// A continuous state jumped (re-initialised): the importer must read them again.
+    pub values_of_continuous_states_changed: bool,
+    /// The nominals changed.
+    pub nominals_changed: bool,
+    /// The model asks to end the simulation.
+    pub terminate_simulation: bool,
+    /// The next time event after this instant, if any (the model's time events: a switching
+    /// instant of an input-free law, for example).
+    pub next_event_time: Option<f64>,
+}
+
 /// A co-simulation model: plain data (its declared variables plus internal state) and its
 /// equations. The FFI layer owns the FMI state machine; these methods are only called in
 /// legal states, with values already checked for type and settability.
@@ -137,5 +163,38 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     fn output_partial(&self, unknown: u32, known: u32) -> Option<f64> {
         let (unknown, known) = (Self::Vars::declaration(unknown)?, Self::Vars::declaration(known)?);
         (!unknown.depends_on.contains(&known.name)).then_some(0.0)
+    }
+
+    // Model Exchange (FMI 2.0 chapter 3, FMI 3.0 section 3): the importer's solver integrates
+    // the continuous states; the model evaluates its equations at the time, states and inputs
+    // it is given, and changes its discrete state (modes) only in an event update.
+
+    /// Whether the FMU offers Model Exchange (false: Co-Simulation only, and the Model Exchange
+    /// instantiate functions refuse).
+    const MODEL_EXCHANGE: bool = false;
+
+    /// The continuous states, in the order of the state vector x.
+    const CONTINUOUS_STATES: &'static [ContinuousState] = &[];
+
+    /// The number of event indicators `event_indicators` writes.
+    const EVENT_INDICATORS: usize = 0;
+
+    /// Sets the model's time (fmi2SetTime); the outputs are recomputed before they are read.
+    fn set_time(&mut self, _time: f64) {}
+
+    /// Overwrites the continuous states (fmi2SetContinuousStates), `x.len()` =
+    /// `CONTINUOUS_STATES.len()`, finite. The state variables and derivatives are brought up to
+    /// date by the next `calculate_outputs`.
+    fn set_continuous_states(&mut self, _x: &[f64]) {}
+
+    /// The event indicators at the current time, states and inputs (outputs up to date): a
+    /// change of sign of one of them is a state event.
+    fn event_indicators(&self, _z: &mut [f64]) {}
+
+    /// The event update at `time` (Event Mode: after initialization, a state or time event, or
+    /// an input change the importer signals): re-decides the discrete state from the current
+    /// continuous state and inputs. `Err` is a model failure (the error state).
+    fn update_discrete_states(&mut self, _time: f64, _messages: &mut Messages) -> Result<EventUpdate, String> {
+        Ok(EventUpdate::default())
     }
 }

@@ -267,9 +267,9 @@ pub unsafe fn get_directional_derivative_in<M: FmuModel>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::instance::{Snapshot, COOKIE};
+    use super::super::instance::{register, unregister, Snapshot, COOKIE};
     use super::super::logging::Logger;
-    use super::super::states::Machine;
+    use super::super::states::{Interface, Machine};
     use super::super::types::ERROR;
     use super::*;
     use crate::{DefaultExperiment, InstanceContext, Messages, ModelInfo};
@@ -347,14 +347,37 @@ mod tests {
         }
     }
 
-    fn instance(machine: Machine) -> Box<Instance<Ramp>> {
+    /// A test instance, in the registry of live instances while it lives.
+    struct Registered(Box<Instance<Ramp>>);
+
+    impl std::ops::Deref for Registered {
+        type Target = Instance<Ramp>;
+        fn deref(&self) -> &Instance<Ramp> {
+            &self.0
+        }
+    }
+
+    impl std::ops::DerefMut for Registered {
+        fn deref_mut(&mut self) -> &mut Instance<Ramp> {
+            &mut self.0
+        }
+    }
+
+    impl Drop for Registered {
+        fn drop(&mut self) {
+            unregister(&*self.0 as *const Instance<Ramp> as usize);
+        }
+    }
+
+    fn instance(machine: Machine) -> Registered {
         let mut live = Snapshot::start(Ramp::new(&InstanceContext::default()));
         live.machine = machine;
         live.outputs_stale = true;
-        Box::new(Instance {
+        let inst = Box::new(Instance {
             cookie: COOKIE,
             model_type: TypeId::of::<Ramp>(),
             api: Api::Fmi2,
+            interface: Interface::CoSimulation,
             // No callback: messages are dropped, statuses are what is checked.
             logger: Logger { name: c"t".into(), callback: None, environment: std::ptr::null_mut(), enabled: [true; 5] },
             context: InstanceContext::default(),
@@ -362,7 +385,10 @@ mod tests {
             strings: Vec::new(),
             states: HashSet::new(),
             feedthrough_inputs: vec![RampVars::u],
-        })
+            state_refs: Vec::new(),
+        });
+        register(&*inst as *const Instance<Ramp> as usize);
+        Registered(inst)
     }
 
     fn get(inst: &mut Instance<Ramp>, vrs: &[u32], orders: &[i32]) -> (fmi2Status, Vec<f64>) {

@@ -1,7 +1,7 @@
 //! `export_fmu!`: the `#[no_mangle]` fmi2 functions of one model, each a one-line call of its
 //! body in `ffi`.
 
-/// Exports the complete FMI 2.0 co-simulation C API for one model type, and the FMI 3.0 one
+/// Exports the complete FMI 2.0 C API (Co-Simulation and Model Exchange) for one model type, and the FMI 3.0 one
 /// beside it (`export_fmi3!`): one library serves both .fmu files. Use once, in the model's
 /// cdylib crate: `fmi_export::export_fmu!(path::to::Model);`
 // One line per function, as a table: kept out of rustfmt.
@@ -50,6 +50,18 @@ macro_rules! export_fmu {
             #[no_mangle] pub unsafe extern "C" fn fmi2GetIntegerStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Integer) -> fmi2Status { unsafe { ffi::get_integer_status::<M>(c, k, v) } }
             #[no_mangle] pub unsafe extern "C" fn fmi2GetBooleanStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2Boolean) -> fmi2Status { unsafe { ffi::get_boolean_status::<M>(c, k, v) } }
             #[no_mangle] pub unsafe extern "C" fn fmi2GetStringStatus(c: fmi2Component, k: fmi2StatusKind, v: *mut fmi2String) -> fmi2Status { unsafe { ffi::get_string_status::<M>(c, k, v) } }
+
+            // Model Exchange (FMI 2.0 chapter 3).
+            #[no_mangle] pub unsafe extern "C" fn fmi2EnterEventMode(c: fmi2Component) -> fmi2Status { unsafe { ffi::enter_mode_in::<M>(call::fmi2EnterEventMode, c, Machine::EventMode) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2NewDiscreteStates(c: fmi2Component, info: *mut fmi2EventInfo) -> fmi2Status { unsafe { ffi::new_discrete_states::<M>(c, info) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2EnterContinuousTimeMode(c: fmi2Component) -> fmi2Status { unsafe { ffi::enter_mode_in::<M>(call::fmi2EnterContinuousTimeMode, c, Machine::ContinuousTimeMode) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2CompletedIntegratorStep(c: fmi2Component, no_prior: fmi2Boolean, event: *mut fmi2Boolean, term: *mut fmi2Boolean) -> fmi2Status { unsafe { ffi::completed_integrator_step::<M>(c, no_prior, event, term) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetTime(c: fmi2Component, t: fmi2Real) -> fmi2Status { unsafe { ffi::set_time_in::<M>(call::fmi2SetTime, c, t) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetContinuousStates(c: fmi2Component, x: *const fmi2Real, n: usize) -> fmi2Status { unsafe { ffi::set_continuous_states_in::<M>(call::fmi2SetContinuousStates, c, x, n) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetDerivatives(c: fmi2Component, dx: *mut fmi2Real, n: usize) -> fmi2Status { unsafe { ffi::get_derivatives_in::<M>(call::fmi2GetDerivatives, c, dx, n) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetEventIndicators(c: fmi2Component, z: *mut fmi2Real, n: usize) -> fmi2Status { unsafe { ffi::get_event_indicators_in::<M>(call::fmi2GetEventIndicators, c, z, n) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetContinuousStates(c: fmi2Component, x: *mut fmi2Real, n: usize) -> fmi2Status { unsafe { ffi::get_continuous_states_in::<M>(call::fmi2GetContinuousStates, c, x, n) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2GetNominalsOfContinuousStates(c: fmi2Component, x: *mut fmi2Real, n: usize) -> fmi2Status { unsafe { ffi::get_nominals_in::<M>(call::fmi2GetNominalsOfContinuousStates, c, x, n) } }
 
             #[allow(dead_code)]
             fn _unused(_: *mut c_void) {}

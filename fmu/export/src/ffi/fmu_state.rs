@@ -255,6 +255,11 @@ pub unsafe fn deserialize_fmu_state_in<M: FmuModel>(
             return inst.error(&format!("{name}: serializedState is NULL"));
         };
         match decode::<M>(input) {
+            Ok(snapshot) if !inst.interface.states().contains_in(inst.interface, snapshot.machine) => inst.error(&format!(
+                "{name}: the FMU state is in state {:?}, which a {} instance is never in: it was made by an instance of the other interface",
+                snapshot.machine,
+                inst.interface.name()
+            )),
             Ok(snapshot) => store_state(inst, state, snapshot, name),
             Err(e) => inst.error(&format!("{name}: {e}")),
         }

@@ -1,9 +1,12 @@
 //! An instance and the checks every call makes before it touches one: the handle is one of
 //! ours for this model, the call is allowed in the instance's state (the table in `states`),
 //! pointers from C are turned into slices and strings, and the body runs under `catch_unwind`.
+//!
+//! A handle is looked up in the registry of live instances before it is read: a freed or
+//! foreign pointer is refused without touching the memory it points to.
 
 use super::logging::{Cat, Logger};
-use super::states::{Api, Machine, States};
+use super::states::{Api, Interface, Machine, States};
 use super::types::{fmi2Component, fmi2Status, ERROR, OK, WARNING};
 use crate::{FmuModel, InstanceContext, Messages};
 use serde::{Deserialize, Serialize};
@@ -11,9 +14,43 @@ use std::any::TypeId;
 use std::collections::HashSet;
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::RwLock;
 
 /// Marks memory that is one of our live instances (cleared on free).
 pub(crate) const COOKIE: u64 = 0x6d69_6372_6f62_6f74; // "microbot"
+
+/// The addresses of the live instances of this library, sorted. Read (shared lock, binary
+/// search) by every call before the handle is dereferenced; written by instantiate and free.
+static LIVE: RwLock<Vec<usize>> = RwLock::new(Vec::new());
+
+/// Whether `p` is a live instance made by this library. A poisoned lock (a panic while it was
+/// held, which no code path under it can do) still holds a sorted list.
+#[inline(always)]
+fn is_live(p: usize) -> bool {
+    let live = LIVE.read().unwrap_or_else(|e| e.into_inner());
+    live.binary_search(&p).is_ok()
+}
+
+/// Adds a new instance to the registry.
+pub(crate) fn register(p: usize) {
+    let mut live = LIVE.write().unwrap_or_else(|e| e.into_inner());
+    if let Err(at) = live.binary_search(&p) {
+        live.insert(at, p);
+    }
+}
+
+/// Removes an instance from the registry: from now on its handle is refused. Returns whether
+/// it was there (only then may the caller free it).
+pub(crate) fn unregister(p: usize) -> bool {
+    let mut live = LIVE.write().unwrap_or_else(|e| e.into_inner());
+    match live.binary_search(&p) {
+        Ok(at) => {
+            live.remove(at);
+            true
+        }
+        Err(_) => false,
+    }
+}
 
 /// Everything that makes up an instance's FMU state besides the host's callbacks.
 #[derive(Clone, Serialize, Deserialize)]
@@ -40,6 +77,8 @@ pub struct Instance<M: FmuModel> {
     pub(crate) model_type: TypeId,
     /// The C API that made this instance: only its functions accept the handle.
     pub(crate) api: Api,
+    /// Co-Simulation or Model Exchange: the column set of the state table this instance uses.
+    pub(crate) interface: Interface,
     pub(crate) logger: Logger,
     pub(crate) context: InstanceContext,
     pub(crate) live: Snapshot<M>,
@@ -49,6 +88,8 @@ pub struct Instance<M: FmuModel> {
     pub(crate) states: HashSet<usize>,
     /// Real inputs some output depends on directly (ModelStructure), by value reference.
     pub(crate) feedthrough_inputs: Vec<u32>,
+    /// Model Exchange: the value references of each continuous state and its derivative.
+    pub(crate) state_refs: Vec<(u32, u32)>,
 }
 
 impl<M: FmuModel> Instance<M> {
@@ -84,16 +125,27 @@ impl<M: FmuModel> Instance<M> {
     #[inline(always)]
     pub(crate) fn require(&self, call: &str, allowed: States) -> Result<(), fmi2Status> {
         self.trace(call);
-        if allowed.contains(self.live.machine) {
+        if allowed.contains_in(self.interface, self.live.machine) {
             Ok(())
         } else {
-            Err(self.illegal(call))
+            Err(self.illegal(call, allowed))
         }
     }
 
     #[cold]
     #[inline(never)]
-    fn illegal(&self, call: &str) -> fmi2Status {
+    fn illegal(&self, call: &str, allowed: States) -> fmi2Status {
+        if !allowed.any_in(self.interface) {
+            let other = match self.interface {
+                Interface::CoSimulation => Interface::ModelExchange,
+                Interface::ModelExchange => Interface::CoSimulation,
+            };
+            return self.error(&format!(
+                "{call}: illegal call sequence: a {} function, and this instance was made for {}",
+                other.name(),
+                self.interface.name()
+            ));
+        }
         self.error(&format!("{call}: illegal call sequence: not allowed in state {}", self.state_name()))
     }
 
@@ -128,13 +180,16 @@ impl<M: FmuModel> Instance<M> {
     }
 }
 
-/// The instance behind `c`, if `c` is one of ours for this model.
+/// The instance behind `c`, if `c` is one of ours for this model: a live instance of this
+/// library (the registry says so before the memory is read), made for this model type.
 #[inline(always)]
 pub(crate) unsafe fn instance<'a, M: FmuModel>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
     let p = c as *mut Instance<M>;
-    if p.is_null() || !(p as usize).is_multiple_of(std::mem::align_of::<Instance<M>>()) {
+    if p.is_null() || !is_live(p as usize) {
         return None;
     }
+    // SAFETY: a registered address is a live `Instance<_>` of this library; `cookie` and
+    // `model_type` lead every `Instance<M>` (repr(C)), whatever M.
     let inst = unsafe { &mut *p };
     (inst.cookie == COOKIE && inst.model_type == TypeId::of::<M>()).then_some(inst)
 }

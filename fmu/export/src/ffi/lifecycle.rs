@@ -4,9 +4,13 @@
 //! bodies that take a `Call` are FMI 3.0's too (`ffi3`).
 
 use super::fmu_state;
-use super::instance::{c_str, instance, slice, with_instance, wrong_api, Instance, Snapshot, COOKIE};
+use super::instance::{
+    c_str, instance, register, slice, unregister, with_instance, wrong_api, Instance, Snapshot, COOKIE,
+};
 use super::logging::{install_panic_hook, Cat, Logger, Sink};
+use super::model_exchange::state_references;
 use super::resource_uri::resource_dir;
+use super::states::Interface;
 use super::states::{call, Api, Call, Machine};
 use super::types::{
     f, fmi2Boolean, fmi2CallbackFunctions, fmi2Component, fmi2Real, fmi2Status, fmi2String, fmi2Type, ERROR, OK,
@@ -46,14 +50,17 @@ pub unsafe fn instantiate<M: FmuModel>(
         let name = unsafe { c_str(instance_name) }.unwrap_or("");
         let logger = Logger::new(name, Some(Sink::Fmi2(logger)), functions.componentEnvironment, logging_on != 0);
         let call = "fmi2Instantiate";
-        if fmu_type != f::fmi2Type_fmi2CoSimulation {
-            let id = M::info().model_identifier;
-            return refuse_instance(
-                &logger,
-                &format!("{call}: {id} is a co-simulation FMU; model exchange is not supported"),
-            );
-        }
-        unsafe { create::<M>(Api::Fmi2, call, logger, "GUID", guid, resource_location) }
+        let interface = match fmu_type {
+            f::fmi2Type_fmi2CoSimulation => Interface::CoSimulation,
+            f::fmi2Type_fmi2ModelExchange => Interface::ModelExchange,
+            other => {
+                return refuse_instance(
+                    &logger,
+                    &format!("{call}: fmuType {other} is neither fmi2ModelExchange nor fmi2CoSimulation"),
+                )
+            }
+        };
+        unsafe { create::<M>(Api::Fmi2, interface, call, logger, "GUID", guid, resource_location) }
     }));
     result.unwrap_or(std::ptr::null_mut())
 }
@@ -68,6 +75,7 @@ pub(crate) fn refuse_instance(logger: &Logger, message: &str) -> fmi2Component {
 /// instance name, the GUID / instantiationToken (`token_name`), the resources folder.
 pub(crate) unsafe fn create<M: FmuModel>(
     api: Api,
+    interface: Interface,
     call: &str,
     logger: Logger,
     token_name: &str,
@@ -75,6 +83,12 @@ pub(crate) unsafe fn create<M: FmuModel>(
     resource_location: fmi2String,
 ) -> fmi2Component {
     let id = M::info().model_identifier;
+    if interface == Interface::ModelExchange && !M::MODEL_EXCHANGE {
+        return refuse_instance(
+            &logger,
+            &format!("{call}: {id} is a co-simulation FMU; model exchange is not supported"),
+        );
+    }
     let name = logger.name.to_str().unwrap_or("").to_string();
     // FMI 3.0: "must have at least one character that is not a white space"; FMI 2.0: non-empty.
     if name.is_empty() || (api == Api::Fmi3 && name.trim().is_empty()) {
@@ -114,17 +128,21 @@ pub(crate) unsafe fn create<M: FmuModel>(
         cookie: COOKIE,
         model_type: TypeId::of::<M>(),
         api,
+        interface,
         logger,
         context,
         live: Snapshot::start(model),
         strings: Vec::new(),
         states: HashSet::new(),
         feedthrough_inputs: feedthrough_inputs::<M>(),
+        state_refs: state_references::<M>(),
     });
     for w in &warnings {
         inst.log(WARNING, Cat::Warning, w);
     }
-    Box::into_raw(inst) as fmi2Component
+    let handle = Box::into_raw(inst);
+    register(handle as usize);
+    handle as fmi2Component
 }
 
 pub unsafe fn free_instance<M: FmuModel>(c: fmi2Component) {
@@ -139,6 +157,9 @@ pub unsafe fn free_instance_in<M: FmuModel>(call: Call, c: fmi2Component) {
             return;
         }
         inst.trace(call.name);
+        if !unregister(inst as *mut Instance<M> as usize) {
+            return;
+        }
         inst.cookie = 0;
         fmu_state::free_all(inst);
         drop(unsafe { Box::from_raw(inst as *mut Instance<M>) });
@@ -250,7 +271,11 @@ pub unsafe fn exit_initialization_mode_in<M: FmuModel>(call: Call, c: fmi2Compon
         if let Err(s) = inst.check_outputs_finite(name) {
             return s;
         }
-        inst.live.machine = Machine::StepComplete;
+        // Co-Simulation: Step Mode; Model Exchange: Event Mode, for the initial event update.
+        inst.live.machine = match inst.interface {
+            Interface::CoSimulation => Machine::StepComplete,
+            Interface::ModelExchange => Machine::EventMode,
+        };
         inst.pass_on(messages)
     })
 }

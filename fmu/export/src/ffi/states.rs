@@ -1,13 +1,17 @@
-//! The FMI 2.0 co-simulation state machine: the states an instance can be in, and the one table
-//! of the states each fmi2 function may be called in. Every call site checks its row of this
-//! table (`Instance::require`), and the conformance matrix test reads the same table
+//! The FMI 2.0 state machines, Co-Simulation (section 4.2.4) and Model Exchange (section
+//! 3.2.3): the states an instance can be in, and the one table of the states each fmi2 function
+//! may be called in, per interface kind. Every call site checks its row of this table
+//! (`Instance::require`), and the conformance matrix test reads the same table
 //! (`fmi_export::ALLOWED_STATES`).
 
 use crate::VarType;
 use serde::{Deserialize, Serialize};
 
-/// The FMI 2.0 co-simulation states this implementation can be in. doStep is synchronous, so
-/// stepInProgress and stepCanceled never occur.
+/// The states this implementation can be in, both interfaces' (FMI 2.0 and 3.0 name them alike
+/// but for Step Mode). doStep is synchronous, so stepInProgress and stepCanceled never occur;
+/// a Co-Simulation instance is never in EventMode or ContinuousTimeMode, a Model Exchange one
+/// never in StepComplete or StepFailed. The two Model Exchange states come last, so an FMU state
+/// serialized before they existed reads the same.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
 #[repr(u8)]
 pub enum Machine {
@@ -18,38 +22,122 @@ pub enum Machine {
     Terminated,
     Error,
     Fatal,
+    EventMode,
+    ContinuousTimeMode,
 }
 use Machine::*;
 
 impl Machine {
-    /// Every state, in declaration order.
-    pub const ALL: [Machine; 7] =
-        [Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error, Fatal];
+    /// Every state, in the order of the standard's tables (Model Exchange's modes beside Step Mode).
+    pub const ALL: [Machine; 9] = [
+        Instantiated,
+        InitializationMode,
+        EventMode,
+        ContinuousTimeMode,
+        StepComplete,
+        StepFailed,
+        Terminated,
+        Error,
+        Fatal,
+    ];
 }
 
-/// A set of machine states, one bit each: the hot calls test membership with one AND.
+/// The interface an instance was made for: the second dimension of the state table.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[repr(u8)]
+pub enum Interface {
+    CoSimulation,
+    ModelExchange,
+}
+
+impl Interface {
+    /// The first bit of this interface's half of a `States` set.
+    #[inline(always)]
+    const fn shift(self) -> u32 {
+        self as u32 * 16
+    }
+
+    /// The states an instance of this interface can be in.
+    pub const fn states(self) -> States {
+        match self {
+            Interface::CoSimulation => {
+                States::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error, Fatal])
+            }
+            Interface::ModelExchange => {
+                States::me(&[Instantiated, InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error, Fatal])
+            }
+        }
+    }
+
+    /// As the standard names it.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Interface::CoSimulation => "Co-Simulation",
+            Interface::ModelExchange => "Model Exchange",
+        }
+    }
+}
+
+/// A set of (interface, state) pairs, one bit each (Co-Simulation in the low half, Model
+/// Exchange in the high half): the hot calls test membership with one shift and one AND.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct States(u8);
+pub struct States(u32);
 
 impl States {
-    pub const fn of(list: &[Machine]) -> States {
-        let mut bits = 0u8;
+    const fn bits(list: &[Machine], interface: Interface) -> u32 {
+        let mut bits = 0u32;
         let mut i = 0;
         while i < list.len() {
-            bits |= 1 << list[i] as u8;
+            bits |= 1 << (list[i] as u32 + interface.shift());
             i += 1;
         }
-        States(bits)
+        bits
+    }
+
+    /// Co-Simulation states.
+    pub const fn of(list: &[Machine]) -> States {
+        States(Self::bits(list, Interface::CoSimulation))
+    }
+
+    /// Model Exchange states.
+    pub const fn me(list: &[Machine]) -> States {
+        States(Self::bits(list, Interface::ModelExchange))
+    }
+
+    /// The same states in both interfaces.
+    pub const fn both(list: &[Machine]) -> States {
+        States(Self::bits(list, Interface::CoSimulation) | Self::bits(list, Interface::ModelExchange))
+    }
+
+    /// Either set's pairs.
+    pub const fn with(self, other: States) -> States {
+        States(self.0 | other.0)
+    }
+
+    /// Whether a Co-Simulation instance may be in `m` (the rows as FMI 2.0 section 4.2.4 gives them).
+    #[inline(always)]
+    pub const fn contains(self, m: Machine) -> bool {
+        self.contains_in(Interface::CoSimulation, m)
     }
 
     #[inline(always)]
-    pub const fn contains(self, m: Machine) -> bool {
-        self.0 & (1 << m as u8) != 0
+    pub const fn contains_in(self, interface: Interface, m: Machine) -> bool {
+        self.0 & (1 << (m as u32 + interface.shift())) != 0
     }
 
-    /// The states of the set, in declaration order.
+    /// Whether the set has any state of `interface`.
+    pub const fn any_in(self, interface: Interface) -> bool {
+        self.0 & (0xffff << interface.shift()) != 0
+    }
+
+    /// The Co-Simulation states of the set, in the order of `Machine::ALL`.
     pub fn iter(self) -> impl Iterator<Item = Machine> {
-        Machine::ALL.into_iter().filter(move |&m| self.contains(m))
+        self.iter_in(Interface::CoSimulation)
+    }
+
+    /// The states of the set for `interface`, in the order of `Machine::ALL`.
+    pub fn iter_in(self, interface: Interface) -> impl Iterator<Item = Machine> {
+        Machine::ALL.into_iter().filter(move |&m| self.contains_in(interface, m))
     }
 }
 
@@ -100,6 +188,8 @@ impl Api {
             (_, Terminated) => "Terminated",
             (_, Error) => "Error",
             (_, Fatal) => "Fatal",
+            (_, EventMode) => "EventMode",
+            (_, ContinuousTimeMode) => "ContinuousTimeMode",
         }
     }
 }
@@ -112,15 +202,25 @@ pub struct Call {
     pub allowed: States,
 }
 
-/// Every state but Fatal.
-pub(crate) const ALL_BUT_FATAL: States =
-    States::of(&[Instantiated, InitializationMode, StepComplete, StepFailed, Terminated, Error]);
-/// Where values can be read.
-pub(crate) const READABLE: States = States::of(&[InitializationMode, StepComplete, StepFailed, Terminated, Error]);
+/// Every state with an instance but Fatal, in both interfaces.
+pub(crate) const ALL_BUT_FATAL: States = States::of(&[StepComplete, StepFailed])
+    .with(States::me(&[EventMode, ContinuousTimeMode]))
+    .with(States::both(&[Instantiated, InitializationMode, Terminated, Error]));
+/// Where values can be read (both interfaces).
+pub(crate) const READABLE: States = States::of(&[StepComplete, StepFailed])
+    .with(States::me(&[EventMode, ContinuousTimeMode]))
+    .with(States::both(&[InitializationMode, Terminated, Error]));
 /// Where values can be written (which variables, the footnotes say: see `SETTABLE_*`).
-pub(crate) const WRITABLE: States = States::of(&[Instantiated, InitializationMode, StepComplete]);
+pub(crate) const WRITABLE: States = States::of(&[StepComplete])
+    .with(States::me(&[EventMode, ContinuousTimeMode]))
+    .with(States::both(&[Instantiated, InitializationMode]));
+/// Every state of either interface.
+pub(crate) const EVERY: States = Interface::CoSimulation.states().with(Interface::ModelExchange.states());
 /// Where the status queries answer.
 const STATUS: States = States::of(&[StepComplete, StepFailed, Terminated]);
+/// Model Exchange: where the model's equations can be evaluated (event indicators, states).
+pub(crate) const EVALUABLE: States =
+    States::me(&[InitializationMode, EventMode, ContinuousTimeMode, Terminated, Error]);
 
 /// Writes one `pub const` mask per fmi2 function, named after it, and `ALLOWED_STATES`, the same
 /// rows as a list: the two cannot disagree.
@@ -145,12 +245,16 @@ macro_rules! state_table {
     };
 }
 
-// FMI 2.0.x, section 4.2.4 "State Machine of Calling Sequence from Master to Slave": the table
-// of the functions each co-simulation state allows. Its columns are start/end, instantiated,
-// initializationMode, stepComplete, stepInProgress, stepFailed, stepCanceled, terminated,
-// error, fatal. The columns stepInProgress and stepCanceled are left out (this FMU's doStep is
-// synchronous, so it is never in them), and start/end only allows fmi2GetTypesPlatform,
-// fmi2GetVersion and fmi2Instantiate, which need no instance.
+// FMI 2.0.x, section 4.2.4 "State Machine of Calling Sequence from Master to Slave"
+// (Co-Simulation) and section 3.2.3 "State Machine of Calling Sequence" (Model Exchange): the
+// tables of the functions each state allows. The Co-Simulation columns are start/end,
+// instantiated, initializationMode, stepComplete, stepInProgress, stepFailed, stepCanceled,
+// terminated, error, fatal; stepInProgress and stepCanceled are left out (this FMU's doStep is
+// synchronous, so it is never in them). The Model Exchange columns are start/end,
+// instantiated, Initialization Mode, Event Mode, Continuous-Time Mode, terminated, error,
+// fatal. start/end only allows fmi2GetTypesPlatform, fmi2GetVersion and fmi2Instantiate,
+// which need no instance. `States::of` is a row's Co-Simulation part, `States::me` its Model
+// Exchange part, `States::both` the same states in both.
 //
 // Where this implementation answers differently from its row, the function says so: the
 // functions that are not provided (fmi2CancelStep, and fmi2SetRealInputDerivatives /
@@ -159,27 +263,28 @@ macro_rules! state_table {
 // included.
 state_table! {
     /// "fmi2GetTypesPlatform, fmi2GetVersion": every state.
-    fmi2GetTypesPlatform: States::of(&Machine::ALL);
-    fmi2GetVersion: States::of(&Machine::ALL);
+    fmi2GetTypesPlatform: EVERY;
+    fmi2GetVersion: EVERY;
     /// "fmi2SetDebugLogging": every state with an instance but fatal.
     fmi2SetDebugLogging: ALL_BUT_FATAL;
     fmi2FreeInstance: ALL_BUT_FATAL;
     /// "fmi2SetupExperiment, fmi2EnterInitializationMode": instantiated.
-    fmi2SetupExperiment: States::of(&[Instantiated]);
-    fmi2EnterInitializationMode: States::of(&[Instantiated]);
+    fmi2SetupExperiment: States::both(&[Instantiated]);
+    fmi2EnterInitializationMode: States::both(&[Instantiated]);
     /// "fmi2ExitInitializationMode": initializationMode.
-    fmi2ExitInitializationMode: States::of(&[InitializationMode]);
-    /// "fmi2Terminate": stepComplete, stepFailed.
-    fmi2Terminate: States::of(&[StepComplete, StepFailed]);
+    fmi2ExitInitializationMode: States::both(&[InitializationMode]);
+    /// "fmi2Terminate": stepComplete, stepFailed; Model Exchange: Event Mode, Continuous-Time Mode.
+    fmi2Terminate: States::of(&[StepComplete, StepFailed]).with(States::me(&[EventMode, ContinuousTimeMode]));
     fmi2Reset: ALL_BUT_FATAL;
     /// "fmi2GetReal/Integer/Boolean/String": initializationMode, stepComplete, stepFailed,
-    /// stepCanceled, terminated, error.
+    /// stepCanceled, terminated, error; Model Exchange: also Event and Continuous-Time Mode.
     fmi2GetReal: READABLE;
     fmi2GetInteger: READABLE;
     fmi2GetBoolean: READABLE;
     fmi2GetString: READABLE;
     /// "fmi2SetReal/Integer/Boolean/String": instantiated and initializationMode (variables
-    /// with a start value and inputs), stepComplete (inputs and tunable parameters only).
+    /// with a start value and inputs), stepComplete (inputs and tunable parameters only);
+    /// Model Exchange: Event Mode (inputs, tunable parameters), Continuous-Time Mode (inputs).
     fmi2SetReal: WRITABLE;
     fmi2SetInteger: WRITABLE;
     fmi2SetBoolean: WRITABLE;
@@ -192,11 +297,10 @@ state_table! {
     fmi2SerializedFMUstateSize: ALL_BUT_FATAL;
     fmi2SerializeFMUstate: ALL_BUT_FATAL;
     fmi2DeSerializeFMUstate: ALL_BUT_FATAL;
-    /// "fmi2GetDirectionalDerivative": as the getters (initializationMode, stepComplete,
-    /// stepFailed, stepCanceled, terminated, error).
+    /// "fmi2GetDirectionalDerivative": as the getters.
     fmi2GetDirectionalDerivative: READABLE;
-    /// "fmi2SetRealInputDerivatives": as the setters.
-    fmi2SetRealInputDerivatives: WRITABLE;
+    /// "fmi2SetRealInputDerivatives": as the setters (Co-Simulation only).
+    fmi2SetRealInputDerivatives: States::of(&[Instantiated, InitializationMode, StepComplete]);
     /// "fmi2GetRealOutputDerivatives": stepComplete, stepFailed, stepCanceled, terminated, error.
     fmi2GetRealOutputDerivatives: States::of(&[StepComplete, StepFailed, Terminated, Error]);
     /// "fmi2DoStep": stepComplete.
@@ -210,13 +314,34 @@ state_table! {
     fmi2GetIntegerStatus: STATUS;
     fmi2GetBooleanStatus: STATUS;
     fmi2GetStringStatus: STATUS;
+    /// Model Exchange (section 3.2.3). "fmi2EnterEventMode": Event Mode, Continuous-Time Mode.
+    fmi2EnterEventMode: States::me(&[EventMode, ContinuousTimeMode]);
+    /// "fmi2NewDiscreteStates", "fmi2EnterContinuousTimeMode": Event Mode.
+    fmi2NewDiscreteStates: States::me(&[EventMode]);
+    fmi2EnterContinuousTimeMode: States::me(&[EventMode]);
+    /// "fmi2CompletedIntegratorStep", "fmi2SetContinuousStates": Continuous-Time Mode.
+    fmi2CompletedIntegratorStep: States::me(&[ContinuousTimeMode]);
+    /// "fmi2SetTime": Event Mode, Continuous-Time Mode.
+    fmi2SetTime: States::me(&[EventMode, ContinuousTimeMode]);
+    fmi2SetContinuousStates: States::me(&[ContinuousTimeMode]);
+    /// "fmi2GetEventIndicators", "fmi2GetContinuousStates": Initialization Mode, Event Mode,
+    /// Continuous-Time Mode, terminated, error.
+    fmi2GetEventIndicators: EVALUABLE;
+    fmi2GetContinuousStates: EVALUABLE;
+    /// "fmi2GetDerivatives": Event Mode, Continuous-Time Mode, terminated, error.
+    fmi2GetDerivatives: States::me(&[EventMode, ContinuousTimeMode, Terminated, Error]);
+    /// "fmi2GetNominalsOfContinuousStates": instantiated, Event Mode, Continuous-Time Mode,
+    /// terminated, error.
+    fmi2GetNominalsOfContinuousStates: States::me(&[Instantiated, EventMode, ContinuousTimeMode, Terminated, Error]);
 }
 
 /// The footnotes of the setters' rows, per variable: a fixed parameter is settable before
 /// fmi2ExitInitializationMode ...
-pub const SETTABLE_FIXED: States = States::of(&[Instantiated, InitializationMode]);
-/// ... an input or a tunable parameter also in stepComplete.
-pub const SETTABLE_TUNABLE_OR_INPUT: States = WRITABLE;
+pub const SETTABLE_FIXED: States = States::both(&[Instantiated, InitializationMode]);
+/// ... a tunable parameter also in stepComplete (Co-Simulation) or Event Mode (Model Exchange) ...
+pub const SETTABLE_TUNABLE: States = States::of(&[StepComplete]).with(States::me(&[EventMode])).with(SETTABLE_FIXED);
+/// ... an input also in Continuous-Time Mode.
+pub const SETTABLE_INPUT: States = WRITABLE;
 
 #[cfg(test)]
 mod tests {
@@ -224,14 +349,23 @@ mod tests {
 
     #[test]
     fn every_row_is_one_function_and_the_masks_are_the_rows() {
-        assert_eq!(ALLOWED_STATES.len(), 33);
+        assert_eq!(ALLOWED_STATES.len(), 43);
         for (i, (name, states)) in ALLOWED_STATES.iter().enumerate() {
             assert!(name.starts_with("fmi2"), "{name}");
             assert!(ALLOWED_STATES[..i].iter().all(|(n, _)| n != name), "{name} twice");
             assert!(!states.contains(Fatal) || matches!(*name, "fmi2GetTypesPlatform" | "fmi2GetVersion"), "{name}");
+            for interface in [Interface::CoSimulation, Interface::ModelExchange] {
+                let outside = states.iter_in(interface).find(|&m| !interface.states().contains_in(interface, m));
+                assert_eq!(outside, None, "{name}: a state {interface:?} never is in");
+            }
         }
         assert_eq!(allowed::fmi2DoStep.iter().collect::<Vec<_>>(), [StepComplete]);
         assert_eq!(allowed::fmi2CancelStep.iter().count(), 0);
         assert!(allowed::fmi2Terminate.contains(StepFailed) && !allowed::fmi2Terminate.contains(Error));
+        assert!(!allowed::fmi2SetTime.any_in(Interface::CoSimulation));
+        assert!(!allowed::fmi2DoStep.any_in(Interface::ModelExchange));
+        let me = |row: States| row.iter_in(Interface::ModelExchange).collect::<Vec<_>>();
+        assert_eq!(me(allowed::fmi2Terminate), [EventMode, ContinuousTimeMode]);
+        assert_eq!(me(allowed::fmi2SetContinuousStates), [ContinuousTimeMode]);
     }
 }

@@ -3,7 +3,7 @@
 //! hot path through the field offsets.
 
 use super::instance::{c_str, slice, slice_mut, with_instance, Instance};
-use super::states::{call, Api, Call, Machine, States, SETTABLE_FIXED, SETTABLE_TUNABLE_OR_INPUT};
+use super::states::{call, Api, Call, Interface, Machine, States, SETTABLE_FIXED, SETTABLE_INPUT, SETTABLE_TUNABLE};
 use super::types::{fmi2Boolean, fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2String, fmi2ValueReference, OK};
 use crate::description3::time_value_reference;
 use crate::real_fields::{read_real, write_real};
@@ -46,7 +46,8 @@ pub(crate) fn not_declared<M: FmuModel>(api: Api, vr: u32, wanted: &str) -> Stri
 #[inline(always)]
 fn settable_in(d: &VariableDecl) -> States {
     match (d.causality, d.variability) {
-        (Causality::Input, _) | (Causality::Parameter, Variability::Tunable) => SETTABLE_TUNABLE_OR_INPUT,
+        (Causality::Input, _) => SETTABLE_INPUT,
+        (Causality::Parameter, Variability::Tunable) => SETTABLE_TUNABLE,
         (Causality::Parameter, _) => SETTABLE_FIXED,
         _ => States::of(&[]),
     }
@@ -54,8 +55,8 @@ fn settable_in(d: &VariableDecl) -> States {
 
 /// Whether the variable may be set in the instance's current state.
 #[inline(always)]
-fn may_set(d: &VariableDecl, machine: Machine) -> bool {
-    settable_in(d).contains(machine)
+fn may_set(d: &VariableDecl, interface: Interface, machine: Machine) -> bool {
+    settable_in(d).contains_in(interface, machine)
 }
 
 /// Why the variable may not be set in the instance's current state.
@@ -63,7 +64,9 @@ fn may_set(d: &VariableDecl, machine: Machine) -> bool {
 #[inline(never)]
 fn not_settable(api: Api, d: &VariableDecl, machine: Machine) -> String {
     match (machine, d.causality) {
-        (Machine::StepComplete, Causality::Parameter) => {
+        (Machine::StepComplete | Machine::EventMode | Machine::ContinuousTimeMode, Causality::Parameter)
+            if d.variability != Variability::Tunable =>
+        {
             format!("{} is a fixed parameter: set it before {}ExitInitializationMode", d.name, api.prefix())
         }
         (_, Causality::Parameter | Causality::Input) => {
@@ -139,7 +142,11 @@ impl<M: FmuModel> Instance<M> {
     /// or infinite input refuses the read (its outputs cannot be computed); the state is kept.
     #[inline(always)]
     pub(crate) fn refresh_outputs(&mut self, call: &str) -> Result<(), fmi2Status> {
-        if !self.live.outputs_stale || !matches!(self.live.machine, Machine::InitializationMode | Machine::StepComplete)
+        if !self.live.outputs_stale
+            || !matches!(
+                self.live.machine,
+                Machine::InitializationMode | Machine::StepComplete | Machine::EventMode | Machine::ContinuousTimeMode
+            )
         {
             return Ok(());
         }
@@ -235,7 +242,7 @@ pub(crate) unsafe fn set_values<M: FmuModel, T: Copy>(
         for (&r, &v) in vrs.iter().zip(vals) {
             let problem = match declared::<M>(r, ty) {
                 None => Some(not_declared::<M>(inst.api, r, inst.api.type_name(ty))),
-                Some(d) if !may_set(d, machine) => Some(not_settable(inst.api, d, machine)),
+                Some(d) if !may_set(d, inst.interface, machine) => Some(not_settable(inst.api, d, machine)),
                 Some(_) => check(v).err(),
             };
             if let Some(e) = problem {
@@ -433,7 +440,7 @@ pub unsafe fn set_real_in<M: FmuModel>(
             if real_offset::<M>(r).is_none() {
                 return inst.bad_reference(name, r, VarType::Real);
             }
-            if !may_set(&decls[r as usize], machine) {
+            if !may_set(&decls[r as usize], inst.interface, machine) {
                 return inst.not_settable_now(name, r);
             }
         }

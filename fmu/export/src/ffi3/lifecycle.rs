@@ -1,6 +1,6 @@
 //! The FMI 3.0 calls whose arguments differ from FMI 2.0's: the three instantiate functions,
-//! fmi3EnterInitializationMode (with the experiment), fmi3DoStep (with its out-arguments), and
-//! the answer of the refused functions. The rest of the life cycle is `ffi`'s bodies, called
+//! fmi3EnterInitializationMode (with the experiment), fmi3DoStep and fmi3UpdateDiscreteStates
+//! (with their out-arguments), and the answer of the refused functions. The rest of the life cycle is `ffi`'s bodies, called
 //! with the rows of `call3`.
 
 use super::states::{call3, Support, FUNCTIONS_FMI3};
@@ -10,7 +10,7 @@ use super::types::{
 use crate::ffi::instance::{c_str, with_instance};
 use crate::ffi::lifecycle::{create, refuse_instance, unsupported};
 use crate::ffi::logging::{install_panic_hook, Logger, Sink};
-use crate::ffi::states::Api;
+use crate::ffi::states::{Api, Interface};
 use crate::ffi::types::OK;
 use crate::FmuModel;
 use std::ffi::c_void;
@@ -57,12 +57,52 @@ pub unsafe fn instantiate_co_simulation<M: FmuModel>(
         }
         // providesIntermediateUpdate=false: intermediateUpdate is never called, so the
         // required intermediate variables (and earlyReturnAllowed) change nothing.
-        unsafe { create::<M>(Api::Fmi3, CALL, logger, "instantiationToken", instantiation_token, resource_path) }
+        unsafe {
+            create::<M>(
+                Api::Fmi3,
+                Interface::CoSimulation,
+                CALL,
+                logger,
+                "instantiationToken",
+                instantiation_token,
+                resource_path,
+            )
+        }
     }));
     result.unwrap_or(std::ptr::null_mut())
 }
 
-/// fmi3InstantiateModelExchange and fmi3InstantiateScheduledExecution: NULL, and why.
+/// fmi3InstantiateModelExchange: NULL, with a message where a logger was given, on a bad
+/// argument (or for a model without Model Exchange).
+pub unsafe fn instantiate_model_exchange<M: FmuModel>(
+    instance_name: fmi3String,
+    instantiation_token: fmi3String,
+    resource_path: fmi3String,
+    _visible: Bool,
+    logging_on: Bool,
+    environment: *mut c_void,
+    log: fmi3LogMessageCallback,
+) -> fmi3Instance {
+    install_panic_hook();
+    let result = catch_unwind(AssertUnwindSafe(|| {
+        const CALL: &str = "fmi3InstantiateModelExchange";
+        let logger = logger_of(instance_name, environment, log, logging_on);
+        unsafe {
+            create::<M>(
+                Api::Fmi3,
+                Interface::ModelExchange,
+                CALL,
+                logger,
+                "instantiationToken",
+                instantiation_token,
+                resource_path,
+            )
+        }
+    }));
+    result.unwrap_or(std::ptr::null_mut())
+}
+
+/// fmi3InstantiateScheduledExecution: NULL, and why.
 pub unsafe fn instantiate_other<M: FmuModel>(
     call: &'static str,
     instance_name: fmi3String,
@@ -79,11 +119,10 @@ pub unsafe fn instantiate_other<M: FmuModel>(
     result.unwrap_or(std::ptr::null_mut())
 }
 
-const INSTANTIATE_REFUSAL: [(&str, &str); 2] = {
-    let me = super::states::INSTANTIATE_FMI3[0];
+const INSTANTIATE_REFUSAL: [(&str, &str); 1] = {
     let se = super::states::INSTANTIATE_FMI3[2];
-    let (Support::Refused(me_why), Support::Refused(se_why)) = (me.1, se.1) else { panic!("refused") };
-    [(me.0, me_why), (se.0, se_why)]
+    let Support::Refused(se_why) = se.1 else { panic!("refused") };
+    [(se.0, se_why)]
 };
 
 /// The functions the table refuses: fmi3Error and the table's reason.
@@ -154,4 +193,55 @@ pub unsafe fn do_step<M: FmuModel>(
         }
         status
     })
+}
+
+/// fmi3UpdateDiscreteStates: the shared event update, its flags written to the out-arguments
+/// (discreteStatesNeedUpdate is always false: the update reaches its fixed point itself).
+#[allow(clippy::too_many_arguments)] // the standard's signature
+pub unsafe fn update_discrete_states<M: FmuModel>(
+    c: fmi3Instance,
+    discrete_states_need_update: *mut Bool,
+    terminate_simulation: *mut Bool,
+    nominals_changed: *mut Bool,
+    values_changed: *mut Bool,
+    next_event_time_defined: *mut Bool,
+    next_event_time: *mut fmi3Float64,
+) -> fmi3Status {
+    let outs =
+        [discrete_states_need_update, terminate_simulation, nominals_changed, values_changed, next_event_time_defined];
+    unsafe {
+        crate::ffi::update_discrete_states_in::<M>(
+            call3::fmi3UpdateDiscreteStates,
+            c,
+            |u| {
+                *discrete_states_need_update = 0;
+                *terminate_simulation = u.terminate_simulation as Bool;
+                *nominals_changed = u.nominals_changed as Bool;
+                *values_changed = u.values_of_continuous_states_changed as Bool;
+                *next_event_time_defined = u.next_event_time.is_some() as Bool;
+                *next_event_time = u.next_event_time.unwrap_or(0.0);
+                true
+            },
+            || outs.iter().all(|p| !p.is_null()) && !next_event_time.is_null(),
+        )
+    }
+}
+
+/// fmi3CompletedIntegratorStep: enterEventMode and terminateSimulation written.
+pub unsafe fn completed_integrator_step<M: FmuModel>(
+    c: fmi3Instance,
+    _no_set_prior: Bool,
+    enter_event_mode: *mut Bool,
+    terminate_simulation: *mut Bool,
+) -> fmi3Status {
+    unsafe {
+        crate::ffi::completed_integrator_step_in::<M>(call3::fmi3CompletedIntegratorStep, c, |event, term| {
+            if enter_event_mode.is_null() || terminate_simulation.is_null() {
+                return false;
+            }
+            *enter_event_mode = event as Bool;
+            *terminate_simulation = term as Bool;
+            true
+        })
+    }
 }

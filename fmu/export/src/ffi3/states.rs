@@ -1,14 +1,16 @@
-//! The FMI 3.0 co-simulation state table: for every fmi3 function but the instantiate ones, the
-//! states it may be called in and what it does in these FMUs (or why it is refused; that text is
-//! its error message). `docs/fmi3.md` is this table (`functions_markdown`, checked by a test).
+//! The FMI 3.0 state table, Co-Simulation and Model Exchange: for every fmi3 function but the
+//! instantiate ones, the states it may be called in per interface and what it does in these
+//! FMUs (or why it is refused; that text is its error message). `docs/fmi3.md` is this table
+//! (`functions_markdown`, checked by a test).
 //!
-//! The states are the shared `Machine`'s: `StepComplete` is FMI 3.0's Step Mode. FMI 3.0
-//! section 4.2 also has Configuration Mode, Reconfiguration Mode, Event Mode and Intermediate
-//! Update Mode; these FMUs never enter them (no structural parameters, hasEventMode = false,
-//! providesIntermediateUpdate = false), so like FMI 2.0's stepInProgress their columns are left
-//! out and the functions that need them are refused in every state.
+//! The states are the shared `Machine`'s: `StepComplete` is FMI 3.0's Step Mode. Model Exchange
+//! (FMI 3.0 section 3.3 and chapter 3) has Event Mode and Continuous-Time Mode. Co-Simulation
+//! (section 4.2) also has Configuration Mode, Reconfiguration Mode, Event Mode and Intermediate
+//! Update Mode; these FMUs never enter them as Co-Simulation instances (no structural
+//! parameters, hasEventMode = false, providesIntermediateUpdate = false), so like FMI 2.0's
+//! stepInProgress those columns are left out and the functions that need them are refused.
 
-use crate::ffi::states::{Call, Machine, States, ALL_BUT_FATAL, READABLE, WRITABLE};
+use crate::ffi::states::{Call, Interface, Machine, States, ALL_BUT_FATAL, EVALUABLE, EVERY, READABLE, WRITABLE};
 use Machine::*;
 
 /// What a function does here: a short description, or the reason it is refused.
@@ -22,9 +24,7 @@ use Support::*;
 const NONE: States = States::of(&[]);
 
 const NO_CLOCKS: &str = "this FMU has no clocks";
-const NO_EVENT_MODE: &str = "hasEventMode=false: this FMU is never in Event Mode";
 const NO_CONFIGURATION: &str = "this FMU has no structural parameters, so it has no Configuration Mode";
-const NO_MODEL_EXCHANGE: &str = "this FMU is Co-Simulation only; Model Exchange is not supported";
 const ABSENT: &str = "no variables of this type: nValueReferences = 0 is OK, any value reference is refused \
                       (\"is a Float64, not a ...\" or \"unknown value reference\")";
 
@@ -51,13 +51,13 @@ macro_rules! fmi3_table {
 // section 2.3.1 (the states with an instance). As for FMI 2.0, the getters also answer in the
 // error state (for diagnostics), and fmi3FreeInstance frees the instance in every state.
 fmi3_table! {
-    fmi3GetVersion: States::of(&Machine::ALL), Does("Returns \"3.0\".");
+    fmi3GetVersion: EVERY, Does("Returns \"3.0\".");
     fmi3SetDebugLogging: ALL_BUT_FATAL, Does("Switches the log categories of modelDescription.xml on or off (none named: all); an unknown category is refused.");
     fmi3FreeInstance: ALL_BUT_FATAL, Does("Frees the instance and every FMU state it still owns.");
-    fmi3EnterInitializationMode: States::of(&[Instantiated]), Does("Takes startTime and stopTime (the tolerance is not used: the models have no error control) and enters Initialization Mode.");
-    fmi3ExitInitializationMode: States::of(&[InitializationMode]), Does("Checks the parameters against their declared ranges and the model's own checks, initializes the model and enters Step Mode (there is no Event Mode); a refused parameter is fmi3Error and the error state.");
-    fmi3EnterEventMode: NONE, Refused(NO_EVENT_MODE);
-    fmi3Terminate: States::of(&[StepComplete]), Does("Enters Terminated; the values stay readable.");
+    fmi3EnterInitializationMode: States::both(&[Instantiated]), Does("Takes startTime and stopTime (the tolerance is not used: the models have no error control of their own) and enters Initialization Mode.");
+    fmi3ExitInitializationMode: States::both(&[InitializationMode]), Does("Checks the parameters against their declared ranges and the model's own checks, initializes the model and enters Step Mode (Co-Simulation: there is no Event Mode) or Event Mode (Model Exchange); a refused parameter is fmi3Error and the error state.");
+    fmi3EnterEventMode: States::me(&[ContinuousTimeMode]), Does("Model Exchange: enters Event Mode (a state or time event, or the importer's own). Co-Simulation: hasEventMode=false, never in Event Mode.");
+    fmi3Terminate: States::of(&[StepComplete]).with(States::me(&[EventMode, ContinuousTimeMode])), Does("Enters Terminated; the values stay readable.");
     fmi3Reset: ALL_BUT_FATAL, Does("Back to Instantiated with the start values.");
     fmi3GetFloat32: READABLE, Does(ABSENT);
     fmi3GetFloat64: READABLE, Does("Reads Float64 variables (and the independent variable time); outputs are brought up to date with inputs set since.");
@@ -107,42 +107,50 @@ fmi3_table! {
     fmi3SetIntervalFraction: NONE, Refused(NO_CLOCKS);
     fmi3SetShiftDecimal: NONE, Refused(NO_CLOCKS);
     fmi3SetShiftFraction: NONE, Refused(NO_CLOCKS);
-    fmi3EvaluateDiscreteStates: NONE, Refused(NO_EVENT_MODE);
-    fmi3UpdateDiscreteStates: NONE, Refused(NO_EVENT_MODE);
-    fmi3EnterContinuousTimeMode: NONE, Refused(NO_MODEL_EXCHANGE);
-    fmi3CompletedIntegratorStep: NONE, Refused(NO_MODEL_EXCHANGE);
-    fmi3SetTime: NONE, Refused(NO_MODEL_EXCHANGE);
-    fmi3SetContinuousStates: NONE, Refused(NO_MODEL_EXCHANGE);
-    fmi3GetContinuousStateDerivatives: NONE, Refused(NO_MODEL_EXCHANGE);
-    fmi3GetEventIndicators: NONE, Refused(NO_MODEL_EXCHANGE);
-    fmi3GetContinuousStates: NONE, Refused(NO_MODEL_EXCHANGE);
-    fmi3GetNominalsOfContinuousStates: NONE, Refused(NO_MODEL_EXCHANGE);
-    fmi3GetNumberOfEventIndicators: NONE, Refused(NO_MODEL_EXCHANGE);
-    fmi3GetNumberOfContinuousStates: NONE, Refused(NO_MODEL_EXCHANGE);
+    fmi3EvaluateDiscreteStates: NONE, Refused("this FMU has no clocks; Model Exchange's discrete states change in fmi3UpdateDiscreteStates only");
+    fmi3UpdateDiscreteStates: States::me(&[EventMode]), Does("Model Exchange: the event update at the current time: each mode re-decided from the states and inputs (a sticking velocity zeroed); valuesOfContinuousStatesChanged, nominalsOfContinuousStatesChanged, terminateSimulation and the next time event as the model says; discreteStatesNeedUpdate is false (the update reaches its fixed point itself). A NaN input is fmi3Error.");
+    fmi3EnterContinuousTimeMode: States::me(&[EventMode]), Does("Model Exchange: enters Continuous-Time Mode.");
+    fmi3CompletedIntegratorStep: States::me(&[ContinuousTimeMode]), Does("Model Exchange: enterEventMode and terminateSimulation are false (no step events).");
+    fmi3SetTime: States::me(&[EventMode, ContinuousTimeMode]), Does("Model Exchange: sets the time (finite) the equations are evaluated at.");
+    fmi3SetContinuousStates: States::me(&[ContinuousTimeMode]), Does("Model Exchange: sets the continuous states; nContinuousStates must be the FMU's, a NaN or infinite state is refused.");
+    fmi3GetContinuousStateDerivatives: EVALUABLE, Does("Model Exchange: the derivatives of the continuous states at the current time, states, inputs and modes (in Initialization Mode from the initial state).");
+    fmi3GetEventIndicators: EVALUABLE, Does("Model Exchange: the event indicators (a change of sign is a state event); nEventIndicators must be the FMU's.");
+    fmi3GetContinuousStates: EVALUABLE, Does("Model Exchange: the continuous states.");
+    fmi3GetNominalsOfContinuousStates: States::me(&[Instantiated]).with(EVALUABLE), Does("Model Exchange: the nominal magnitude of each continuous state (fixed: nominalsOfContinuousStatesChanged is never true).");
+    fmi3GetNumberOfEventIndicators: States::me(&[Instantiated]).with(EVALUABLE), Does("Model Exchange: the number of event indicators (modelDescription.xml's numberOfEventIndicators).");
+    fmi3GetNumberOfContinuousStates: States::me(&[Instantiated]).with(EVALUABLE), Does("Model Exchange: the number of continuous states (ModelStructure's ContinuousStateDerivative elements).");
     fmi3EnterStepMode: NONE, Refused("hasEventMode=false: the FMU is in Step Mode from fmi3ExitInitializationMode on and never in Event Mode");
     fmi3GetOutputDerivatives: States::of(&[StepComplete, Terminated, Error]), Does("Time derivatives of Float64 outputs up to the FMU's maxOutputDerivativeOrder; an FMU that declares 0 refuses it (\"not supported: maxOutputDerivativeOrder=0\").");
     fmi3DoStep: States::of(&[StepComplete]), Does("One communication step (any step size > 0 that ends by stopTime); eventHandlingNeeded, terminateSimulation and earlyReturn are always false, lastSuccessfulTime the FMU's time after the call. A NaN input or a model failure is fmi3Error and the error state.");
-    fmi3ActivateModelPartition: NONE, Refused("this FMU is Co-Simulation only; Scheduled Execution is not supported");
+    fmi3ActivateModelPartition: NONE, Refused("this FMU offers Co-Simulation and Model Exchange; Scheduled Execution is not supported");
 }
 
 /// The instantiate functions (no instance, so no row above): name and what it does.
 pub const INSTANTIATE_FMI3: &[(&str, Support)] = &[
-    ("fmi3InstantiateModelExchange", Refused(NO_MODEL_EXCHANGE)),
+    (
+        "fmi3InstantiateModelExchange",
+        Does("Checks the instance name, the instantiationToken (the same as Co-Simulation's) and the resource path. Returns NULL with a message on a bad argument."),
+    ),
     (
         "fmi3InstantiateCoSimulation",
         Does("Checks the instance name, the instantiationToken and the resource path; refuses eventModeUsed = true (hasEventMode=false). Returns NULL with a message on a bad argument."),
     ),
-    ("fmi3InstantiateScheduledExecution", Refused("this FMU is Co-Simulation only; Scheduled Execution is not supported")),
+    ("fmi3InstantiateScheduledExecution", Refused("this FMU offers Co-Simulation and Model Exchange; Scheduled Execution is not supported")),
 ];
 
 /// `docs/fmi3.md`'s table: every fmi3 function, its states and what it does.
 pub fn functions_markdown() -> String {
     let states = |s: States| {
-        let names: Vec<&str> = s.iter().map(|m| crate::ffi::Api::Fmi3.state_name(m)).collect();
-        if names.is_empty() {
+        let part = |interface: Interface| {
+            let names: Vec<&str> = s.iter_in(interface).map(|m| crate::ffi::Api::Fmi3.state_name(m)).collect();
+            (!names.is_empty()).then(|| format!("{}: {}", interface.name(), names.join(", ")))
+        };
+        let parts: Vec<String> =
+            [Interface::CoSimulation, Interface::ModelExchange].into_iter().filter_map(part).collect();
+        if parts.is_empty() {
             "none".to_string()
         } else {
-            names.join(", ")
+            parts.join("; ")
         }
     };
     let what = |name: &str, s: Support| match s {
