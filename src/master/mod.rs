@@ -13,6 +13,8 @@
 //! * [`output`]: the CSV recorder (FMPy `read_csv` compatible) and the PNG plot.
 //! * [`accuracy`]: distance of a step and interpolation order from the fine step (scenarios
 //!   (b) and (c)), behind `microrobot accuracy`.
+//! * `model_exchange` (feature `model-exchange`): the Model Exchange method, one CVODE solver
+//!   over the stacked states of every instance with located events.
 //! * [`run`]: the scenario runner behind `microrobot run` and the `.ssp` packager behind
 //!   `microrobot ssp`.
 
@@ -20,6 +22,8 @@ pub mod accuracy;
 pub mod api;
 pub mod archive;
 pub mod importer;
+#[cfg(feature = "model-exchange")]
+pub mod model_exchange;
 pub mod output;
 pub mod run;
 pub mod ssd;
@@ -88,6 +92,8 @@ pub enum Error {
     Fmu(FmuError),
     /// Reading or writing files.
     Io(String),
+    /// The Model Exchange solver failed or stopped (a chattering event, a step too small).
+    Simulation(String),
 }
 
 impl fmt::Display for Error {
@@ -96,6 +102,7 @@ impl fmt::Display for Error {
             Error::Config(m) => write!(f, "invalid system: {m}"),
             Error::Fmu(e) => e.fmt(f),
             Error::Io(m) => write!(f, "{m}"),
+            Error::Simulation(m) => write!(f, "simulation stopped: {m}"),
         }
     }
 }

@@ -1,0 +1,241 @@
+//! The solver loop on small hybrid systems with known answers.
+
+use super::*;
+use crate::master::FmuError;
+
+/// x'' + 2 zeta w x' + w^2 x = 0 with the base's stiffness (w = 1.6e4 rad/s, zeta = 0.1).
+struct Oscillator {
+    t: f64,
+    x: [f64; 2],
+    recorded: Vec<(f64, f64)>,
+}
+
+const W: f64 = 1.6e4;
+const ZETA: f64 = 0.1;
+
+impl Rhs for Oscillator {
+    fn derivatives(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
+        dx[0] = x[1];
+        dx[1] = -2.0 * ZETA * W * x[1] - W * W * x[0];
+        Ok(())
+    }
+    fn indicators(&mut self, _t: f64, _x: &[f64], _z: &mut [f64]) -> Result<(), Error> {
+        Ok(())
+    }
+}
+
+impl HybridSystem for Oscillator {
+    fn state_count(&self) -> usize {
+        2
+    }
+    fn indicator_count(&self) -> usize {
+        0
+    }
+    fn states(&mut self, x: &mut [f64]) -> Result<(), Error> {
+        x.copy_from_slice(&self.x);
+        Ok(())
+    }
+    fn set_continuous(&mut self, t: f64, x: &[f64]) -> Result<(), Error> {
+        self.t = t;
+        self.x.copy_from_slice(x);
+        Ok(())
+    }
+    fn completed_step(&mut self) -> Result<StepRequest, Error> {
+        Ok(StepRequest::default())
+    }
+    fn handle_event(&mut self) -> Result<EventOutcome, Error> {
+        Ok(EventOutcome::default())
+    }
+    fn next_time_event(&self) -> Option<f64> {
+        None
+    }
+    fn record(&mut self, t: f64) -> Result<(), Error> {
+        self.recorded.push((t, self.x[0]));
+        Ok(())
+    }
+}
+
+fn oscillator_exact(t: f64) -> f64 {
+    // x(0) = 1, x'(0) = 0.
+    let wd = W * (1.0 - ZETA * ZETA).sqrt();
+    (-ZETA * W * t).exp() * ((wd * t).cos() + ZETA * W / wd * (wd * t).sin())
+}
+
+#[test]
+fn the_stiff_base_oscillator_matches_its_closed_form_on_the_output_grid() {
+    let mut system = Oscillator { t: 0.0, x: [1.0, 0.0], recorded: vec![] };
+    let options = SolverOptions { rtol: 1e-8, atol: 1e-12, ..SolverOptions::default() };
+    let stats = solve(&mut system, 0.0, 2e-3, 1e-4, &options).unwrap();
+    assert_eq!(system.recorded.len(), 21, "start, 20 output points");
+    for (k, &(t, x)) in system.recorded.iter().enumerate() {
+        assert!((t - k as f64 * 1e-4).abs() < 1e-15, "output time {t} on the grid");
+        assert!((x - oscillator_exact(t)).abs() < 1e-6, "x({t}) = {x}, exact {}", oscillator_exact(t));
+    }
+    assert!(stats.steps > 10 && stats.steps < 5000, "{stats:?}");
+    assert_eq!(stats.events(), 0);
+}
+
+/// A ball dropped from 1 m bouncing with restitution `e`: one state event per bounce; an
+/// optional refusal of the derivatives after `refuse_after` seconds.
+struct Ball {
+    t: f64,
+    x: [f64; 2],
+    e: f64,
+    bounces: Vec<f64>,
+    refuse_after: f64,
+}
+
+impl Rhs for Ball {
+    fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
+        if t > self.refuse_after {
+            return Err(Error::Fmu(FmuError {
+                instance: "Ball".into(),
+                call: "fmi2GetDerivatives",
+                time: t,
+                status: Some(3),
+                messages: vec!["refused on purpose".into()],
+            }));
+        }
+        dx[0] = x[1];
+        dx[1] = -9.81;
+        Ok(())
+    }
+    fn indicators(&mut self, _t: f64, x: &[f64], z: &mut [f64]) -> Result<(), Error> {
+        z[0] = x[0];
+        Ok(())
+    }
+}
+
+impl HybridSystem for Ball {
+    fn state_count(&self) -> usize {
+        2
+    }
+    fn indicator_count(&self) -> usize {
+        1
+    }
+    fn states(&mut self, x: &mut [f64]) -> Result<(), Error> {
+        x.copy_from_slice(&self.x);
+        Ok(())
+    }
+    fn set_continuous(&mut self, t: f64, x: &[f64]) -> Result<(), Error> {
+        self.t = t;
+        self.x.copy_from_slice(x);
+        Ok(())
+    }
+    fn completed_step(&mut self) -> Result<StepRequest, Error> {
+        Ok(StepRequest::default())
+    }
+    fn handle_event(&mut self) -> Result<EventOutcome, Error> {
+        if self.x[1] < 0.0 {
+            self.x = [0.0, -self.e * self.x[1]];
+            self.bounces.push(self.t);
+        }
+        Ok(EventOutcome { passes: 1, ..EventOutcome::default() })
+    }
+    fn next_time_event(&self) -> Option<f64> {
+        None
+    }
+    fn record(&mut self, _t: f64) -> Result<(), Error> {
+        Ok(())
+    }
+}
+
+#[test]
+fn state_events_are_located_where_the_ball_meets_the_floor() {
+    let mut ball = Ball { t: 0.0, x: [1.0, 0.0], e: 0.8, bounces: vec![], refuse_after: f64::INFINITY };
+    let options = SolverOptions { rtol: 1e-10, atol: 1e-12, ..SolverOptions::default() };
+    let stats = solve(&mut ball, 0.0, 3.0, 0.01, &options).unwrap();
+    // First impact at sqrt(2 h / g); each flight after it lasts 2 v / g with v shrinking by e.
+    let t1 = (2.0 / 9.81f64).sqrt();
+    let v1 = 9.81 * t1;
+    let mut expected = vec![t1];
+    let mut v = v1;
+    while expected.len() < 4 {
+        v *= 0.8;
+        expected.push(expected.last().unwrap() + 2.0 * v / 9.81);
+    }
+    assert!(ball.bounces.len() >= 4, "{:?}", ball.bounces);
+    for (found, exact) in ball.bounces.iter().zip(&expected) {
+        assert!((found - exact).abs() < 1e-7, "bounce at {found}, exact {exact}");
+    }
+    assert_eq!(stats.state_events as usize, ball.bounces.len());
+}
+
+#[test]
+fn a_refused_call_during_the_integration_ends_the_run_naming_instance_call_and_time() {
+    let mut ball = Ball { t: 0.0, x: [1.0, 0.0], e: 0.8, bounces: vec![], refuse_after: 0.3 };
+    let err = solve(&mut ball, 0.0, 1.0, 0.01, &SolverOptions::default()).unwrap_err();
+    let text = err.to_string();
+    let prefix = "FMU instance Ball failed: fmi2GetDerivatives returned fmi2Error at t = ";
+    assert!(text.starts_with(prefix), "{text}");
+    let time: f64 = text[prefix.len()..].split(';').next().unwrap().parse().unwrap();
+    assert!(time > 0.3 && time <= 1.0, "the time of the refused call, {time}");
+    assert!(text.contains("refused on purpose"), "{text}");
+}
+
+/// A switch whose time events come ever closer: the chattering bound must stop it.
+struct Clock {
+    t: f64,
+    next: f64,
+    gap: f64,
+    events: Vec<f64>,
+}
+
+impl Rhs for Clock {
+    fn derivatives(&mut self, _t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
+        dx[0] = 1.0;
+        Ok(())
+    }
+    fn indicators(&mut self, _t: f64, _x: &[f64], _z: &mut [f64]) -> Result<(), Error> {
+        Ok(())
+    }
+}
+
+impl HybridSystem for Clock {
+    fn state_count(&self) -> usize {
+        1
+    }
+    fn indicator_count(&self) -> usize {
+        0
+    }
+    fn states(&mut self, x: &mut [f64]) -> Result<(), Error> {
+        x[0] = self.t;
+        Ok(())
+    }
+    fn set_continuous(&mut self, t: f64, _x: &[f64]) -> Result<(), Error> {
+        self.t = t;
+        Ok(())
+    }
+    fn completed_step(&mut self) -> Result<StepRequest, Error> {
+        Ok(StepRequest::default())
+    }
+    fn handle_event(&mut self) -> Result<EventOutcome, Error> {
+        self.events.push(self.t);
+        self.next = self.t + self.gap;
+        Ok(EventOutcome { next_time_event: Some(self.next), passes: 1, terminate: false })
+    }
+    fn next_time_event(&self) -> Option<f64> {
+        Some(self.next)
+    }
+    fn record(&mut self, _t: f64) -> Result<(), Error> {
+        Ok(())
+    }
+}
+
+#[test]
+fn time_events_stop_the_solver_exactly() {
+    let mut clock = Clock { t: 0.0, next: 0.25, gap: 0.25, events: vec![] };
+    let stats = solve(&mut clock, 0.0, 1.0, 0.1, &SolverOptions::default()).unwrap();
+    assert_eq!(clock.events, vec![0.25, 0.5, 0.75], "each time event hit exactly");
+    assert_eq!((stats.time_events, stats.state_events), (3, 0));
+    assert_eq!(stats.end_time, 1.0);
+}
+
+#[test]
+fn chattering_events_stop_the_run_with_a_message_instead_of_hanging() {
+    let mut clock = Clock { t: 0.0, next: 0.1, gap: 1e-9, events: vec![] };
+    let options = SolverOptions { chatter_events: 100, chatter_window: 1e-6, ..SolverOptions::default() };
+    let err = solve(&mut clock, 0.0, 1.0, 0.1, &options).unwrap_err();
+    assert!(err.to_string().contains("chattering: 101 events within 0.000001 s"), "{err}");
+    assert_eq!(clock.events.len(), 100, "stopped at the bound, not later");
+}
