@@ -8,6 +8,8 @@
 
 mod fmi2;
 mod fmi3;
+#[cfg(feature = "model-exchange")]
+pub mod me;
 
 use super::{config, Error, FmuError};
 use fmi2::{Api2, Instance2};
@@ -43,6 +45,14 @@ impl FmiVersion {
             }
         }
     }
+}
+
+/// Which of its interfaces an FMU is instantiated for.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Interface {
+    #[default]
+    CoSimulation,
+    ModelExchange,
 }
 
 /// An unpacked FMU and its parsed description (no code loaded yet).
@@ -438,6 +448,11 @@ macro_rules! either {
 impl Instance {
     /// fmi2Instantiate or fmi3InstantiateCoSimulation, as the FMU's version says.
     pub fn instantiate(library: Arc<Library>, name: &str) -> Result<Instance, Error> {
+        Self::instantiate_for(library, name, Interface::CoSimulation)
+    }
+
+    /// fmi2Instantiate or fmi3Instantiate{CoSimulation, ModelExchange} for `interface`.
+    pub fn instantiate_for(library: Arc<Library>, name: &str, interface: Interface) -> Result<Instance, Error> {
         let package = &library.package;
         let sink = Box::new(LogSink::new(name));
         let cname = CString::new(name).map_err(|_| Error::Config(format!("instance name {name:?} contains NUL")))?;
@@ -447,13 +462,18 @@ impl Instance {
             Api::Fmi2(api) => {
                 let uri =
                     CString::new(package.resource_uri()?).map_err(|_| Error::Config("URI contains NUL".into()))?;
-                (Instance2::instantiate(api, &cname, &token, &uri, &sink).map(Handle::Fmi2), "fmi2Instantiate")
+                let made = Instance2::instantiate(api, &cname, &token, &uri, &sink, interface);
+                (made.map(Handle::Fmi2), "fmi2Instantiate")
             }
             Api::Fmi3(api) => {
                 let path = CString::new(package.resource_path())
                     .map_err(|_| Error::Config("resource path contains NUL".into()))?;
-                let made = Instance3::instantiate(api, &cname, &token, &path, &sink);
-                (made.map(Handle::Fmi3), "fmi3InstantiateCoSimulation")
+                let made = Instance3::instantiate(api, &cname, &token, &path, &sink, interface);
+                let call = match interface {
+                    Interface::CoSimulation => "fmi3InstantiateCoSimulation",
+                    Interface::ModelExchange => "fmi3InstantiateModelExchange",
+                };
+                (made.map(Handle::Fmi3), call)
             }
         };
         let Some(handle) = handle else {

@@ -2,7 +2,7 @@
 //! `Fmi2Binding`'s methods panic on a missing symbol), and one instance's calls. Statuses are
 //! returned as they come; [`super::Instance`] turns them into errors.
 
-use super::{allocate, fmu_logger, release, HotPath, LogSink, StepFunctions};
+use super::{allocate, fmu_logger, release, HotPath, Interface, LogSink, StepFunctions};
 use crate::master::{config, Error};
 use fmi_sys::fmi2 as f;
 use std::ffi::{c_char, c_void, CStr, CString};
@@ -31,7 +31,7 @@ pub const REQUIRED_FUNCTIONS: &[&str] = &[
 
 /// A loaded FMI 2.0 library.
 pub(super) struct Api2 {
-    binding: f::Fmi2Binding,
+    pub(super) binding: f::Fmi2Binding,
     /// fmi2DoStep, fmi2GetReal and fmi2SetReal, resolved once (the binding's methods check
     /// for a missing symbol on every call).
     pub(super) hot: StepFunctions,
@@ -81,13 +81,13 @@ impl Api2 {
 
 /// One FMI 2.0 instance (freed by [`super::Instance`]'s Drop, through [`Instance2::free`]).
 pub(super) struct Instance2 {
-    component: f::fmi2Component,
-    api: Arc<Api2>,
+    pub(super) component: f::fmi2Component,
+    pub(super) api: Arc<Api2>,
     _callbacks: Box<f::fmi2CallbackFunctions>,
 }
 
 impl Instance2 {
-    /// fmi2Instantiate for co-simulation; `None` where it returns NULL. `sink` must outlive
+    /// fmi2Instantiate for `interface`; `None` where it returns NULL. `sink` must outlive
     /// the instance (it is its componentEnvironment).
     pub(super) fn instantiate(
         api: &Arc<Api2>,
@@ -95,6 +95,7 @@ impl Instance2 {
         guid: &CString,
         resource_uri: &CString,
         sink: &LogSink,
+        interface: Interface,
     ) -> Option<Instance2> {
         let callbacks = Box::new(f::fmi2CallbackFunctions {
             logger: fmu_logger(),
@@ -106,7 +107,10 @@ impl Instance2 {
         let component = unsafe {
             api.binding.fmi2Instantiate(
                 name.as_ptr(),
-                f::fmi2Type_fmi2CoSimulation,
+                match interface {
+                    Interface::CoSimulation => f::fmi2Type_fmi2CoSimulation,
+                    Interface::ModelExchange => f::fmi2Type_fmi2ModelExchange,
+                },
                 guid.as_ptr(),
                 resource_uri.as_ptr(),
                 &*callbacks,

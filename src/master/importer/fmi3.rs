@@ -5,7 +5,7 @@
 //! through adapters with the fmi2 signatures (see [`HotPath`]), so the step loop has no
 //! version branch.
 
-use super::{record, HotPath, LogSink, StepFunctions, STEP_REPORTED};
+use super::{record, HotPath, Interface, LogSink, StepFunctions, STEP_REPORTED};
 use crate::master::{config, Error};
 use fmi_sys::fmi2 as f2;
 use fmi_sys::fmi3 as f;
@@ -35,7 +35,7 @@ pub const REQUIRED_FUNCTIONS: &[&str] = &[
 
 /// A loaded FMI 3.0 library.
 pub(super) struct Api3 {
-    binding: f::Fmi3Binding,
+    pub(super) binding: f::Fmi3Binding,
     step: Step3,
 }
 
@@ -188,10 +188,10 @@ pub(super) struct StepReport {
 /// One FMI 3.0 co-simulation instance (freed by [`super::Instance`]'s Drop, through
 /// [`Instance3::free`]).
 pub(super) struct Instance3 {
-    instance: f::fmi3Instance,
+    pub(super) instance: f::fmi3Instance,
     /// Boxed: the step adapters hold its address.
     hot: Box<Hot3>,
-    api: Arc<Api3>,
+    pub(super) api: Arc<Api3>,
     /// From SetupExperiment, for fmi3EnterInitializationMode (3.0 has no separate call).
     start: f64,
     stop: Option<f64>,
@@ -207,22 +207,38 @@ impl Instance3 {
         token: &CString,
         resource_path: &CString,
         sink: &LogSink,
+        interface: Interface,
     ) -> Option<Instance3> {
-        let instance = unsafe {
-            api.binding.fmi3InstantiateCoSimulation(
-                name.as_ptr(),
-                token.as_ptr(),
-                resource_path.as_ptr(),
-                false,
-                false,
-                false,
-                false,
-                std::ptr::null(),
-                0,
-                sink as *const LogSink as *mut c_void,
-                Some(log_message),
-                None,
-            )
+        let environment = sink as *const LogSink as *mut c_void;
+        let instance = match interface {
+            Interface::ModelExchange => unsafe {
+                let (name, token, path) = (name.as_ptr(), token.as_ptr(), resource_path.as_ptr());
+                api.binding.fmi3InstantiateModelExchange(
+                    name,
+                    token,
+                    path,
+                    false,
+                    false,
+                    environment,
+                    Some(log_message),
+                )
+            },
+            Interface::CoSimulation => unsafe {
+                api.binding.fmi3InstantiateCoSimulation(
+                    name.as_ptr(),
+                    token.as_ptr(),
+                    resource_path.as_ptr(),
+                    false,
+                    false,
+                    false,
+                    false,
+                    std::ptr::null(),
+                    0,
+                    environment,
+                    Some(log_message),
+                    None,
+                )
+            },
         };
         (!instance.is_null()).then(|| Instance3 {
             instance,

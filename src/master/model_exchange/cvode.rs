@@ -4,8 +4,8 @@
 //! on the stacked event indicators, a stop time for time events, dense output for the output
 //! grid and a restart after each event. The master's only `unsafe` outside `importer` is here.
 
-use std::ffi::{c_char, c_int, c_void, CStr};
 use crate::master::Error;
+use std::ffi::{c_char, c_int, c_void, CStr};
 use std::ptr;
 use sundials_sys as s;
 
@@ -139,7 +139,8 @@ impl Cvode {
                 return Err(Error::Simulation("CVODE: CVodeCreate failed".into()));
             }
             let eh_data = &mut *solver.last_message as *mut String as *mut c_void;
-            solver.check(s::CVodeSetErrHandlerFn(solver.memory, Some(error_handler), eh_data), "CVodeSetErrHandlerFn")?;
+            solver
+                .check(s::CVodeSetErrHandlerFn(solver.memory, Some(error_handler), eh_data), "CVodeSetErrHandlerFn")?;
             solver.load(x0);
             solver.check(s::CVodeInit(solver.memory, Some(rhs_callback), t0, solver.y), "CVodeInit")?;
             solver.check(s::CVodeSStolerances(solver.memory, rtol, atol), "CVodeSStolerances")?;
