@@ -56,7 +56,8 @@ enum Cmd {
         /// FMU folder for a scenario folder's resources/<Id>.fmu (out/fmus/fmi3: the FMI 3.0 set; scenarios/README.md).
         #[arg(long, default_value = "out/fmus")]
         fmus: PathBuf,
-        /// Co-simulation algorithm (default: the ssd annotation, else gauss-seidel).
+        /// Co-simulation algorithm, or model-exchange (one solver over every FMU's states; a
+        /// build with --features model-exchange). Default: the ssd annotation, else gauss-seidel.
         #[arg(long)]
         method: Option<Method>,
         /// Communication step size in s (default: the ssd annotation, else the FMUs' smallest).
@@ -82,6 +83,12 @@ enum Cmd {
         /// At time T set Component.variable (an unconnected Real input) to V: T:Component.variable=V.
         #[arg(long = "set-at")]
         set_at: Vec<String>,
+        /// The model-exchange method's relative tolerance (default 1e-6).
+        #[arg(long)]
+        rtol: Option<f64>,
+        /// The model-exchange method's absolute tolerance (default 1e-9).
+        #[arg(long)]
+        atol: Option<f64>,
     },
     /// Build the FMUs, package scenarios/fig10_closed_loop, run it and summarise (out/paper).
     Paper {
@@ -174,6 +181,9 @@ fn print_report(r: &RunReport) {
         r.wall.as_secs_f64(),
         r.load.as_secs_f64()
     );
+    if let Some(solver) = &r.solver {
+        println!("{solver}");
+    }
     println!("{} rows -> {}", r.recording.rows(), r.csv.display());
     if let Some(p) = &r.png {
         println!("plot -> {}", p.display());
@@ -280,32 +290,46 @@ fn main() -> ExitCode {
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}.ssp", scenario_name(&scenario))));
             master::package_ssp(&scenario, &fmus, &out).map(|p| println!("{}", p.display())).map_err(|e| e.to_string())
         }
-        Cmd::Run { scenario, out, fmus, method, step, interpolation, stop, interval, signals, plot, set_at } => {
-            (|| {
-                let perturbations = set_at.iter().map(|s| parse_set_at(s)).collect::<Result<Vec<_>, _>>()?;
-                let out = out.unwrap_or_else(|| PathBuf::from("out").join(scenario_name(&scenario)));
-                let opts = RunOptions {
-                    fmu_dir: Some(fmus),
-                    out_dir: out,
-                    method,
-                    step,
-                    interpolation,
-                    stop,
-                    output_interval: interval,
-                    signals,
-                    plot,
-                    no_plot: false,
-                    progress: true,
-                    perturbations,
-                };
-                let report = master::run_scenario(&scenario, &opts).map_err(|e| e.to_string())?;
-                print_report(&report);
-                report
-                    .into_result()
-                    .map(|_| ())
-                    .map_err(|e| format!("{e}\n(results up to the failure are kept in the CSV)"))
-            })()
-        }
+        Cmd::Run {
+            scenario,
+            out,
+            fmus,
+            method,
+            step,
+            interpolation,
+            stop,
+            interval,
+            signals,
+            plot,
+            set_at,
+            rtol,
+            atol,
+        } => (|| {
+            let perturbations = set_at.iter().map(|s| parse_set_at(s)).collect::<Result<Vec<_>, _>>()?;
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(scenario_name(&scenario)));
+            let opts = RunOptions {
+                fmu_dir: Some(fmus),
+                out_dir: out,
+                method,
+                step,
+                interpolation,
+                stop,
+                output_interval: interval,
+                signals,
+                plot,
+                no_plot: false,
+                progress: true,
+                perturbations,
+                rtol,
+                atol,
+            };
+            let report = master::run_scenario(&scenario, &opts).map_err(|e| e.to_string())?;
+            print_report(&report);
+            report
+                .into_result()
+                .map(|_| ())
+                .map_err(|e| format!("{e}\n(results up to the failure are kept in the CSV)"))
+        })(),
         Cmd::Paper { out } => paper(&out),
         Cmd::Accuracy { fmus, method, orders, reference } => accuracy(&fmus, method, reference, &orders),
         Cmd::Characterise { out } => microrobot::characterise::write_all(&out),

@@ -26,6 +26,10 @@ pub struct Prepared {
     pub stop: f64,
     /// Steps between two recorded rows.
     pub every: u64,
+    /// The output interval (the model-exchange method records on it).
+    pub interval: f64,
+    /// The model-exchange method's relative and absolute tolerances, where given.
+    pub solver: (Option<f64>, Option<f64>),
     perturbations: Vec<Perturbation>,
 }
 
@@ -45,18 +49,13 @@ impl Prepared {
                 c.connectors.iter().filter(|k| k.kind == "output").map(move |k| format!("{}.{}", c.name, k.name))
             })
             .collect();
-        let mut system = if parameters.is_empty() {
-            System::load(scenario)?
-        } else {
-            let mut spec = scenario.spec.clone();
-            for (name, value) in parameters {
-                spec.parameters.push(parameter_spec(&spec, name, value)?);
-            }
-            System::load_spec(&spec)?
-        };
-        if let Some(m) = opts.method {
-            system.method = m;
+        // The method decides the interface each FMU is instantiated for.
+        let mut spec = scenario.spec.clone();
+        spec.experiment.method = opts.method.or(spec.experiment.method);
+        for (name, value) in parameters {
+            spec.parameters.push(parameter_spec(&spec, name, value)?);
         }
+        let mut system = System::load_spec(&spec)?;
         let interpolation = opts.interpolation.or(exp.interpolation).unwrap_or(0);
         system.set_interpolation(interpolation)?;
         // Interpolation turned off where the ssd turns it on: the step made for holding inputs.
@@ -107,7 +106,8 @@ impl Prepared {
         let every = ((interval / h).round() as u64).max(1);
         let mut perturbations = opts.perturbations.clone();
         perturbations.sort_by(|a, b| a.time.total_cmp(&b.time));
-        Ok(Prepared { system, recording, to_plot, step: h, stop, every, perturbations })
+        let solver = (opts.rtol, opts.atol);
+        Ok(Prepared { system, recording, to_plot, step: h, stop, every, interval, solver, perturbations })
     }
 
     /// The number of communication steps from the start to the stop time.
@@ -125,6 +125,10 @@ impl Prepared {
         on_row: &mut dyn FnMut(&[f64]) -> Result<(), Error>,
         on_progress: &mut dyn FnMut(u64, &System),
     ) -> Result<Option<FmuError>, Error> {
+        #[cfg(feature = "model-exchange")]
+        if self.system.method == Method::ModelExchange {
+            return self.advance_model_exchange(on_row).map(|(failure, _)| failure);
+        }
         let (system, recording) = (&mut self.system, &mut self.recording);
         let (h, stop, every) = (self.step, self.stop, self.every);
         let mut failure = None;
@@ -175,6 +179,36 @@ impl Prepared {
 
 /// `Component.variable` = value as an ssd system-level binding would give it, with the same
 /// errors for a name that is not `Component.variable` or names no component.
+#[cfg(feature = "model-exchange")]
+impl Prepared {
+    /// The whole run with the model-exchange method: rows at the output interval; an FMU
+    /// failure ends it as in Co-Simulation (the rows so far kept), a solver failure is an error.
+    pub fn advance_model_exchange(
+        &mut self,
+        on_row: &mut dyn FnMut(&[f64]) -> Result<(), Error>,
+    ) -> Result<(Option<FmuError>, super::model_exchange::SolveStats), Error> {
+        if !self.perturbations.is_empty() {
+            return config("--set-at is not supported with the model-exchange method");
+        }
+        let defaults = super::model_exchange::SolverOptions::default();
+        let options = super::model_exchange::SolverOptions {
+            rtol: self.solver.0.unwrap_or(defaults.rtol),
+            atol: self.solver.1.unwrap_or(defaults.atol),
+            ..defaults
+        };
+        let recording = &mut self.recording;
+        let mut on_record = |system: &mut System| -> Result<(), Error> {
+            let row = recording.sample(system)?;
+            on_row(row)
+        };
+        match super::system::me::run(&mut self.system, self.stop, self.interval, &options, &mut on_record) {
+            Ok(stats) => Ok((None, stats)),
+            Err(Error::Fmu(e)) => Ok((Some(e), super::model_exchange::SolveStats::default())),
+            Err(e) => Err(e),
+        }
+    }
+}
+
 fn parameter_spec(spec: &super::ssd::SystemSpec, name: &str, value: &Value) -> Result<ParameterSpec, Error> {
     let origin = PARAMETERS_ORIGIN;
     let Some((comp, var)) = name.split_once('.') else {

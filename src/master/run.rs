@@ -41,6 +41,9 @@ pub struct RunOptions {
     /// Show a progress bar (only drawn when stderr is a terminal).
     pub progress: bool,
     pub perturbations: Vec<Perturbation>,
+    /// The model-exchange method's relative and absolute tolerances (default 1e-6, 1e-9).
+    pub rtol: Option<f64>,
+    pub atol: Option<f64>,
 }
 
 /// What a run produced. `failure` is set when an FMU failed mid-run: the CSV then holds the
@@ -63,6 +66,8 @@ pub struct RunReport {
     pub wall: Duration,
     pub warnings: Vec<(String, usize, Vec<String>)>,
     pub failure: Option<FmuError>,
+    /// The model-exchange method: the solver's steps, evaluations and events.
+    pub solver: Option<String>,
 }
 
 impl RunReport {
@@ -97,6 +102,13 @@ pub fn run_scenario(path: &Path, opts: &RunOptions) -> Result<RunReport, Error> 
         );
         b
     });
+    let mut solver = None;
+    #[cfg(feature = "model-exchange")]
+    if run.system.method == Method::ModelExchange {
+        let (failure, stats) = run.advance_model_exchange(&mut |row| csv.row(row))?;
+        solver = Some(stats.summary());
+        return finish(run, csv, opts, load, started, failure, solver);
+    }
     let failure = run.advance(&mut |row| csv.row(row), &mut |k, system| {
         if let Some(b) = &bar {
             if k % 2000 < every || k == n {
@@ -105,16 +117,30 @@ pub fn run_scenario(path: &Path, opts: &RunOptions) -> Result<RunReport, Error> 
             }
         }
     })?;
-    let wall = started.elapsed();
     if let Some(b) = bar {
         b.finish_and_clear();
     }
+    finish(run, csv, opts, load, started, failure, solver)
+}
+
+/// The CSV closed, the plot drawn and the report.
+fn finish(
+    run: Prepared,
+    csv: CsvWriter,
+    opts: &RunOptions,
+    load: Duration,
+    started: Instant,
+    failure: Option<FmuError>,
+    solver: Option<String>,
+) -> Result<RunReport, Error> {
+    let wall = started.elapsed();
     let csv = csv.finish()?;
     let (system, recording, h) = (&run.system, run.recording, run.step);
     let png = if opts.no_plot || recording.rows() < 2 {
         None
     } else {
         let title = match system.interpolation() {
+            _ if system.method == Method::ModelExchange => format!("{} (model exchange)", system.name),
             0 => format!("{} ({:?}, h = {h} s)", system.name, system.method),
             k => format!("{} ({:?}, h = {h} s, interpolation {k})", system.name, system.method),
         };
@@ -141,6 +167,7 @@ pub fn run_scenario(path: &Path, opts: &RunOptions) -> Result<RunReport, Error> 
         warnings: system.warnings(),
         failure,
         recording,
+        solver,
     })
 }
 

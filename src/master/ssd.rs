@@ -288,6 +288,9 @@ pub enum Method {
     GaussSeidel,
     /// Every FMU gets the outputs of t_n, then all step.
     Jacobi,
+    /// No communication step: the instances' continuous states integrated together by one
+    /// variable-step solver with located events (src/master/model_exchange/).
+    ModelExchange,
 }
 
 impl std::str::FromStr for Method {
@@ -296,7 +299,8 @@ impl std::str::FromStr for Method {
         match s {
             "gauss-seidel" | "gauss_seidel" | "GaussSeidel" => Ok(Method::GaussSeidel),
             "jacobi" | "Jacobi" => Ok(Method::Jacobi),
-            _ => Err(format!("unknown method {s:?}: expected gauss-seidel or jacobi")),
+            "model-exchange" | "model_exchange" | "ModelExchange" => Ok(Method::ModelExchange),
+            _ => Err(format!("unknown method {s:?}: expected gauss-seidel, jacobi or model-exchange")),
         }
     }
 }

@@ -5,7 +5,7 @@
 //! step is, per instance, at most one fmi2SetReal with all its connected inputs, one
 //! fmi2DoStep and one fmi2GetReal with all its connected outputs.
 
-use super::importer::{FmuPackage, Instance, Library};
+use super::importer::{FmuPackage, Instance, Interface, Library};
 use super::ssd::{Method, Scenario, SystemSpec, Value};
 use super::{config, Error, FmuError};
 use fmi_model_description::{BaseType, Causality, Initial, Variability};
@@ -14,6 +14,8 @@ use std::path::PathBuf;
 use std::sync::Arc;
 
 mod interpolation;
+#[cfg(feature = "model-exchange")]
+pub(crate) mod me;
 mod plan;
 use interpolation::Interpolation;
 pub use interpolation::MAX_INTERPOLATION;
@@ -102,6 +104,8 @@ pub struct System {
     time: f64,
     steps: u64,
     initialized: bool,
+    /// The model-exchange method: each instance's (continuous states, event indicators).
+    model_exchange: Vec<(usize, usize)>,
     /// Keeps unpacked FMUs and loaded libraries alive.
     _libraries: Vec<Arc<Library>>,
 }
@@ -124,6 +128,7 @@ impl System {
 
     pub fn load_spec(spec: &SystemSpec) -> Result<System, Error> {
         let (plan, packages) = Plan::check(spec)?;
+        let (interface, model_exchange) = Self::interface(spec, &packages)?;
         // Load each distinct FMU library once; instances of the same FMU share it.
         let mut libraries: HashMap<PathBuf, Arc<Library>> = HashMap::new();
         let mut libs = Vec::new();
@@ -140,7 +145,7 @@ impl System {
         }
         let mut nodes = Vec::new();
         for (i, comp) in spec.components.iter().enumerate() {
-            let instance = Instance::instantiate(libs[i].clone(), &comp.name)?;
+            let instance = Instance::instantiate_for(libs[i].clone(), &comp.name, interface)?;
             let p = &plan.nodes[i];
             nodes.push(Node {
                 instance,
@@ -177,8 +182,24 @@ impl System {
             time: spec.experiment.start,
             steps: 0,
             initialized: false,
+            model_exchange,
             _libraries: unique,
         })
+    }
+
+    /// The interface the method needs, and for Model Exchange each component's dimensions
+    /// (a component without it is refused before anything is instantiated).
+    fn interface(spec: &SystemSpec, packages: &[Arc<FmuPackage>]) -> Result<(Interface, Vec<(usize, usize)>), Error> {
+        if spec.experiment.method != Some(Method::ModelExchange) {
+            return Ok((Interface::CoSimulation, Vec::new()));
+        }
+        #[cfg(feature = "model-exchange")]
+        return Ok((Interface::ModelExchange, me::model_exchange_dimensions(spec, packages)?));
+        #[cfg(not(feature = "model-exchange"))]
+        {
+            let _ = packages;
+            config("the model-exchange method is not in this build: build with --features model-exchange (needs libsundials-dev, scripts/setup.sh)")
+        }
     }
 
     /// The instance names, in ssd order.
@@ -349,7 +370,8 @@ impl System {
         }
         let t = self.time;
         match self.method {
-            Method::GaussSeidel => {
+            // A model-exchange system is not stepped (its instances refuse fmiXDoStep).
+            Method::GaussSeidel | Method::ModelExchange => {
                 let values = &mut self.values;
                 for &i in &self.order {
                     let node = &mut self.nodes[i];

@@ -11,6 +11,7 @@
 //! locate roots and restart cheaply; CVODE's BDF with a dense Newton solver and its root finder
 //! do both and are the solver FMPy and fmusim use for Model Exchange.
 
+pub mod capability;
 pub mod cvode;
 
 use crate::master::Error;
@@ -99,6 +100,21 @@ impl SolveStats {
 
     pub fn events(&self) -> u64 {
         self.state_events + self.time_events + self.step_events
+    }
+
+    /// One line for the run's report.
+    pub fn summary(&self) -> String {
+        format!(
+            "CVODE (BDF): {} steps, {} right-hand-side and {} indicator evaluations, {} events ({} state, {} time, {} step), {} restarts",
+            self.steps,
+            self.rhs_evaluations,
+            self.indicator_evaluations,
+            self.events(),
+            self.state_events,
+            self.time_events,
+            self.step_events,
+            self.restarts
+        )
     }
 }
 

@@ -124,7 +124,7 @@ impl System {
         let t = self.time;
         let (values, ders) = (&mut self.values, &mut self.derivatives);
         match self.method {
-            Method::GaussSeidel => {
+            Method::GaussSeidel | Method::ModelExchange => {
                 for &i in &self.order {
                     let node = &mut self.nodes[i];
                     node.set_interpolated_inputs(values, ders, h, true)?;
