@@ -1,0 +1,60 @@
+//! The model-exchange method on real FMUs (feature `model-exchange`): a system with a
+//! component that does not offer Model Exchange is refused by name before anything runs.
+
+#[path = "common/master.rs"]
+mod common;
+use common::*;
+use microrobot::master::{self, Method, RunOptions};
+use std::io::{Read, Write};
+use std::path::Path;
+
+/// A copy of `fmu` at `to` whose modelDescription.xml has no `<ModelExchange>` element.
+fn without_model_exchange(fmu: &Path, to: &Path) {
+    let mut archive = zip::ZipArchive::new(std::fs::File::open(fmu).unwrap()).unwrap();
+    let mut out = zip::ZipWriter::new(std::fs::File::create(to).unwrap());
+    for i in 0..archive.len() {
+        let mut entry = archive.by_index(i).unwrap();
+        let name = entry.name().to_string();
+        let mut bytes = Vec::new();
+        entry.read_to_end(&mut bytes).unwrap();
+        if name == "modelDescription.xml" {
+            let mut xml = String::from_utf8(bytes).unwrap();
+            if let Some(start) = xml.find("<ModelExchange") {
+                let rest = &xml[start..];
+                let end = match (rest.find("/>"), rest.find("</ModelExchange>")) {
+                    (Some(a), Some(b)) if b < a => b + "</ModelExchange>".len(),
+                    (Some(a), _) => a + 2,
+                    (None, Some(b)) => b + "</ModelExchange>".len(),
+                    (None, None) => panic!("an unterminated <ModelExchange>"),
+                };
+                xml.replace_range(start..start + end, "");
+            }
+            bytes = xml.into_bytes();
+        }
+        out.start_file(name, zip::write::SimpleFileOptions::default()).unwrap();
+        out.write_all(&bytes).unwrap();
+    }
+    out.finish().unwrap();
+}
+
+#[test]
+fn a_component_without_model_exchange_is_refused_by_name() {
+    let fmus = fmu_dir(&["VibrationMotor"]);
+    let cs_only = tempfile::tempdir().unwrap();
+    without_model_exchange(&fmus.join("VibrationMotor.fmu"), &cs_only.path().join("VibrationMotor.fmu"));
+    let dir = scenario(&two_motors("1.2", "0.8", 0.01));
+    let out = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        fmu_dir: Some(cs_only.path().to_path_buf()),
+        out_dir: out.path().join("res"),
+        method: Some(Method::ModelExchange),
+        ..Default::default()
+    };
+    let err = master::run_scenario(dir.path(), &opts).err().expect("a Co-Simulation-only component is refused");
+    let text = err.to_string();
+    assert!(text.contains("component MotorD") && text.contains("does not offer Model Exchange"), "{text}");
+    assert!(!out.path().join("res/results.csv").exists(), "refused before anything runs");
+    // The same system co-simulates.
+    let opts = RunOptions { method: Some(Method::GaussSeidel), ..opts };
+    master::run_scenario(dir.path(), &opts).unwrap().into_result().unwrap();
+}
