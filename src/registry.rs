@@ -44,15 +44,21 @@ pub fn json() -> String {
 /// The README's table of FMUs (README.md shows exactly this; a test keeps them equal).
 pub fn markdown_table() -> String {
     let mut table = String::from(
-        "| FMU: FMI 2.0 `out/fmus/<Id>.fmu` and FMI 3.0 `out/fmus/fmi3/<Id>.fmu` | crate | what it is |\n|---|---|---|\n",
+        "| FMU: FMI 2.0 `out/fmus/<Id>.fmu` and FMI 3.0 `out/fmus/fmi3/<Id>.fmu` | crate | interfaces | what it is |\n|---|---|---|---|\n",
     );
     for e in FMUS {
-        let description = (e.description)().description.unwrap_or_default();
+        let md = (e.description)();
+        let interfaces = match (md.model_exchange.is_some(), md.co_simulation.is_some()) {
+            (true, true) => "Co-Simulation, Model Exchange",
+            (false, true) => "Co-Simulation",
+            (true, false) => "Model Exchange",
+            (false, false) => "none",
+        };
         table.push_str(&format!(
-            "| `{}` | `{}/` | {} |\n",
+            "| `{}` | `{}/` | {interfaces} | {} |\n",
             (e.model_identifier)(),
             e.crate_dir,
-            description.replace('|', "\\|")
+            md.description.unwrap_or_default().replace('|', "\\|")
         ));
     }
     table

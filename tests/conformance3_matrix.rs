@@ -893,7 +893,8 @@ fn instantiate_cases(fmu: &Fmu3, failures: &mut Vec<String>) -> usize {
             unsafe { fmu.lib.fmi3FreeInstance(c) };
         }
     }
-    // No <ModelExchange> or <ScheduledExecution> element: those instantiate functions refuse.
+    // No <ScheduledExecution> element: that instantiate function refuses; Model Exchange's
+    // answers as modelDescription.xml says.
     let me = unsafe { fmu.lib.fmi3InstantiateModelExchange(c"m".as_ptr(), token, res, false, false, null_mut(), None) };
     let se = unsafe {
         fmu.lib.fmi3InstantiateScheduledExecution(
@@ -909,9 +910,12 @@ fn instantiate_cases(fmu: &Fmu3, failures: &mut Vec<String>) -> usize {
             None,
         )
     };
-    for (what, c) in [("ModelExchange", me), ("ScheduledExecution", se)] {
+    for (what, c, offered) in [("ModelExchange", me, fmu.offers_model_exchange()), ("ScheduledExecution", se, false)] {
+        if c.is_null() == offered {
+            failures.push(format!("{}: fmi3Instantiate{what} returned {c:?}", fmu.id));
+        }
         if !c.is_null() {
-            failures.push(format!("{}: fmi3Instantiate{what} returned an instance", fmu.id));
+            unsafe { fmu.lib.fmi3FreeInstance(c) };
         }
     }
     // A NULL instance: ignored by fmi3FreeInstance, refused by the others.

@@ -29,6 +29,8 @@ pub struct ModelDescription {
     pub variable_naming_convention: Option<String>,
     #[serde(rename = "@numberOfEventIndicators", default, skip_serializing_if = "Option::is_none")]
     pub number_of_event_indicators: Option<u32>,
+    #[serde(rename = "ModelExchange", default, skip_serializing_if = "Option::is_none")]
+    pub model_exchange: Option<ModelExchange>,
     #[serde(rename = "CoSimulation", default, skip_serializing_if = "Option::is_none")]
     pub co_simulation: Option<CoSimulation>,
     #[serde(rename = "UnitDefinitions", default, skip_serializing_if = "Option::is_none")]
@@ -41,6 +43,27 @@ pub struct ModelDescription {
     pub model_variables: ModelVariables,
     #[serde(rename = "ModelStructure")]
     pub model_structure: ModelStructure,
+}
+
+/// `<ModelExchange>`: the capability flags. Absent flags mean `false` in the standard.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ModelExchange {
+    #[serde(rename = "@modelIdentifier")]
+    pub model_identifier: String,
+    #[serde(rename = "@needsExecutionTool", default, skip_serializing_if = "Option::is_none")]
+    pub needs_execution_tool: Option<bool>,
+    #[serde(rename = "@completedIntegratorStepNotNeeded", default, skip_serializing_if = "Option::is_none")]
+    pub completed_integrator_step_not_needed: Option<bool>,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default, skip_serializing_if = "Option::is_none")]
+    pub can_be_instantiated_only_once_per_process: Option<bool>,
+    #[serde(rename = "@canNotUseMemoryManagementFunctions", default, skip_serializing_if = "Option::is_none")]
+    pub can_not_use_memory_management_functions: Option<bool>,
+    #[serde(rename = "@canGetAndSetFMUstate", default, skip_serializing_if = "Option::is_none")]
+    pub can_get_and_set_fmu_state: Option<bool>,
+    #[serde(rename = "@canSerializeFMUstate", default, skip_serializing_if = "Option::is_none")]
+    pub can_serialize_fmu_state: Option<bool>,
+    #[serde(rename = "@providesDirectionalDerivative", default, skip_serializing_if = "Option::is_none")]
+    pub provides_directional_derivative: Option<bool>,
 }
 
 /// `<CoSimulation>`: the capability flags. Absent flags mean `false` in the standard.
@@ -165,6 +188,12 @@ pub struct RealType {
     pub min: Option<String>,
     #[serde(rename = "@max", default, skip_serializing_if = "Option::is_none")]
     pub max: Option<String>,
+    /// A state derivative: the 1-based index of its state.
+    #[serde(rename = "@derivative", default, skip_serializing_if = "Option::is_none")]
+    pub derivative: Option<u32>,
+    /// A continuous state the FMU may change at an event.
+    #[serde(rename = "@reinit", default, skip_serializing_if = "Option::is_none")]
+    pub reinit: Option<bool>,
 }
 
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -177,6 +206,9 @@ pub struct TypedStart {
 pub struct ModelStructure {
     #[serde(rename = "Outputs", default, skip_serializing_if = "Option::is_none")]
     pub outputs: Option<Unknowns>,
+    /// Model Exchange: the state derivatives.
+    #[serde(rename = "Derivatives", default, skip_serializing_if = "Option::is_none")]
+    pub derivatives: Option<Unknowns>,
     #[serde(rename = "InitialUnknowns", default, skip_serializing_if = "Option::is_none")]
     pub initial_unknowns: Option<Unknowns>,
 }
@@ -271,6 +303,7 @@ mod tests {
             model_structure: ModelStructure {
                 outputs: Some(Unknowns { unknowns: vec![Unknown { index: 2, dependencies: Some(String::new()) }] }),
                 initial_unknowns: None,
+                derivatives: None,
             },
             ..Default::default()
         }

@@ -36,6 +36,8 @@ pub struct ModelDescription {
     pub generation_tool: Option<String>,
     #[serde(rename = "@variableNamingConvention", default, skip_serializing_if = "Option::is_none")]
     pub variable_naming_convention: Option<String>,
+    #[serde(rename = "ModelExchange", default, skip_serializing_if = "Option::is_none")]
+    pub model_exchange: Option<ModelExchange>,
     #[serde(rename = "CoSimulation", default, skip_serializing_if = "Option::is_none")]
     pub co_simulation: Option<CoSimulation>,
     #[serde(rename = "UnitDefinitions", default, skip_serializing_if = "Option::is_none")]
@@ -48,6 +50,31 @@ pub struct ModelDescription {
     pub model_variables: ModelVariables,
     #[serde(rename = "ModelStructure", default)]
     pub model_structure: ModelStructure,
+}
+
+/// `<ModelExchange>`: the capability flags (absent means `false`).
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ModelExchange {
+    #[serde(rename = "@modelIdentifier")]
+    pub model_identifier: String,
+    #[serde(rename = "@needsExecutionTool", default, skip_serializing_if = "Option::is_none")]
+    pub needs_execution_tool: Option<bool>,
+    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default, skip_serializing_if = "Option::is_none")]
+    pub can_be_instantiated_only_once_per_process: Option<bool>,
+    #[serde(rename = "@canGetAndSetFMUState", default, skip_serializing_if = "Option::is_none")]
+    pub can_get_and_set_fmu_state: Option<bool>,
+    #[serde(rename = "@canSerializeFMUState", default, skip_serializing_if = "Option::is_none")]
+    pub can_serialize_fmu_state: Option<bool>,
+    #[serde(rename = "@providesDirectionalDerivatives", default, skip_serializing_if = "Option::is_none")]
+    pub provides_directional_derivatives: Option<bool>,
+    #[serde(rename = "@providesAdjointDerivatives", default, skip_serializing_if = "Option::is_none")]
+    pub provides_adjoint_derivatives: Option<bool>,
+    #[serde(rename = "@providesPerElementDependencies", default, skip_serializing_if = "Option::is_none")]
+    pub provides_per_element_dependencies: Option<bool>,
+    #[serde(rename = "@needsCompletedIntegratorStep", default, skip_serializing_if = "Option::is_none")]
+    pub needs_completed_integrator_step: Option<bool>,
+    #[serde(rename = "@providesEvaluateDiscreteStates", default, skip_serializing_if = "Option::is_none")]
+    pub provides_evaluate_discrete_states: Option<bool>,
 }
 
 /// `<CoSimulation>`: the capability flags (absent means `false`, or 0 for the order).
@@ -138,6 +165,12 @@ pub struct Attributes {
     pub max: Option<String>,
     #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
     pub start: Option<String>,
+    /// A state derivative: the value reference of its state.
+    #[serde(rename = "@derivative", default, skip_serializing_if = "Option::is_none")]
+    pub derivative: Option<u32>,
+    /// A continuous state the FMU may change at an event.
+    #[serde(rename = "@reinit", default, skip_serializing_if = "Option::is_none")]
+    pub reinit: Option<bool>,
     /// `<Dimension>` children: present only on arrays.
     #[serde(rename = "Dimension", default, skip_serializing_if = "Vec::is_empty")]
     pub dimensions: Vec<Dimension>,
@@ -289,6 +322,8 @@ impl ModelDescription {
         let model_structure = fmi2::ModelStructure {
             outputs: neutral_unknowns(&structure.outputs, "Output", &index_of)?,
             initial_unknowns: neutral_unknowns(&structure.initial_unknowns, "InitialUnknown", &index_of)?,
+            // The master co-simulates: Model Exchange's structure is not carried over.
+            derivatives: None,
         };
         let co_simulation = self.co_simulation.as_ref().map(|c| fmi2::CoSimulation {
             model_identifier: c.model_identifier.clone(),
@@ -302,6 +337,7 @@ impl ModelDescription {
             ..Default::default()
         });
         Ok(fmi2::ModelDescription {
+            model_exchange: None,
             fmi_version: self.fmi_version.clone(),
             model_name: self.model_name.clone(),
             guid: self.instantiation_token.clone(),
@@ -369,6 +405,7 @@ fn neutral_variable(v: &Variable) -> Result<fmi2::ScalarVariable, String> {
             start: a.start.clone(),
             min: a.min.clone(),
             max: a.max.clone(),
+            ..Default::default()
         }),
         Variable::Int32(_) => fmi2::VariableKind::Integer(start()),
         Variable::Boolean(_) => fmi2::VariableKind::Boolean(start()),

@@ -229,6 +229,11 @@ impl Fmu3 {
     }
 
     /// A `<CoSimulation>` capability flag (absent: false).
+    /// Whether modelDescription.xml has a `<ModelExchange>` element.
+    pub fn offers_model_exchange(&self) -> bool {
+        std::fs::read_to_string(self.root.join("modelDescription.xml")).is_ok_and(|x| x.contains("<ModelExchange"))
+    }
+
     pub fn cap(&self, flag: &str) -> bool {
         self.md.co_simulation.get(flag).is_some_and(|v| v == "true")
     }

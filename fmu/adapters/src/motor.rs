@@ -2,8 +2,10 @@
 //! moment to the platform. The mount angle phi makes the same FMU serve motor D and motor E.
 
 use crate::InputDerivatives;
-use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
-use microrobot_models::motor::{Motor, MotorParams, MotorState};
+use fmi_export::{
+    fmu_variables, ContinuousState, DefaultExperiment, EventUpdate, FmuModel, InstanceContext, Messages, ModelInfo,
+};
+use microrobot_models::motor::{Motor, MotorParams, MotorState, RotorMode};
 use microrobot_models::taylor::Jet;
 use serde::{Deserialize, Serialize};
 
@@ -21,6 +23,9 @@ fmu_variables! {
         output f_z: f64 = 0.0, "N", "Force on the platform along body z, eq (2) f_z = -m g - m r omega^2 cos(theta)", depends();
         output n_y: f64 = 0.0, "N.m", "Moment on the platform about body y, eq (2) n_y = -m g r sin(phi) sin(theta)", depends();
         output current: f64 = 0.0, "A", "Armature current (V_s - k_T omega)/R", depends(V_s);
+        local der_theta: f64 = 0.0, "rad/s", "Model Exchange: dtheta/dt = omega (zero while the rotor is stuck)";
+        local der_omega: f64 = 0.0, "rad/s2", "Model Exchange: domega/dt from eq (6) in the current friction mode";
+        local friction_indicator: f64 = 0.0, "1", "Model Exchange event indicator: turning, omega times its direction (rad/s); stuck, c - |drive torque| (N.m); the friction mode ends where it crosses zero";
     }
 }
 
@@ -30,6 +35,10 @@ pub struct VibrationMotorFmu {
     pub motor: Motor,
     /// V_s' and V_s'' for the next step (fmi2SetRealInputDerivatives).
     pub input_derivatives: InputDerivatives,
+    /// The rotor's friction mode: Model Exchange changes it only at an event; Co-Simulation
+    /// sets it after each step from the state its RK4 reached (for der_theta, der_omega).
+    #[serde(default)]
+    pub mode: RotorMode,
 }
 
 impl VibrationMotorFmu {
@@ -54,7 +63,7 @@ impl FmuModel for VibrationMotorFmu {
     fn new(_context: &InstanceContext) -> Self {
         let vars = MotorVariables::default();
         let motor = Motor::new(MotorParams::default(), MotorState::default());
-        Self { vars, motor, input_derivatives: InputDerivatives::default() }
+        Self { vars, motor, input_derivatives: InputDerivatives::default(), mode: RotorMode::Stuck }
     }
 
     fn vars(&self) -> &MotorVariables {
@@ -69,6 +78,7 @@ impl FmuModel for VibrationMotorFmu {
         let params = self.vars.p.clone();
         params.validate()?;
         self.motor = Motor::new(params.clone(), params.initial_state());
+        self.mode = self.motor.implied_mode(self.vars.V_s);
         Ok(())
     }
 
@@ -81,6 +91,8 @@ impl FmuModel for VibrationMotorFmu {
         v.f_z = forces.f_z;
         v.n_y = forces.n_y;
         v.current = self.motor.current(v.V_s);
+        (v.der_theta, v.der_omega) = self.motor.mode_rates(self.mode, v.V_s);
+        v.friction_indicator = self.motor.mode_indicator(self.mode, v.V_s);
     }
 
     fn check_step(&self, h: f64) -> Result<(), String> {
@@ -97,6 +109,7 @@ impl FmuModel for VibrationMotorFmu {
         } else {
             self.motor.advance(self.vars.V_s, h);
         }
+        self.mode = self.motor.implied_mode(self.vars.V_s);
         self.calculate_outputs();
         Ok(())
     }
@@ -127,6 +140,32 @@ impl FmuModel for VibrationMotorFmu {
 
     fn set_input_derivative(&mut self, vr: u32, order: u32, value: f64) {
         self.input_derivatives.set(vr - MotorVariables::V_s, order, value);
+    }
+
+    const MODEL_EXCHANGE: bool = true;
+
+    /// theta and omega (eq 6).
+    const CONTINUOUS_STATES: &'static [ContinuousState] = &[
+        ContinuousState { state: "theta", derivative: "der_theta", nominal: 1.0 },
+        ContinuousState { state: "omega", derivative: "der_omega", nominal: 1000.0 },
+    ];
+
+    /// The rotor's friction mode ends where `Motor::mode_indicator` crosses zero.
+    const EVENT_INDICATORS: &'static [&'static str] = &["friction_indicator"];
+
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        self.motor.set_state(MotorState { theta: x[0], omega: x[1] });
+    }
+
+    /// Stick, break away or reverse (eq 6's Coulomb friction): a sticking rotor's omega is set
+    /// to exactly 0, which changes a continuous state.
+    fn update_discrete_states(&mut self, _time: f64, messages: &mut Messages) -> Result<EventUpdate, String> {
+        let (mode, zeroed) = self.motor.decide_mode(self.mode, self.vars.V_s);
+        if mode != self.mode {
+            messages.event(format!("rotor {:?} -> {mode:?} at omega = {} rad/s", self.mode, self.motor.state.omega));
+        }
+        self.mode = mode;
+        Ok(EventUpdate { values_of_continuous_states_changed: zeroed, ..EventUpdate::default() })
     }
 
     /// Only the current feeds through: d current / d V_s = 1/R.

@@ -1,9 +1,11 @@
 //! The SpeedController FMU: eq (10) as corrected in docs/paper-reading.md section 4, one instance per motor.
 
 use crate::InputDerivatives;
-use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
+use fmi_export::{
+    fmu_variables, ContinuousState, DefaultExperiment, EventUpdate, FmuModel, InstanceContext, Messages, ModelInfo,
+};
 use microrobot_models::speed_controller::{
-    SpeedController, SpeedControllerInputs, SpeedControllerJets, SpeedControllerParams,
+    SpeedController, SpeedControllerInputs, SpeedControllerJets, SpeedControllerModes, SpeedControllerParams,
 };
 use microrobot_models::taylor::Jet;
 use serde::{Deserialize, Serialize};
@@ -22,6 +24,13 @@ fmu_variables! {
         output V_s: f64 = 0.0, "V", "Motor voltage V_s after saturation (eq 10)", depends(omega_ref, omega, theta);
         output V_unsaturated: f64 = 0.0, "V", "Voltage eq (10) asks for before saturation", depends(omega_ref, omega, theta);
         output saturated: bool = false, "", "True while |V_s| is held at V_max", depends(omega_ref, omega, theta);
+        local integral: f64 = 0.0, "rad", "Integral of (omega_ref - omega) dt (eq 10's PI state)";
+        local der_integral: f64 = 0.0, "rad/s", "Model Exchange: d integral/dt, the speed error or 0 while conditional integration holds it";
+        local upper_limit_indicator: f64 = 0.0, "V", "Model Exchange event indicator: V_unsaturated - V_max";
+        local lower_limit_indicator: f64 = 0.0, "V", "Model Exchange event indicator: V_unsaturated + V_max";
+        local error_indicator: f64 = 0.0, "rad/s", "Model Exchange event indicator: omega_ref - omega";
+        local direction_indicator: f64 = 0.0, "rad/s", "Model Exchange event indicator: omega (the Coulomb compensation's sign)";
+        local release_indicator: f64 = 0.0, "V", "Model Exchange event indicator: while the integral is held, |V_unsaturated| - (V_max - 1 mV); 1 while it integrates";
     }
 }
 
@@ -31,6 +40,9 @@ pub struct SpeedControllerFmu {
     pub controller: SpeedController,
     /// The inputs' derivatives for the next step (fmi2SetRealInputDerivatives).
     pub input_derivatives: InputDerivatives,
+    /// Model Exchange: the modes held between events (None: Co-Simulation decides them live).
+    #[serde(default)]
+    pub modes: Option<SpeedControllerModes>,
 }
 
 impl SpeedControllerFmu {
@@ -42,6 +54,14 @@ impl SpeedControllerFmu {
     fn input_jets(&self) -> SpeedControllerJets {
         let (d, v) = (&self.input_derivatives, &self.vars);
         SpeedControllerJets { omega_ref: d.jet(0, v.omega_ref), omega: d.jet(1, v.omega), theta: d.jet(2, v.theta) }
+    }
+}
+
+impl SpeedControllerFmu {
+    /// Model Exchange's event update: saturation as Co-Simulation decides it, conditional
+    /// integration with its release band (eq 10 with its anti-windup).
+    fn decide_modes(&mut self) {
+        self.modes = Some(self.controller.modes_after_event(&self.inputs(), self.modes));
     }
 }
 
@@ -59,7 +79,12 @@ impl FmuModel for SpeedControllerFmu {
 
     fn new(_context: &InstanceContext) -> Self {
         let controller = SpeedController::new(SpeedControllerParams::default()).expect("default parameters are valid");
-        Self { vars: SpeedControllerVariables::default(), controller, input_derivatives: InputDerivatives::default() }
+        Self {
+            vars: SpeedControllerVariables::default(),
+            controller,
+            input_derivatives: InputDerivatives::default(),
+            modes: None,
+        }
     }
 
     fn vars(&self) -> &SpeedControllerVariables {
@@ -77,10 +102,26 @@ impl FmuModel for SpeedControllerFmu {
     }
 
     fn calculate_outputs(&mut self) {
-        let out = self.controller.output(&self.inputs());
-        self.vars.V_s = out.voltage;
-        self.vars.V_unsaturated = out.voltage_unsaturated;
-        self.vars.saturated = out.saturated;
+        let inputs = self.inputs();
+        let out = self.controller.output(&inputs);
+        let v = &mut self.vars;
+        v.V_s = out.voltage;
+        v.V_unsaturated = out.voltage_unsaturated;
+        v.integral = self.controller.state.integral;
+        let modes = self.modes.unwrap_or(SpeedControllerModes {
+            frozen: self.controller.winding_up(&inputs),
+            saturated: out.saturated,
+            signs: [0.0; 5],
+        });
+        v.saturated = modes.saturated;
+        v.der_integral = self.controller.integral_rate(&inputs, modes.frozen);
+        [
+            v.upper_limit_indicator,
+            v.lower_limit_indicator,
+            v.error_indicator,
+            v.direction_indicator,
+            v.release_indicator,
+        ] = self.controller.switching_functions(&inputs, modes.frozen);
     }
 
     fn do_step(&mut self, _time: f64, h: f64, _messages: &mut Messages) -> Result<(), String> {
@@ -95,6 +136,45 @@ impl FmuModel for SpeedControllerFmu {
         }
         self.calculate_outputs();
         Ok(())
+    }
+
+    const MODEL_EXCHANGE: bool = true;
+
+    /// The PI integral of eq (10).
+    const CONTINUOUS_STATES: &'static [ContinuousState] =
+        &[ContinuousState { state: "integral", derivative: "der_integral", nominal: 1.0 }];
+
+    /// Saturation (both limits), the error's sign (conditional integration), omega's (the
+    /// Coulomb compensation) and the release of a held integral.
+    const EVENT_INDICATORS: &'static [&'static str] = &[
+        "upper_limit_indicator",
+        "lower_limit_indicator",
+        "error_indicator",
+        "direction_indicator",
+        "release_indicator",
+    ];
+
+    fn start_model_exchange(&mut self) {
+        self.modes = None;
+        self.decide_modes();
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        self.controller.state.integral = x[0];
+    }
+
+    fn update_discrete_states(&mut self, _time: f64, messages: &mut Messages) -> Result<EventUpdate, String> {
+        let before = self.modes;
+        self.decide_modes();
+        let flags = |m: Option<SpeedControllerModes>| m.map(|m| (m.frozen, m.saturated));
+        if flags(self.modes) != flags(before) {
+            let (b, a) = (before.unwrap_or_default(), self.modes.unwrap_or_default());
+            messages.event(format!(
+                "speed controller: saturated {} -> {}, integral held {} -> {}",
+                b.saturated, a.saturated, b.frozen, a.frozen
+            ));
+        }
+        Ok(EventUpdate::default())
     }
 
     const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 2;

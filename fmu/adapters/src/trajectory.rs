@@ -1,6 +1,6 @@
 //! The TrajectoryGenerator FMU: the LSPB time law ("second order blended polynomials") of section VI.
 
-use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
+use fmi_export::{fmu_variables, DefaultExperiment, EventUpdate, FmuModel, InstanceContext, Messages, ModelInfo};
 use microrobot_models::trajectory::{Trajectory, TrajectoryParams};
 use serde::{Deserialize, Serialize};
 
@@ -85,5 +85,17 @@ impl FmuModel for TrajectoryFmu {
             (TrajectoryVariables::v_des, 2) | (TrajectoryVariables::theta_des, _) => Some(0.0),
             _ => None,
         }
+    }
+
+    /// No continuous states: the LSPB is a function of time, and a_des jumps at the segment
+    /// boundaries, which are time events.
+    const MODEL_EXCHANGE: bool = true;
+
+    fn set_time(&mut self, time: f64) {
+        self.time = time;
+    }
+
+    fn update_discrete_states(&mut self, time: f64, _messages: &mut Messages) -> Result<EventUpdate, String> {
+        Ok(EventUpdate { next_event_time: self.trajectory.next_boundary(time), ..EventUpdate::default() })
     }
 }

@@ -1,6 +1,7 @@
 //! `modelDescription.xml` and the GUID, derived from a model's variable declarations (the page
 //! `documentation/index.html` is made from them too, in `documentation.rs`).
 
+use crate::ffi::model_exchange::state_references;
 use crate::{units, Causality, FmuModel, VarType, Variability, VariableDecl, Variables, LOG_CATEGORIES};
 use fmi_model_description as md;
 
@@ -20,6 +21,15 @@ pub fn guid<M: FmuModel>() -> String {
     };
     feed(GENERATOR.as_bytes());
     feed(M::info().model_identifier.as_bytes());
+    if M::MODEL_EXCHANGE {
+        feed(b"ModelExchange");
+        for s in M::CONTINUOUS_STATES {
+            feed(format!("{} {} {:?}", s.state, s.derivative, s.nominal).as_bytes());
+        }
+        for z in M::EVENT_INDICATORS {
+            feed(z.as_bytes());
+        }
+    }
     let starts = M::Vars::default().start_texts();
     for (d, start) in M::Vars::declarations().iter().zip(&starts) {
         feed(d.name.as_bytes());
@@ -48,6 +58,7 @@ fn scalar_variable(d: &VariableDecl, start: &str) -> md::ScalarVariable {
             // The declared range (FMI 2.0 section 2.2.7: inclusive bounds of a Real).
             min: d.range.min().map(|v| format!("{v:?}")),
             max: d.range.max().map(|v| format!("{v:?}")),
+            ..Default::default()
         }),
         VarType::Integer => md::VariableKind::Integer(md::TypedStart { start }),
         VarType::Boolean => md::VariableKind::Boolean(md::TypedStart { start }),
@@ -95,7 +106,37 @@ pub fn check_declarations<M: FmuModel>() -> Result<(), String> {
         }
     }
     M::Vars::default().check_ranges().map_err(|e| format!("start values: {e}"))?;
+    check_model_exchange::<M>()?;
     check_real_offsets::<M>()
+}
+
+/// The continuous states, their derivatives and the event indicators are declared Reals; the
+/// derivatives and indicators are locals (the model computes them), each named once.
+fn check_model_exchange<M: FmuModel>() -> Result<(), String> {
+    let decls = M::Vars::declarations();
+    let real = |name: &str, what: &str, local: bool| match decls.iter().find(|d| d.name == name) {
+        Some(d) if d.var_type == VarType::Real && (!local || d.causality == Causality::Local) => Ok(()),
+        _ => Err(format!("{what} {name} is not a declared Real{}", if local { " local" } else { "" })),
+    };
+    let mut names = Vec::new();
+    for s in M::CONTINUOUS_STATES {
+        real(s.state, "continuous state", false)?;
+        real(s.derivative, "state derivative", true)?;
+        if !(s.nominal > 0.0 && s.nominal.is_finite()) {
+            return Err(format!("continuous state {}: nominal {} is not > 0", s.state, s.nominal));
+        }
+        names.extend([s.state, s.derivative]);
+    }
+    for z in M::EVENT_INDICATORS {
+        real(z, "event indicator", true)?;
+        names.push(z);
+    }
+    names.sort_unstable();
+    match names.windows(2).find(|w| w[0] == w[1]) {
+        Some(w) => Err(format!("{} is named twice among the states, derivatives and event indicators", w[0])),
+        None if !M::MODEL_EXCHANGE && !names.is_empty() => Err("states declared without MODEL_EXCHANGE".into()),
+        None => Ok(()),
+    }
 }
 
 /// The FFI layer reads and writes Reals through `real_offsets`: each must be the field that
@@ -205,7 +246,31 @@ pub fn model_description<M: FmuModel>() -> md::ModelDescription {
             })
             .collect()
     };
-    let (outputs, initial_unknowns) = (unknowns(false), unknowns(true));
+    let outputs = unknowns(false);
+    let states = state_references::<M>();
+    // InitialUnknowns: the outputs, and (Model Exchange) the states and their derivatives,
+    // which are all calculated; in index order, each once.
+    let mut initial_unknowns = unknowns(true);
+    for &(x, dx) in &states {
+        for vr in [x, dx] {
+            if !initial_unknowns.iter().any(|u| u.index == vr + 1) {
+                initial_unknowns.push(md::Unknown { index: vr + 1, dependencies: None });
+            }
+        }
+    }
+    initial_unknowns.sort_by_key(|u| u.index);
+    let derivatives: Vec<md::Unknown> =
+        states.iter().map(|&(_, dx)| md::Unknown { index: dx + 1, dependencies: None }).collect();
+    let mut variables: Vec<md::ScalarVariable> =
+        decls.iter().zip(&starts).map(|(d, s)| scalar_variable(d, s)).collect();
+    for &(x, dx) in &states {
+        if let md::VariableKind::Real(r) = &mut variables[dx as usize].kind {
+            r.derivative = Some(x + 1);
+        }
+        if let md::VariableKind::Real(r) = &mut variables[x as usize].kind {
+            r.reinit = Some(true);
+        }
+    }
 
     md::ModelDescription {
         fmi_version: "2.0".into(),
@@ -217,7 +282,17 @@ pub fn model_description<M: FmuModel>() -> md::ModelDescription {
         license: Some("MIT OR Apache-2.0".into()),
         generation_tool: Some(GENERATOR.into()),
         variable_naming_convention: Some("flat".into()),
-        number_of_event_indicators: Some(0),
+        number_of_event_indicators: Some(M::EVENT_INDICATORS.len() as u32),
+        model_exchange: M::MODEL_EXCHANGE.then(|| md::ModelExchange {
+            model_identifier: info.model_identifier.into(),
+            needs_execution_tool: Some(false),
+            completed_integrator_step_not_needed: Some(true),
+            can_be_instantiated_only_once_per_process: Some(false),
+            can_not_use_memory_management_functions: Some(true),
+            can_get_and_set_fmu_state: Some(true),
+            can_serialize_fmu_state: Some(true),
+            provides_directional_derivative: Some(true),
+        }),
         co_simulation: Some(md::CoSimulation {
             model_identifier: info.model_identifier.into(),
             needs_execution_tool: Some(false),
@@ -234,11 +309,10 @@ pub fn model_description<M: FmuModel>() -> md::ModelDescription {
         unit_definitions: Some(unit_definitions::<M>(&[])),
         log_categories: Some(log_categories()),
         default_experiment: Some(default_experiment::<M>()),
-        model_variables: md::ModelVariables {
-            variables: decls.iter().zip(&starts).map(|(d, s)| scalar_variable(d, s)).collect(),
-        },
+        model_variables: md::ModelVariables { variables },
         model_structure: md::ModelStructure {
             outputs: (!outputs.is_empty()).then_some(md::Unknowns { unknowns: outputs }),
+            derivatives: (!derivatives.is_empty()).then_some(md::Unknowns { unknowns: derivatives }),
             initial_unknowns: (!initial_unknowns.is_empty()).then_some(md::Unknowns { unknowns: initial_unknowns }),
         },
     }

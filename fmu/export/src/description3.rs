@@ -5,6 +5,7 @@
 //! the declared variables, and names ModelStructure's unknowns by value reference.
 
 use crate::description::{default_experiment, guid, log_categories, output_dependencies, unit_definitions, GENERATOR};
+use crate::ffi::model_exchange::{indicator_references, state_references};
 use crate::{Causality, FmuModel, VarType, Variability, VariableDecl, Variables};
 use fmi_model_description::fmi3 as md;
 
@@ -73,6 +74,27 @@ pub fn model_description_3<M: FmuModel>() -> md::ModelDescription {
     };
     let mut variables = vec![time::<M>()];
     variables.extend(decls.iter().zip(&starts).map(|(d, s)| variable(d, s)));
+    // Model Exchange: each derivative names its state; the states may be reinitialised at events.
+    let states = state_references::<M>();
+    for &(x, dx) in &states {
+        // variables[0] is time: declaration i is variables[i + 1].
+        if let md::Variable::Float64(a) = &mut variables[dx as usize + 1] {
+            a.derivative = Some(x);
+        }
+        if let md::Variable::Float64(a) = &mut variables[x as usize + 1] {
+            a.reinit = Some(true);
+        }
+    }
+    let all = |vr: u32| md::Unknown { value_reference: vr, dependencies: None };
+    let mut initial_unknowns = unknowns(true);
+    for &(x, dx) in &states {
+        for vr in [x, dx] {
+            if !initial_unknowns.iter().any(|u| u.value_reference == vr) {
+                initial_unknowns.push(all(vr));
+            }
+        }
+    }
+    initial_unknowns.sort_by_key(|u| u.value_reference);
     md::ModelDescription {
         fmi_version: "3.0".into(),
         model_name: info.model_identifier.into(),
@@ -83,6 +105,18 @@ pub fn model_description_3<M: FmuModel>() -> md::ModelDescription {
         license: Some("MIT OR Apache-2.0".into()),
         generation_tool: Some(GENERATOR.into()),
         variable_naming_convention: Some("flat".into()),
+        model_exchange: M::MODEL_EXCHANGE.then(|| md::ModelExchange {
+            model_identifier: info.model_identifier.into(),
+            needs_execution_tool: Some(false),
+            can_be_instantiated_only_once_per_process: Some(false),
+            can_get_and_set_fmu_state: Some(true),
+            can_serialize_fmu_state: Some(true),
+            provides_directional_derivatives: Some(true),
+            provides_adjoint_derivatives: Some(false),
+            provides_per_element_dependencies: Some(false),
+            needs_completed_integrator_step: Some(false),
+            provides_evaluate_discrete_states: Some(false),
+        }),
         co_simulation: Some(md::CoSimulation {
             model_identifier: info.model_identifier.into(),
             needs_execution_tool: Some(false),
@@ -104,7 +138,9 @@ pub fn model_description_3<M: FmuModel>() -> md::ModelDescription {
         model_variables: md::ModelVariables { variables },
         model_structure: md::ModelStructure {
             outputs: unknowns(false),
-            initial_unknowns: unknowns(true),
+            continuous_state_derivatives: states.iter().map(|&(_, dx)| all(dx)).collect(),
+            initial_unknowns,
+            event_indicators: indicator_references::<M>().into_iter().map(all).collect(),
             ..Default::default()
         },
     }

@@ -176,8 +176,15 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// The continuous states, in the order of the state vector x.
     const CONTINUOUS_STATES: &'static [ContinuousState] = &[];
 
-    /// The number of event indicators `event_indicators` writes.
-    const EVENT_INDICATORS: usize = 0;
+    /// The event indicators: declared Real variables (local) that `calculate_outputs` writes
+    /// from the current time, states, inputs and modes. A change of sign of one of them is a
+    /// state event: the importer then calls `update_discrete_states`.
+    const EVENT_INDICATORS: &'static [&'static str] = &[];
+
+    /// Called once a Model Exchange instance leaves Initialization Mode (after `initialize`):
+    /// from here on the model holds its modes (discrete state) between events, where a
+    /// Co-Simulation step re-decides them as it goes.
+    fn start_model_exchange(&mut self) {}
 
     /// Sets the model's time (fmi2SetTime); the outputs are recomputed before they are read.
     fn set_time(&mut self, _time: f64) {}
@@ -186,10 +193,6 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// `CONTINUOUS_STATES.len()`, finite. The state variables and derivatives are brought up to
     /// date by the next `calculate_outputs`.
     fn set_continuous_states(&mut self, _x: &[f64]) {}
-
-    /// The event indicators at the current time, states and inputs (outputs up to date): a
-    /// change of sign of one of them is a state event.
-    fn event_indicators(&self, _z: &mut [f64]) {}
 
     /// The event update at `time` (Event Mode: after initialization, a state or time event, or
     /// an input change the importer signals): re-decides the discrete state from the current

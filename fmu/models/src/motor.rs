@@ -311,6 +311,124 @@ impl Motor {
     }
 }
 
+/// A speed this close to 0 (rad/s) has stopped (Model Exchange: the event that located the
+/// stop hands over a speed within its tolerance of 0).
+pub const OMEGA_AT_REST: f64 = 1e-6;
+/// A drive within this fraction of c breaks away (Model Exchange: the located break-away).
+pub const BREAKAWAY_MARGIN: f64 = 1e-9;
+
+/// The rotor's friction mode as a hybrid model (Model Exchange): changed only at an event, so
+/// the rates are smooth between events. Co-Simulation's RK4 decides the same thing at every
+/// sub-step from the sign of omega (`Motor::sub_step`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum RotorMode {
+    /// Held by static Coulomb friction (eq 6 with |drive| <= c): theta' = omega' = 0.
+    #[default]
+    Stuck,
+    /// Turning forwards (omega >= 0): the Coulomb torque is -c.
+    Forward,
+    /// Turning backwards (omega <= 0): the Coulomb torque is +c.
+    Backward,
+}
+
+impl RotorMode {
+    /// The direction of motion, +1 or -1; 0 for a stuck rotor.
+    pub fn direction(self) -> f64 {
+        match self {
+            RotorMode::Stuck => 0.0,
+            RotorMode::Forward => 1.0,
+            RotorMode::Backward => -1.0,
+        }
+    }
+}
+
+impl Motor {
+    /// Eq (6)'s torque from the voltage and the eccentric's weight, everything but friction and
+    /// damping: k_T V/R - m g r sin(theta).
+    fn drive_torque(&self, voltage: f64) -> f64 {
+        let p = &self.params;
+        let (sin_theta, _) = self.theta_trig.at(self.state.theta);
+        p.torque_constant / p.resistance * voltage - p.eccentric_mass * p.gravity * p.eccentricity * sin_theta
+    }
+
+    /// (theta', omega') in `mode` at `voltage`: eq (6), J omega' = k_T V/R - m g r sin(theta)
+    /// - (k_T^2/R + b) omega - c dir, and zero rates for a stuck rotor.
+    pub fn mode_rates(&self, mode: RotorMode, voltage: f64) -> (f64, f64) {
+        if mode == RotorMode::Stuck {
+            return (0.0, 0.0);
+        }
+        let p = &self.params;
+        let omega = self.state.omega;
+        let accel =
+            (self.drive_torque(voltage) - p.damping() * omega - p.coulomb_friction * mode.direction()) / p.inertia;
+        (omega, accel)
+    }
+
+    /// The event indicator of `mode`: turning, omega dir (reaches zero where friction would
+    /// reverse the motion); stuck, c - |drive| (reaches zero where the drive breaks it away).
+    pub fn mode_indicator(&self, mode: RotorMode, voltage: f64) -> f64 {
+        match mode {
+            RotorMode::Stuck => self.params.coulomb_friction - self.drive_torque(voltage).abs(),
+            turning => self.state.omega * turning.direction(),
+        }
+    }
+
+    /// The mode the state calls for, without changing it: the direction of omega, or at
+    /// omega = 0 stuck unless the drive beats static friction, when it turns the drive's way
+    /// (eq 6, the rule `sub_step` applies at each sub-step).
+    pub fn implied_mode(&self, voltage: f64) -> RotorMode {
+        let omega = self.state.omega;
+        if omega > 0.0 {
+            return RotorMode::Forward;
+        }
+        if omega < 0.0 {
+            return RotorMode::Backward;
+        }
+        let drive = self.drive_torque(voltage);
+        if drive.abs() <= self.params.coulomb_friction {
+            RotorMode::Stuck
+        } else if drive > 0.0 {
+            RotorMode::Forward
+        } else {
+            RotorMode::Backward
+        }
+    }
+
+    /// The event update of a rotor in `mode`. The importer's solver locates a crossing of
+    /// `mode_indicator` to within its tolerance, so the state it hands over may lie just short
+    /// of the crossing: a speed within `OMEGA_AT_REST` of 0 counts as stopped, a drive within
+    /// a relative `BREAKAWAY_MARGIN` of c as breaking away. A turning rotor keeps its mode while
+    /// omega has its direction; stopped, omega is set to exactly 0 and it sticks unless the
+    /// drive beats static friction (eq 6, `sub_step`'s rule). Returns the new mode and whether
+    /// omega was changed.
+    pub fn decide_mode(&mut self, mode: RotorMode, voltage: f64) -> (RotorMode, bool) {
+        let omega = self.state.omega;
+        if mode != RotorMode::Stuck && omega * mode.direction() > OMEGA_AT_REST {
+            return (mode, false);
+        }
+        if mode == RotorMode::Stuck && omega != 0.0 {
+            return (self.implied_mode(voltage), false);
+        }
+        let zeroed = omega != 0.0;
+        self.state.omega = 0.0;
+        let drive = self.drive_torque(voltage);
+        let mode = if drive.abs() < self.params.coulomb_friction * (1.0 - BREAKAWAY_MARGIN) || drive == 0.0 {
+            RotorMode::Stuck
+        } else if drive > 0.0 {
+            RotorMode::Forward
+        } else {
+            RotorMode::Backward
+        };
+        (mode, zeroed)
+    }
+
+    /// Overwrites the state (Model Exchange's fmi2SetContinuousStates), with its sin/cos.
+    pub fn set_state(&mut self, state: MotorState) {
+        self.state = state;
+        self.theta_trig = SinCos::of(state.theta);
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -119,6 +119,24 @@ pub struct SpeedControllerState {
     pub integral: f64,
 }
 
+/// Model Exchange: how far inside the limit |V_s before saturation| must come back before a
+/// frozen integral integrates again, V (`SpeedController::frozen_after_event`).
+pub const RELEASE_BAND: f64 = 1e-3;
+
+/// Model Exchange: a switching function this close to 0 at an event has crossed (V or rad/s).
+pub const SWITCH_MARGIN: f64 = 1e-9;
+
+/// Model Exchange's discrete state of the speed controller: decided at events, held in between.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SpeedControllerModes {
+    /// Conditional integration holds the integral.
+    pub frozen: bool,
+    /// |V_s before saturation| > V_max.
+    pub saturated: bool,
+    /// The sign of each switching function after the event.
+    pub signs: [f64; 5],
+}
+
 /// Eq (10) with saturation and conditional-integration anti-windup.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct SpeedController {
@@ -169,8 +187,64 @@ impl SpeedController {
         }
     }
 
+    /// Model Exchange's switching functions, each crossing zero where eq (10)'s law switches:
+    /// V_s before saturation minus V_max and plus V_max (saturation, and with it conditional
+    /// integration), the speed error (conditional integration ends when it reverses), omega
+    /// (the Coulomb term c R sign(omega)/k_T jumps), and while the integral is `frozen` the
+    /// release of conditional integration, |V_s before saturation| - (V_max - `RELEASE_BAND`)
+    /// (1 while integrating).
+    pub fn switching_functions(&self, inputs: &SpeedControllerInputs, frozen: bool) -> [f64; 5] {
+        let raw = self.unsaturated(inputs, inputs.theta.sin());
+        let v_max = self.params.v_max;
+        let release = if frozen { raw.abs() - (v_max - RELEASE_BAND) } else { 1.0 };
+        [raw - v_max, raw + v_max, inputs.omega_ref - inputs.omega, inputs.omega, release]
+    }
+
+    /// Model Exchange's event update: the modes after an event at the current inputs and
+    /// integral, from the modes `before` (None: the initial event). Saturation is
+    /// Co-Simulation's rule; conditional integration freezes where Co-Simulation would
+    /// (`winding_up`) and, frozen, stays frozen while the error still pushes outwards and
+    /// |V_s before saturation| is within `RELEASE_BAND` of V_max. The band is what makes the
+    /// mode well defined: without it the integral would slide along |V| = V_max by switching at
+    /// every instant (Co-Simulation does that once per step), which a variable-step solver
+    /// cannot follow (docs/assumptions.md). The importer's solver locates a crossing only to
+    /// within its tolerance, so a switching function within `SWITCH_MARGIN` of 0 that had a
+    /// sign after the last event counts as crossed.
+    pub fn modes_after_event(
+        &self,
+        inputs: &SpeedControllerInputs,
+        before: Option<SpeedControllerModes>,
+    ) -> SpeedControllerModes {
+        let frozen_before = before.is_some_and(|m| m.frozen);
+        let z = self.switching_functions(inputs, frozen_before);
+        let mut s = [0.0; 5];
+        for (i, (si, zi)) in s.iter_mut().zip(z).enumerate() {
+            let previous = before.map_or(0.0, |m| m.signs[i]);
+            *si = if zi.abs() > SWITCH_MARGIN || previous == 0.0 { sign(zi) } else { -previous };
+        }
+        let saturated = s[0] > 0.0 || s[1] < 0.0;
+        let frozen = if frozen_before {
+            let raw = z[0] + self.params.v_max;
+            s[4] > 0.0 && ((raw > 0.0 && s[2] > 0.0) || (raw < 0.0 && s[2] < 0.0))
+        } else {
+            (s[0] > 0.0 && s[2] > 0.0) || (s[1] < 0.0 && s[2] < 0.0)
+        };
+        let signs = self.switching_functions(inputs, frozen).map(sign);
+        SpeedControllerModes { frozen, saturated, signs }
+    }
+
+    /// d integral/dt with conditional integration `frozen` (Model Exchange decides it at events,
+    /// by `winding_up`): the speed error, or 0.
+    pub fn integral_rate(&self, inputs: &SpeedControllerInputs, frozen: bool) -> f64 {
+        if frozen {
+            0.0
+        } else {
+            inputs.omega_ref - inputs.omega
+        }
+    }
+
     /// Conditional integration: the output is saturated and the error would push it further.
-    fn winding_up(&self, inputs: &SpeedControllerInputs) -> bool {
+    pub fn winding_up(&self, inputs: &SpeedControllerInputs) -> bool {
         let error = inputs.omega_ref - inputs.omega;
         let v_max = self.params.v_max;
         let raw = self.unsaturated(inputs, inputs.theta.sin());

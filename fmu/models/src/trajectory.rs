@@ -117,6 +117,13 @@ impl Trajectory {
         };
         TrajectoryOutputs { x_des, v_des, a_des, theta_des: p.theta_des }
     }
+
+    /// The first segment boundary after `t` (where a_des jumps: t = 0, t_b, t_f - t_b, t_f),
+    /// or None from t_f on: Model Exchange's time events.
+    pub fn next_boundary(&self, t: f64) -> Option<f64> {
+        let t_f = self.params.t_f;
+        [0.0, self.blend, t_f - self.blend, t_f].into_iter().find(|&b| b > t)
+    }
 }
 
 #[cfg(test)]
@@ -209,6 +216,20 @@ mod tests {
             let numeric = (tr.output(t + dt).x_des - tr.output(t - dt).x_des) / (2.0 * dt);
             assert!((numeric - tr.output(t).v_des).abs() < 1e-9, "t {t}");
         }
+    }
+
+    #[test]
+    fn time_events_are_the_segment_boundaries_in_order() {
+        let tr = default_traj();
+        let (t_b, t_f) = (tr.blend_time(), tr.params().t_f);
+        assert_eq!(tr.next_boundary(-1.0), Some(0.0));
+        assert_eq!(tr.next_boundary(0.0), Some(t_b));
+        assert_eq!(tr.next_boundary(t_b), Some(t_f - t_b));
+        assert_eq!(tr.next_boundary(t_f - t_b), Some(t_f));
+        assert_eq!(tr.next_boundary(t_f), None);
+        // a_des is constant between two boundaries and jumps at each.
+        let a = |t: f64| tr.output(t).a_des;
+        assert!(a(t_b - 1e-9) != a(t_b) && a(t_f - 1e-9) != a(t_f));
     }
 
     #[test]

@@ -266,6 +266,9 @@ pub unsafe fn exit_initialization_mode_in<M: FmuModel>(call: Call, c: fmi2Compon
             inst.pass_on(messages);
             return inst.fail(&format!("{name}: {e}"));
         }
+        if inst.interface == Interface::ModelExchange {
+            inst.live.model.start_model_exchange();
+        }
         inst.live.model.calculate_outputs();
         inst.live.outputs_stale = false;
         if let Err(s) = inst.check_outputs_finite(name) {

@@ -9,11 +9,20 @@ use super::states::{Call, Machine};
 use super::types::{fmi2Component, fmi2Status, ERROR, OK};
 use crate::{Causality, EventUpdate, FmuModel, Messages, Variables};
 
+/// The value reference of the declared variable `name` (u32::MAX, which reads as NaN, if none:
+/// `check_declarations` refuses such a model).
+pub(crate) fn reference<M: FmuModel>(name: &str) -> u32 {
+    M::Vars::declarations().iter().find(|d| d.name == name).map_or(u32::MAX, |d| d.value_reference)
+}
+
 /// The value references of each continuous state and of its derivative, in the order of x.
 pub(crate) fn state_references<M: FmuModel>() -> Vec<(u32, u32)> {
-    let vr =
-        |name: &str| M::Vars::declarations().iter().find(|d| d.name == name).map_or(u32::MAX, |d| d.value_reference);
-    M::CONTINUOUS_STATES.iter().map(|s| (vr(s.state), vr(s.derivative))).collect()
+    M::CONTINUOUS_STATES.iter().map(|s| (reference::<M>(s.state), reference::<M>(s.derivative))).collect()
+}
+
+/// The value references of the event indicators.
+pub(crate) fn indicator_references<M: FmuModel>() -> Vec<u32> {
+    M::EVENT_INDICATORS.iter().map(|name| reference::<M>(name)).collect()
 }
 
 impl<M: FmuModel> Instance<M> {
@@ -39,22 +48,33 @@ impl<M: FmuModel> Instance<M> {
         unsafe { slice_mut(p, n) }.ok_or_else(|| self.error(&format!("{}: the array is NULL with n = {n}", call.name)))
     }
 
-    /// Reads one value per continuous state (its own or its derivative's variable) with the
-    /// outputs brought up to date; a non-finite value is a failure of the model.
-    fn read_states(&mut self, call: &str, out: &mut [f64], derivative: bool) -> fmi2Status {
+    /// Reads the variables `vrs` into `out` with the outputs brought up to date; a
+    /// non-finite value is a failure of the model.
+    fn read_model(&mut self, call: &str, out: &mut [f64], vrs: impl Iterator<Item = u32>) -> fmi2Status {
         if let Err(s) = self.refresh_outputs(call) {
             return s;
         }
         let vars = self.live.model.vars();
-        for (slot, &(state, der)) in out.iter_mut().zip(self.state_refs.iter()) {
-            *slot = vars.get_real(if derivative { der } else { state }).unwrap_or(f64::NAN);
+        for (slot, vr) in out.iter_mut().zip(vrs) {
+            *slot = vars.get_real(vr).unwrap_or(f64::NAN);
         }
-        if let Some(i) = out.iter().position(|v| !v.is_finite()) {
-            let name = M::CONTINUOUS_STATES[i];
-            let what = if derivative { name.derivative } else { name.state };
-            return self.fail(&format!("{call}: {what} is not finite at t = {}", self.live.time));
+        match out.iter().position(|v| !v.is_finite()) {
+            None => OK,
+            Some(i) => self.not_finite(call, i),
         }
-        OK
+    }
+
+    #[cold]
+    #[inline(never)]
+    fn not_finite(&mut self, call: &str, i: usize) -> fmi2Status {
+        self.fail(&format!("{call}: value {i} of the result is not finite at t = {}", self.live.time))
+    }
+
+    fn read_states(&mut self, call: &str, out: &mut [f64], derivative: bool) -> fmi2Status {
+        let refs = std::mem::take(&mut self.state_refs);
+        let status = self.read_model(call, out, refs.iter().map(|&(x, dx)| if derivative { dx } else { x }));
+        self.state_refs = refs;
+        status
     }
 }
 
@@ -121,19 +141,9 @@ pub unsafe fn get_nominals_in<M: FmuModel>(call: Call, c: fmi2Component, nominal
 }
 
 pub unsafe fn get_event_indicators_in<M: FmuModel>(call: Call, c: fmi2Component, z: *mut f64, n: usize) -> fmi2Status {
-    with_instance::<M>(c, call.name, |inst| {
-        let z = match inst.me_array(call, "ni", n, M::EVENT_INDICATORS, z) {
-            Ok(z) => z,
-            Err(s) => return s,
-        };
-        if let Err(s) = inst.refresh_outputs(call.name) {
-            return s;
-        }
-        inst.live.model.event_indicators(z);
-        if let Some(i) = z.iter().position(|v| !v.is_finite()) {
-            return inst.fail(&format!("{}: event indicator {i} is not finite at t = {}", call.name, inst.live.time));
-        }
-        OK
+    with_instance::<M>(c, call.name, |inst| match inst.me_array(call, "ni", n, M::EVENT_INDICATORS.len(), z) {
+        Ok(z) => inst.read_model(call.name, z, M::EVENT_INDICATORS.iter().map(|name| reference::<M>(name))),
+        Err(s) => s,
     })
 }
 
