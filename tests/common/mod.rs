@@ -1,7 +1,21 @@
 //! Shared harness of the C-ABI and conformance suites: unpacks every FMU the registry lists
-//! from `out/fmus/<Id>.fmu`, loads its shared library through `fmi-sys`, reads the variables
-//! from the packaged `modelDescription.xml`, and wraps instances with a logger that records
-//! every message per instance.
+//! from `out/fmus/<Id>.fmu` (FMI 2.0) and `out/fmus/fmi3/<Id>.fmu` (FMI 3.0, `fmi3.rs`), loads
+//! its shared library through `fmi-sys`, reads the variables from the packaged
+//! `modelDescription.xml`, and wraps instances with a logger that records every message per
+//! instance.
+//!
+//! The suites are written once against version-neutral traits: `Api` (a loaded FMU), `Sim` (an
+//! instance: initialise, step, values, FMU states), `Version` (`version.rs`: the states, the
+//! rules in which the versions differ, the one list of functions per version in
+//! `functions.rs`); a suite's own trait adds what only it needs (`Matrix`, `Walk`,
+//! `TypedCalls`), and `for_each_version!` instantiates its generic tests per version.
+//!
+//! Adding an interface kind (Model Exchange) to a version: a type for the kind (e.g. `FmuMe`,
+//! instantiating with fmi2ModelExchange / fmi3InstantiateModelExchange) that implements `Api`,
+//! `Sim` (its way to a communication point) and `Version` (its states and rules); an impl of each
+//! suite's own trait with the kind's cases and state rules (the version's shared cases come
+//! with the generic body); then one more module in `for_each_version!` (`mod fmi2_me`), and one
+//! more `::<FmuMe>()` line in threads, locale and memory, which list the types they run.
 #![allow(dead_code)]
 
 /// The schema's types (`Ty`: a variable's base type).
@@ -17,9 +31,41 @@ use std::sync::Mutex;
 
 use microrobot::master::importer::{fmu_logger, LogReceiver};
 
-pub mod fmi3;
-pub mod random;
+/// The FMU-state calls of a [`Sim`] impl, the same in both versions but for the functions' names.
+macro_rules! fmu_state_calls {
+    ($get:ident, $set:ident, $free:ident, $size:ident, $serialize:ident, $deserialize:ident) => {
+        fn get_fmu_state(&self, state: &mut *mut c_void) -> u32 {
+            unsafe { self.fmu.lib.$get(self.c, state) }
+        }
+        fn set_fmu_state(&self, state: *mut c_void) -> u32 {
+            unsafe { self.fmu.lib.$set(self.c, state) }
+        }
+        fn free_fmu_state(&self, state: &mut *mut c_void) -> u32 {
+            unsafe { self.fmu.lib.$free(self.c, state) }
+        }
+        fn serialized_size(&self, state: *mut c_void) -> (u32, usize) {
+            let mut size = 0usize;
+            let s = unsafe { self.fmu.lib.$size(self.c, state, &mut size) };
+            (s, size)
+        }
+        fn serialize_into(&self, state: *mut c_void, buf: &mut [u8]) -> u32 {
+            unsafe { self.fmu.lib.$serialize(self.c, state, buf.as_mut_ptr() as *mut _, buf.len()) }
+        }
+        fn deserialize(&self, bytes: &[u8], state: &mut *mut c_void) -> u32 {
+            unsafe { self.fmu.lib.$deserialize(self.c, bytes.as_ptr() as *const _, bytes.len(), state) }
+        }
+    };
+}
 
+pub mod fmi3;
+pub mod functions;
+pub mod random;
+pub mod version;
+
+#[allow(unused_imports)]
+pub use version::Version;
+
+#[allow(unused_imports)]
 pub use f::{fmi2Component, fmi2FMUstate, fmi2Status, fmi2StatusKind, fmi2String};
 
 pub const OK: fmi2Status = f::fmi2Status_fmi2OK;
@@ -183,20 +229,7 @@ pub fn unpack(path: &std::path::Path, dir: &std::path::Path) -> String {
 }
 
 impl Fmu {
-    /// Unpacks `out/fmus/<id>.fmu` to a fresh temporary folder and loads its library.
-    pub fn load(id: &str) -> Fmu {
-        let (root, tmp) = unpack_folder(id, None);
-        Self::load_into(id, root, tmp)
-    }
-
-    /// Unpacks into a fixed folder (emptied first): for runs that must compare equal across
-    /// processes down to the paths involved.
-    pub fn load_at(id: &str, root: &std::path::Path) -> Fmu {
-        let (root, tmp) = unpack_folder(id, Some(root));
-        Self::load_into(id, root, tmp)
-    }
-
-    fn load_into(id: &str, root: PathBuf, tmp: Option<tempfile::TempDir>) -> Fmu {
+    pub fn load_into(id: &str, root: PathBuf, tmp: Option<tempfile::TempDir>) -> Fmu {
         let path = fmu_dir().join(format!("{id}.fmu"));
         let dir = &root;
         let xml = unpack(&path, dir);
@@ -260,10 +293,6 @@ impl Fmu {
         Fmu { id: id.to_string(), md, guid, vars, feedthrough_inputs, resource_uri, lib, so_path, root, _tmp: tmp }
     }
 
-    pub fn all() -> Vec<Fmu> {
-        model_ids().into_iter().map(Fmu::load).collect()
-    }
-
     pub fn cap(&self, which: fn(&fmi_model_description::CoSimulation) -> Option<bool>) -> bool {
         self.md.co_simulation.as_ref().and_then(which).unwrap_or(false)
     }
@@ -275,6 +304,8 @@ pub trait Variables {
     fn vars(&self) -> &[Var];
     /// `DefaultExperiment/@stepSize`, or 1e-4 where absent.
     fn step_size(&self) -> f64;
+    /// Value references of the inputs some output depends on directly.
+    fn feedthrough_inputs(&self) -> &HashSet<u32>;
 
     fn vars_of(&self, c: Causality) -> Vec<&Var> {
         self.vars().iter().filter(|v| v.causality == c).collect()
@@ -335,6 +366,9 @@ impl Variables for Fmu {
     fn step_size(&self) -> f64 {
         self.md.default_experiment.as_ref().and_then(|d| d.step_size).unwrap_or(1e-4)
     }
+    fn feedthrough_inputs(&self) -> &HashSet<u32> {
+        &self.feedthrough_inputs
+    }
 }
 
 /// One message the FMU sent to the logger.
@@ -348,21 +382,32 @@ pub struct LogEntry {
     pub format_is_percent_s: bool,
 }
 
-/// An instance's componentEnvironment: the receiver the master's logger shim
-/// (src/master/logger.c) hands each expanded message to, then the entries.
+/// An instance's log, its environment in both versions: first the receiver the master's logger
+/// shim (src/master/logger.c) hands each expanded FMI 2.0 message to, then the instance's name
+/// (FMI 3.0's logger is not passed it) and the entries.
 #[repr(C)]
 pub struct LogSink {
     receive: LogReceiver,
+    pub name: String,
     pub entries: Mutex<Vec<LogEntry>>,
+}
+
+impl LogSink {
+    pub fn new(name: &str) -> LogSink {
+        LogSink { receive: record_log, name: name.to_string(), entries: Mutex::new(Vec::new()) }
+    }
+    pub fn push(&self, entry: LogEntry) {
+        self.entries.lock().unwrap().push(entry);
+    }
 }
 
 impl Default for LogSink {
     fn default() -> Self {
-        LogSink { receive: record_log, entries: Mutex::new(Vec::new()) }
+        LogSink::new("")
     }
 }
 
-unsafe fn text(p: *const c_char) -> String {
+pub(crate) unsafe fn text(p: *const c_char) -> String {
     if p.is_null() {
         "<NULL>".into()
     } else {
@@ -388,9 +433,9 @@ unsafe extern "C" fn record_log(
             message: unsafe { text(message) },
             format_is_percent_s: unsafe { text(format) } == "%s",
         };
-        // SAFETY: record_log is only ever the receiver of a LogSink (see LogSink::default).
+        // SAFETY: record_log is only ever the receiver of a LogSink (see LogSink::new).
         let sink = unsafe { &*(env as *const LogSink) };
-        sink.entries.lock().unwrap().push(entry);
+        sink.push(entry);
     });
 }
 
@@ -428,7 +473,7 @@ impl<'a> Instance<'a> {
     }
 
     pub fn with_logging(fmu: &'a Fmu, name: &str, logging_on: bool) -> Instance<'a> {
-        let sink = Box::new(LogSink::default());
+        let sink = Box::new(LogSink::new(name));
         let callbacks = callbacks(&*sink);
         let cname = CString::new(name).unwrap();
         let c = unsafe {
@@ -445,20 +490,6 @@ impl<'a> Instance<'a> {
         let log = sink.entries.lock().unwrap().clone();
         assert!(!c.is_null(), "{}: fmi2Instantiate returned NULL; log: {log:?}", fmu.id);
         Instance { fmu, c, sink, callbacks, t: 0.0 }
-    }
-
-    pub fn log(&self) -> Vec<LogEntry> {
-        self.sink.entries.lock().unwrap().clone()
-    }
-    pub fn take_log(&self) -> Vec<LogEntry> {
-        std::mem::take(&mut *self.sink.entries.lock().unwrap())
-    }
-    pub fn clear_log(&self) {
-        self.sink.entries.lock().unwrap().clear();
-    }
-    /// The messages logged since the last take, joined.
-    pub fn messages(&self) -> String {
-        self.take_log().iter().map(|e| e.message.clone()).collect::<Vec<_>>().join(" | ")
     }
 
     pub fn setup(&mut self, start: f64, stop: Option<f64>) -> fmi2Status {
@@ -527,44 +558,6 @@ impl<'a> Instance<'a> {
         assert_eq!(vrs.len(), values.len());
         unsafe { self.fmu.lib.fmi2SetReal(self.c, vrs.as_ptr(), vrs.len(), values.as_ptr()) }
     }
-    pub fn get_fmu_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
-        unsafe { self.fmu.lib.fmi2GetFMUstate(self.c, state) }
-    }
-    pub fn set_fmu_state(&self, state: fmi2FMUstate) -> fmi2Status {
-        unsafe { self.fmu.lib.fmi2SetFMUstate(self.c, state) }
-    }
-    pub fn free_fmu_state(&self, state: &mut fmi2FMUstate) -> fmi2Status {
-        unsafe { self.fmu.lib.fmi2FreeFMUstate(self.c, state) }
-    }
-    pub fn serialized_size(&self, state: fmi2FMUstate) -> (fmi2Status, usize) {
-        let mut size = 0usize;
-        let s = unsafe { self.fmu.lib.fmi2SerializedFMUstateSize(self.c, state, &mut size) };
-        (s, size)
-    }
-    pub fn serialize(&self, state: fmi2FMUstate) -> Result<Vec<u8>, fmi2Status> {
-        let (s, size) = self.serialized_size(state);
-        if s != OK {
-            return Err(s);
-        }
-        let mut bytes = vec![0u8; size];
-        let s = unsafe { self.fmu.lib.fmi2SerializeFMUstate(self.c, state, bytes.as_mut_ptr() as *mut _, size) };
-        if s == OK {
-            Ok(bytes)
-        } else {
-            Err(s)
-        }
-    }
-    pub fn deserialize(&self, bytes: &[u8], state: &mut fmi2FMUstate) -> fmi2Status {
-        unsafe { self.fmu.lib.fmi2DeSerializeFMUstate(self.c, bytes.as_ptr() as *const _, bytes.len(), state) }
-    }
-    /// The serialized bytes of the instance's current FMU state (a fingerprint of everything).
-    pub fn snapshot_bytes(&self) -> Vec<u8> {
-        let mut state: fmi2FMUstate = std::ptr::null_mut();
-        assert_eq!(self.get_fmu_state(&mut state), OK, "{}: fmi2GetFMUstate: {}", self.fmu.id, self.messages());
-        let bytes = self.serialize(state).unwrap_or_else(|s| panic!("{}: serialize: {}", self.fmu.id, status_name(s)));
-        assert_eq!(self.free_fmu_state(&mut state), OK);
-        bytes
-    }
     pub fn real_status(&self, kind: fmi2StatusKind) -> (fmi2Status, f64) {
         let mut v = f64::NAN;
         let s = unsafe { self.fmu.lib.fmi2GetRealStatus(self.c, kind, &mut v) };
@@ -574,12 +567,6 @@ impl<'a> Instance<'a> {
         let mut v = -7;
         let s = unsafe { self.fmu.lib.fmi2GetBooleanStatus(self.c, kind, &mut v) };
         (s, v)
-    }
-    pub fn set_debug_logging(&self, on: bool, categories: &[&str]) -> fmi2Status {
-        let owned: Vec<CString> = categories.iter().map(|c| CString::new(*c).unwrap()).collect();
-        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
-        let p = if ptrs.is_empty() { std::ptr::null() } else { ptrs.as_ptr() };
-        unsafe { self.fmu.lib.fmi2SetDebugLogging(self.c, on as i32, ptrs.len(), p) }
     }
     /// Sets every parameter and input to its XML start value.
     pub fn set_starts(&self) {
@@ -810,8 +797,19 @@ pub trait Api: Variables + Sized + Sync {
         Self: 'a;
     /// "FMI 2.0" or "FMI 3.0", for messages.
     const VERSION: &'static str;
-    fn load(id: &str) -> Self;
-    fn load_at(id: &str, root: &std::path::Path) -> Self;
+    /// Unpacks the FMU `id` into `root` (`tmp`: the folder to delete after) and loads it.
+    fn load_into(id: &str, root: PathBuf, tmp: Option<tempfile::TempDir>) -> Self;
+    /// Unpacks the FMU to a fresh temporary folder and loads its library.
+    fn load(id: &str) -> Self {
+        let (root, tmp) = unpack_folder(id, None);
+        Self::load_into(id, root, tmp)
+    }
+    /// Unpacks into a fixed folder (emptied first): for runs that must compare equal across
+    /// processes down to the paths involved.
+    fn load_at(id: &str, root: &std::path::Path) -> Self {
+        let (root, tmp) = unpack_folder(id, Some(root));
+        Self::load_into(id, root, tmp)
+    }
     /// A co-simulation instance that must be created.
     fn instance(&self, name: &str) -> Self::Inst<'_>;
     /// An instantiation with a bad argument, which must return NULL (and allocate nothing).
@@ -825,8 +823,33 @@ pub trait Api: Variables + Sized + Sync {
 pub trait Sim {
     type Fmu: Variables;
     fn fmu(&self) -> &Self::Fmu;
-    /// The messages logged since the last call, joined.
-    fn messages(&self) -> String;
+    fn sink(&self) -> &LogSink;
+    /// The log entries so far.
+    fn log(&self) -> Vec<LogEntry> {
+        self.sink().entries.lock().unwrap().clone()
+    }
+    /// The log entries since the last take.
+    fn take_log(&self) -> Vec<LogEntry> {
+        std::mem::take(&mut *self.sink().entries.lock().unwrap())
+    }
+    fn clear_log(&self) {
+        self.take_log();
+    }
+    /// The messages logged since the last take, joined.
+    fn messages(&self) -> String {
+        self.take_log().iter().map(|e| e.message.clone()).collect::<Vec<_>>().join(" | ")
+    }
+    /// The communication point the next step starts from.
+    fn time(&self) -> f64;
+    fn exit_init(&mut self) -> u32;
+    fn reset(&mut self) -> u32;
+    /// One doStep from `t` over `h`: its status, and what else it returned that is wrong for a
+    /// successful step of our FMUs (FMI 3.0's flags and lastSuccessfulTime).
+    fn do_step_at(&mut self, t: f64, h: f64) -> (u32, Result<(), String>);
+    fn get_real(&self, vrs: &[u32]) -> (u32, Vec<f64>);
+    fn serialized_size(&self, state: *mut c_void) -> (u32, usize);
+    /// Frees the instance now (the handle is NULL afterwards).
+    fn free_now(&mut self);
     /// From instantiated to the first communication point at t = 0; must succeed.
     fn init(&mut self);
     /// A step from the current communication point that must succeed.
@@ -835,11 +858,29 @@ pub trait Sim {
     fn set_real(&self, vrs: &[u32], values: &[f64]) -> u32;
     /// Values that must be readable.
     fn reals(&self, vrs: &[u32]) -> Vec<f64>;
-    fn set_debug_logging(&self, on: bool, categories: &[&str]) -> u32;
+    /// fmiXSetDebugLogging with the categories as C strings.
+    fn set_debug_logging_raw(&self, on: bool, categories: &[*const c_char]) -> u32;
+    fn set_debug_logging(&self, on: bool, categories: &[&str]) -> u32 {
+        let owned: Vec<CString> = categories.iter().map(|c| CString::new(*c).unwrap()).collect();
+        let ptrs: Vec<*const c_char> = owned.iter().map(|c| c.as_ptr()).collect();
+        self.set_debug_logging_raw(on, &ptrs)
+    }
     fn get_fmu_state(&self, state: &mut *mut c_void) -> u32;
     fn set_fmu_state(&self, state: *mut c_void) -> u32;
     fn free_fmu_state(&self, state: &mut *mut c_void) -> u32;
-    fn serialize(&self, state: *mut c_void) -> Result<Vec<u8>, u32>;
+    /// Serializes `state` into `buf` (of any size).
+    fn serialize_into(&self, state: *mut c_void, buf: &mut [u8]) -> u32;
+    fn serialize(&self, state: *mut c_void) -> Result<Vec<u8>, u32> {
+        let (s, size) = self.serialized_size(state);
+        if s != OK {
+            return Err(s);
+        }
+        let mut bytes = vec![0u8; size];
+        match self.serialize_into(state, &mut bytes) {
+            OK => Ok(bytes),
+            s => Err(s),
+        }
+    }
     fn deserialize(&self, bytes: &[u8], state: &mut *mut c_void) -> u32;
     /// The serialized bytes of the instance's current FMU state (a fingerprint of everything).
     fn snapshot_bytes(&self) -> Vec<u8> {
@@ -855,11 +896,8 @@ pub trait Sim {
 impl Api for Fmu {
     type Inst<'a> = Instance<'a>;
     const VERSION: &'static str = "FMI 2.0";
-    fn load(id: &str) -> Self {
-        Fmu::load(id)
-    }
-    fn load_at(id: &str, root: &std::path::Path) -> Self {
-        Fmu::load_at(id, root)
+    fn load_into(id: &str, root: PathBuf, tmp: Option<tempfile::TempDir>) -> Self {
+        Fmu::load_into(id, root, tmp)
     }
     fn instance(&self, name: &str) -> Instance<'_> {
         Instance::new(self, name)
@@ -878,8 +916,8 @@ impl<'a> Sim for Instance<'a> {
     fn fmu(&self) -> &Fmu {
         self.fmu
     }
-    fn messages(&self) -> String {
-        Instance::messages(self)
+    fn sink(&self) -> &LogSink {
+        &self.sink
     }
     fn init(&mut self) {
         Instance::init(self)
@@ -890,31 +928,41 @@ impl<'a> Sim for Instance<'a> {
     fn terminate(&mut self) -> u32 {
         Instance::terminate(self)
     }
+    fn time(&self) -> f64 {
+        self.t
+    }
+    fn exit_init(&mut self) -> u32 {
+        Instance::exit_init(self)
+    }
+    fn reset(&mut self) -> u32 {
+        Instance::reset(self)
+    }
+    fn do_step_at(&mut self, t: f64, h: f64) -> (u32, Result<(), String>) {
+        (self.do_step(t, h), Ok(()))
+    }
+    fn get_real(&self, vrs: &[u32]) -> (u32, Vec<f64>) {
+        Instance::get_real(self, vrs)
+    }
     fn set_real(&self, vrs: &[u32], values: &[f64]) -> u32 {
         Instance::set_real(self, vrs, values)
     }
     fn reals(&self, vrs: &[u32]) -> Vec<f64> {
         Instance::reals(self, vrs)
     }
-    fn set_debug_logging(&self, on: bool, categories: &[&str]) -> u32 {
-        Instance::set_debug_logging(self, on, categories)
+    fn set_debug_logging_raw(&self, on: bool, categories: &[*const c_char]) -> u32 {
+        let p = if categories.is_empty() { std::ptr::null() } else { categories.as_ptr() };
+        unsafe { self.fmu.lib.fmi2SetDebugLogging(self.c, on as i32, categories.len(), p) }
     }
-    fn get_fmu_state(&self, state: &mut *mut c_void) -> u32 {
-        Instance::get_fmu_state(self, state)
-    }
-    fn set_fmu_state(&self, state: *mut c_void) -> u32 {
-        Instance::set_fmu_state(self, state)
-    }
-    fn free_fmu_state(&self, state: &mut *mut c_void) -> u32 {
-        Instance::free_fmu_state(self, state)
-    }
-    fn serialize(&self, state: *mut c_void) -> Result<Vec<u8>, u32> {
-        Instance::serialize(self, state)
-    }
-    fn deserialize(&self, bytes: &[u8], state: &mut *mut c_void) -> u32 {
-        Instance::deserialize(self, bytes, state)
-    }
-    fn snapshot_bytes(&self) -> Vec<u8> {
-        Instance::snapshot_bytes(self)
+    fmu_state_calls!(
+        fmi2GetFMUstate,
+        fmi2SetFMUstate,
+        fmi2FreeFMUstate,
+        fmi2SerializedFMUstateSize,
+        fmi2SerializeFMUstate,
+        fmi2DeSerializeFMUstate
+    );
+    fn free_now(&mut self) {
+        unsafe { self.fmu.lib.fmi2FreeInstance(self.c) };
+        self.c = std::ptr::null_mut();
     }
 }
