@@ -58,3 +58,40 @@ fn a_component_without_model_exchange_is_refused_by_name() {
     let opts = RunOptions { method: Some(Method::GaussSeidel), ..opts };
     master::run_scenario(dir.path(), &opts).unwrap().into_result().unwrap();
 }
+
+/// The last row's value of `column` in a results CSV.
+fn last(csv: &Path, column: &str) -> f64 {
+    let (header, rows) = read_csv(csv);
+    let k = header.iter().position(|h| h == column).unwrap_or_else(|| panic!("no column {column}"));
+    rows.last().unwrap()[k]
+}
+
+#[test]
+fn two_motors_integrated_together_agree_with_a_fine_co_simulation() {
+    let fmus = fmu_dir(&["VibrationMotor"]);
+    let dir = scenario(&two_motors("1.2", "0.8", 0.05));
+    let out = tempfile::tempdir().unwrap();
+    let run = |method, step, name: &str| {
+        let opts = RunOptions {
+            fmu_dir: Some(fmus.clone()),
+            out_dir: out.path().join(name),
+            method: Some(method),
+            step,
+            output_interval: Some(1e-3),
+            rtol: Some(1e-8),
+            atol: Some(1e-10),
+            ..Default::default()
+        };
+        master::run_scenario(dir.path(), &opts).unwrap().into_result().unwrap()
+    };
+    let me = run(Method::ModelExchange, None, "me");
+    let cs = run(Method::GaussSeidel, Some(1e-6), "cs");
+    let (_, rows) = read_csv(&me.csv);
+    assert_eq!(rows.len(), 51, "t = 0, 0.001, ..., 0.05");
+    for signal in ["MotorD.omega", "MotorE.omega", "MotorD.theta", "MotorE.theta"] {
+        let (a, b) = (last(&me.csv, signal), last(&cs.csv, signal));
+        assert!((a - b).abs() <= 1e-4 * b.abs(), "{signal}: model exchange {a}, co-simulation {b}");
+    }
+    let solver = me.solver.expect("the solver's counts are reported");
+    assert!(solver.starts_with("CVODE (BDF): "), "{solver}");
+}
