@@ -55,6 +55,15 @@ if ! [ -d "$(rustc --print sysroot)/lib/rustlib/aarch64-unknown-linux-gnu/lib" ]
   rustup target add aarch64-unknown-linux-gnu >/dev/null 2>&1
 fi
 
+# The master's Model Exchange method (`--features model-exchange`, src/master/model_exchange/):
+# SUNDIALS' CVODE from Debian (6.4); sundials-sys binds it with bindgen (libclang, above). Only
+# the tests of that feature need it: the Co-Simulation build and the paper's run do not.
+if ! dpkg-query -W -f='${Status}' libsundials-dev 2>/dev/null | grep -q "install ok installed"; then
+  echo "setup: installing libsundials-dev"
+  as_root apt-get update -qq
+  as_root env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends libsundials-dev >/dev/null
+fi
+
 # The formatter and the linter .ci/run calls.
 if ! cargo fmt --version >/dev/null 2>&1 || ! cargo clippy --version >/dev/null 2>&1; then
   echo "setup: adding the rustfmt and clippy components"

@@ -12,8 +12,8 @@ bash scripts/python-env.sh >/dev/null
 echo "== building and packaging the FMUs"
 cargo fmus
 
-echo "== Rust tests"
-cargo test --workspace --release
+echo "== Rust tests (with the master's Model Exchange method, which needs libsundials-dev)"
+cargo test --workspace --release --features microrobot/model-exchange
 
 echo "== FMUs built with the release and dev profiles"
 bash scripts/test-profiles.sh

@@ -20,6 +20,8 @@ fn to_py_err(py: Python<'_>, e: Error, partial: Option<Simulated>) -> PyErr {
         Ok(match &e {
             Error::Config(_) => PyErr::from_value(errors.getattr("ConfigError")?.call1((message,))?),
             Error::Io(_) => PyErr::new::<pyo3::exceptions::PyOSError, _>(message),
+            // The model-exchange solver stopped (chattering events, a failed step).
+            Error::Simulation(_) => PyErr::new::<pyo3::exceptions::PyRuntimeError, _>(message),
             Error::Fmu(f) => {
                 let raw = match partial {
                     Some(s) => raw_result(py, s)?.into_any(),

@@ -56,7 +56,11 @@ impl Prepared {
             spec.parameters.push(parameter_spec(&spec, name, value)?);
         }
         let mut system = System::load_spec(&spec)?;
-        let interpolation = opts.interpolation.or(exp.interpolation).unwrap_or(0);
+        // Model Exchange has no communication step, so no input extrapolation over one.
+        let interpolation = match system.method {
+            Method::ModelExchange => 0,
+            _ => opts.interpolation.or(exp.interpolation).unwrap_or(0),
+        };
         system.set_interpolation(interpolation)?;
         // Interpolation turned off where the ssd turns it on: the step made for holding inputs.
         let hold_step = (interpolation == 0 && exp.interpolation.is_some_and(|k| k > 0)).then_some(exp.hold_step);

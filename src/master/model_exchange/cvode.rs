@@ -53,7 +53,9 @@ pub struct Cvode {
     linear_solver: s::SUNLinearSolver,
     n: usize,
     nz: usize,
-    /// The last message CVODE's error handler gave (boxed: its address is CVODE's eh_data).
+    /// The last message CVODE's error handler gave (boxed: its address is CVODE's eh_data,
+    /// which must not change when the solver moves).
+    #[allow(clippy::box_collection)]
     last_message: Box<String>,
 }
 
