@@ -171,16 +171,27 @@ fn print_report(r: &RunReport) {
         0 => "inputs held".to_string(),
         k => format!("input interpolation {k}"),
     };
-    println!(
-        "{} steps of {} s ({:?}, {interpolation}, order {}) to t = {} s: {:.3} s wall (+ {:.3} s loading)",
-        r.steps,
-        r.step,
-        r.method,
-        r.order.join(" -> "),
-        r.end_time,
-        r.wall.as_secs_f64(),
-        r.load.as_secs_f64()
-    );
+    if r.method == Method::ModelExchange {
+        println!(
+            "{} solver steps (ModelExchange, order {}) to t = {} s: {:.3} s wall (+ {:.3} s loading)",
+            r.steps,
+            r.order.join(" -> "),
+            r.end_time,
+            r.wall.as_secs_f64(),
+            r.load.as_secs_f64()
+        );
+    } else {
+        println!(
+            "{} steps of {} s ({:?}, {interpolation}, order {}) to t = {} s: {:.3} s wall (+ {:.3} s loading)",
+            r.steps,
+            r.step,
+            r.method,
+            r.order.join(" -> "),
+            r.end_time,
+            r.wall.as_secs_f64(),
+            r.load.as_secs_f64()
+        );
+    }
     if let Some(solver) = &r.solver {
         println!("{solver}");
     }
