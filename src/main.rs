@@ -111,6 +111,10 @@ enum Cmd {
         /// The reference's step (held inputs), s.
         #[arg(long, default_value_t = master::accuracy::REFERENCE_STEP)]
         reference: f64,
+        /// Measure against the model-exchange method's run instead of the fine step (a build
+        /// with --features model-exchange).
+        #[arg(long)]
+        model_exchange_reference: bool,
     },
     /// List the FMUs the workspace builds (build.rs's registry): one model identifier a line,
     /// or JSON (for tests/python/conftest.py), or the README's Markdown table.
@@ -273,20 +277,20 @@ fn paper(out: &Path) -> Result<(), String> {
     report.into_result().map(|_| ()).map_err(|e| e.to_string())
 }
 
-fn accuracy(fmus: &Path, method: Method, reference_step: f64, orders: &[u32]) -> Result<(), String> {
+fn accuracy(fmus: &Path, method: Method, reference: master::accuracy::Reference, orders: &[u32]) -> Result<(), String> {
     use master::accuracy::{self, Case};
     let root = microrobot::package::workspace_root();
     for case in Case::ALL {
         let scenario = accuracy::open(&root, case, fmus).map_err(|e| e.to_string())?;
         eprintln!("{} ({method:?}): reference and {} runs", case.title(), orders.len() * accuracy::STEPS.len());
-        let (reference, rows) = accuracy::table(case, &scenario, method, reference_step, orders, &mut |r| {
+        let (figures, rows) = accuracy::table(case, &scenario, method, reference, orders, &mut |r| {
             eprintln!(
                 "  h = {:e}, interpolation {}: distance {:.2e}",
                 r.setting.step, r.setting.interpolation, r.distance[0]
             );
         })
         .map_err(|e| e.to_string())?;
-        println!("{}", accuracy::markdown(case, reference_step, &reference, &rows));
+        println!("{}", accuracy::markdown(case, reference, &figures, &rows));
     }
     Ok(())
 }
@@ -342,7 +346,10 @@ fn main() -> ExitCode {
                 .map_err(|e| format!("{e}\n(results up to the failure are kept in the CSV)"))
         })(),
         Cmd::Paper { out } => paper(&out),
-        Cmd::Accuracy { fmus, method, orders, reference } => accuracy(&fmus, method, reference, &orders),
+        Cmd::Accuracy { fmus, method, orders, reference, model_exchange_reference } => {
+            let reference = master::accuracy::Reference { step: reference, model_exchange: model_exchange_reference };
+            accuracy(&fmus, method, reference, &orders)
+        }
         Cmd::Characterise { out } => microrobot::characterise::write_all(&out),
         Cmd::Crosscheck { out, fmus } => {
             crosscheck::write_all(&fmus, &out).map(|dirs| dirs.iter().for_each(|d| println!("{}", d.display())))

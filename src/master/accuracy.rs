@@ -134,16 +134,34 @@ pub struct Row {
     pub distance: [f64; 3],
 }
 
+/// What the settings are measured against: a fine step with held inputs, or the
+/// model-exchange method (no coupling error; `step` then only sets the default output grid).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reference {
+    pub step: f64,
+    pub model_exchange: bool,
+}
+
+impl Reference {
+    fn describe(self) -> String {
+        match self.model_exchange {
+            true => "model exchange".to_string(),
+            false => format!("h = {:e} s, held", self.step),
+        }
+    }
+}
+
 /// The reference figures and one row per step and order of `orders`, for `case`.
 pub fn table(
     case: Case,
     scenario: &Scenario,
     method: Method,
-    reference_step: f64,
+    reference: Reference,
     orders: &[u32],
     on_row: &mut dyn FnMut(&Row),
 ) -> Result<([f64; 3], Vec<Row>), Error> {
-    let reference = case.figures(scenario, method, Setting { step: reference_step, interpolation: 0 })?;
+    let reference_method = if reference.model_exchange { Method::ModelExchange } else { method };
+    let reference = case.figures(scenario, reference_method, Setting { step: reference.step, interpolation: 0 })?;
     let mut rows = Vec::new();
     for &interpolation in orders {
         for &step in &STEPS {
@@ -159,12 +177,13 @@ pub fn table(
 
 /// The Markdown table of `rows` against `reference`, marking each row no further than today's
 /// default (h = 1e-5 s, held) on all three figures.
-pub fn markdown(case: Case, reference_step: f64, reference: &[f64; 3], rows: &[Row]) -> String {
+pub fn markdown(case: Case, setting: Reference, reference: &[f64; 3], rows: &[Row]) -> String {
     let names = case.figure_names().map(|n| n.replace('|', "\\|"));
     let bar = rows.iter().find(|r| r.setting == HOLD_DEFAULT).map(|r| r.distance);
     let mut s = format!(
-        "{}: distance from the reference (h = {reference_step:e} s, held: {} = {:.6e}, {} = {:.6e}, {} = {:.6e})\n\n",
+        "{}: distance from the reference ({}: {} = {:.6e}, {} = {:.6e}, {} = {:.6e})\n\n",
         case.title(),
+        setting.describe(),
         names[0],
         reference[0],
         names[1],
