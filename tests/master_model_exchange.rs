@@ -92,6 +92,6 @@ fn two_motors_integrated_together_agree_with_a_fine_co_simulation() {
         let (a, b) = (last(&me.csv, signal), last(&cs.csv, signal));
         assert!((a - b).abs() <= 1e-4 * b.abs(), "{signal}: model exchange {a}, co-simulation {b}");
     }
-    let solver = me.solver.expect("the solver's counts are reported");
+    let solver = me.run.solver.clone().expect("the solver's counts are reported");
     assert!(solver.starts_with("CVODE (BDF): "), "{solver}");
 }

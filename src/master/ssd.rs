@@ -31,7 +31,10 @@
 //! Unlike the SSP text ("ignored if no matching variable is found"), a binding naming a
 //! variable the FMU does not have is an error: it is nearly always a typo.
 
+mod resolve;
+
 use super::{config, io_err, Error};
+use resolve::resolve;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -244,6 +247,11 @@ pub struct SsdAnnotation {
 /// The annotation type the master reads its settings from.
 pub const MASTER_ANNOTATION: &str = "org.microrobot.master";
 
+/// The highest input interpolation order (derivative order passed from outputs to inputs) the
+/// master passes; FMI 2 allows any, our FMUs give 2. Checked here for the annotation and by
+/// the system for `--interpolation`.
+pub const MAX_INTERPOLATION: u32 = 2;
+
 /// The Open Simulation Platform's annotation type (libcosim reads its algorithm from it).
 pub const OSP_ANNOTATION: &str = "com.opensimulationplatform";
 
@@ -412,7 +420,8 @@ impl Scenario {
             Ok(Scenario { spec, ssd_path: ssd, _unpacked: None })
         } else if path.is_file() {
             let dir = tempfile::Builder::new().prefix("microrobot-ssp-").tempdir().map_err(io_err("temp dir"))?;
-            unzip(path, dir.path()).map_err(|e| Error::Config(format!("{}: {e}", path.display())))?;
+            super::archive::extract(path, dir.path(), |_| true, &Default::default())
+                .map_err(|e| Error::Config(format!("{}: {e}", path.display())))?;
             let ssd = dir.path().join(SSD_NAME);
             let spec = read_spec(&ssd, dir.path(), fmu_dir)?;
             Ok(Scenario { spec, ssd_path: ssd, _unpacked: Some(dir) })
@@ -420,18 +429,6 @@ impl Scenario {
             config(format!("{}: no such .ssp file or scenario folder", path.display()))
         }
     }
-}
-
-/// Extracts a zip archive (an `.ssp` or `.fmu`) into `dir`, refusing entries that would land
-/// outside it.
-pub fn unzip(archive: &Path, dir: &Path) -> Result<(), String> {
-    unzip_filtered(archive, dir, |_| true)
-}
-
-/// Like [`unzip`], extracting only the entries whose name passes `keep`, within the limits of
-/// [`super::archive`] (no entry outside `dir`, no links, no zip bomb).
-pub fn unzip_filtered(archive: &Path, dir: &Path, keep: impl Fn(&str) -> bool) -> Result<(), String> {
-    super::archive::extract(archive, dir, keep, &super::archive::Limits::default())
 }
 
 fn parse_xml<'de, T: Deserialize<'de>>(text: &'de str, what: &Path) -> Result<T, Error> {
@@ -451,245 +448,6 @@ pub fn spec_from_text(text: &str, ssd: &Path, base: &Path, fmu_dir: Option<&Path
     super::archive::check_xml(text, &ssd.display().to_string()).map_err(Error::Config)?;
     let doc: SsdDocument = parse_xml(text, ssd)?;
     resolve(doc, ssd, base, fmu_dir)
-}
-
-fn parse_value(p: &SsvParameter, origin: &str) -> Result<Value, Error> {
-    let bad = |ty: &str, v: &str| Error::Config(format!("{origin}: parameter {}: {v:?} is not a valid {ty}", p.name));
-    if let Some(v) = &p.real {
-        return v.value.trim().parse::<f64>().map(Value::Real).map_err(|_| bad("Real", &v.value));
-    }
-    if let Some(v) = &p.integer {
-        return v.value.trim().parse::<i32>().map(Value::Integer).map_err(|_| bad("Integer", &v.value));
-    }
-    if let Some(v) = &p.boolean {
-        return match v.value.trim() {
-            "true" | "1" => Ok(Value::Boolean(true)),
-            "false" | "0" => Ok(Value::Boolean(false)),
-            other => Err(bad("Boolean", other)),
-        };
-    }
-    if let Some(v) = &p.string {
-        return Ok(Value::String(v.value.clone()));
-    }
-    config(format!("{origin}: parameter {} has no Real, Integer, Boolean or String value", p.name))
-}
-
-/// The parameter sets of a binding list, as (name, value, origin).
-fn binding_values(
-    bindings: &Option<SsdParameterBindings>,
-    owner: &str,
-    ssd: &Path,
-    base: &Path,
-) -> Result<Vec<(String, Value, String)>, Error> {
-    let mut out = Vec::new();
-    let Some(bindings) = bindings else { return Ok(out) };
-    for (i, b) in bindings.bindings.iter().enumerate() {
-        let origin = format!("{}: {owner}: ParameterBinding {}", ssd.display(), i + 1);
-        if b.mapping.is_some() {
-            return config(format!("{origin}: ParameterMapping is not supported"));
-        }
-        if b.prefix.as_deref().is_some_and(|p| !p.is_empty()) {
-            return config(format!("{origin}: the prefix attribute is not supported"));
-        }
-        if let Some(t) = &b.mime_type {
-            if t != "application/x-ssp-parameter-set" {
-                return config(format!("{origin}: parameter source type {t:?} is not supported"));
-            }
-        }
-        let external;
-        let set = match (&b.source, &b.values) {
-            (Some(_), Some(_)) => return config(format!("{origin}: has both a source and inline ParameterValues")),
-            (Some(src), None) => {
-                super::archive::check_relative_source(src).map_err(|e| Error::Config(format!("{origin}: {e}")))?;
-                let path = base.join(src);
-                let text = super::archive::read_xml_file(&path)
-                    .map_err(|e| Error::Config(format!("{origin}: parameter file {e}")))?;
-                external = parse_xml::<SsvParameterSet>(&text, &path)?;
-                &external
-            }
-            (None, Some(v)) => &v.set,
-            (None, None) => continue,
-        };
-        for p in set.parameters.iter().flat_map(|ps| &ps.parameters) {
-            out.push((p.name.clone(), parse_value(p, &origin)?, origin.clone()));
-        }
-    }
-    Ok(out)
-}
-
-fn resolve(doc: SsdDocument, ssd: &Path, base: &Path, fmu_dir: Option<&Path>) -> Result<SystemSpec, Error> {
-    let where_ = ssd.display().to_string();
-    if !doc.version.starts_with("1.0") {
-        log::warn!("{where_}: SSP version {:?}; this master implements SSP 1.0", doc.version);
-    }
-    let system = doc.system;
-    if system.connectors.as_ref().is_some_and(|c| !c.connectors.is_empty()) {
-        return config(format!("{where_}: system {}: system-level connectors are not supported", system.name));
-    }
-    let elements = system.elements.unwrap_or_default();
-    if !elements.systems.is_empty() {
-        return config(format!("{where_}: system {}: nested systems are not supported", system.name));
-    }
-    if !elements.dictionary_references.is_empty() {
-        return config(format!("{where_}: system {}: signal dictionaries are not supported", system.name));
-    }
-    if elements.components.is_empty() {
-        return config(format!("{where_}: system {} has no components", system.name));
-    }
-    let mut components = Vec::new();
-    let mut parameters = Vec::new();
-    for c in &elements.components {
-        if c.name.is_empty() || c.name.contains('.') {
-            return config(format!("{where_}: component name {:?} must be non-empty and contain no '.'", c.name));
-        }
-        if components.iter().any(|o: &ComponentSpec| o.name == c.name) {
-            return config(format!("{where_}: two components are named {}", c.name));
-        }
-        if let Some(t) = &c.mime_type {
-            if t != "application/x-fmu-sharedlibrary" {
-                return config(format!("{where_}: component {}: type {t:?} is not supported (only FMUs)", c.name));
-            }
-        }
-        super::archive::check_relative_source(&c.source)
-            .map_err(|e| Error::Config(format!("{where_}: component {}: {e}", c.name)))?;
-        let beside = base.join(&c.source);
-        // In the FMU folder: the source's path below resources/ (resources/fmi3/X.fmu ->
-        // <fmu_dir>/fmi3/X.fmu), else its file name.
-        let below = Path::new(&c.source).strip_prefix("resources").unwrap_or(Path::new(&c.source));
-        let file_name = Path::new(&c.source).file_name().map(PathBuf::from).unwrap_or_default();
-        let in_dir = |d: &Path| [d.join(below), d.join(&file_name)].into_iter().find(|p| p.is_file());
-        let fmu = if beside.is_file() {
-            beside
-        } else if let Some(found) = fmu_dir.and_then(in_dir) {
-            found
-        } else {
-            let also = fmu_dir.map(|d| format!(" or {}", d.join(below).display())).unwrap_or_default();
-            return config(format!(
-                "{where_}: component {}: FMU {} not found (looked for {}{also})",
-                c.name,
-                c.source,
-                beside.display()
-            ));
-        };
-        let mut connectors = Vec::new();
-        for k in c.connectors.iter().flat_map(|cs| &cs.connectors) {
-            if !matches!(k.kind.as_str(), "input" | "output" | "parameter" | "calculatedParameter") {
-                return config(format!(
-                    "{where_}: connector {}.{}: kind {:?} is not supported",
-                    c.name, k.name, k.kind
-                ));
-            }
-            if connectors.iter().any(|o: &ConnectorSpec| o.name == k.name) {
-                return config(format!("{where_}: connector {}.{} is declared twice", c.name, k.name));
-            }
-            connectors.push(ConnectorSpec { name: k.name.clone(), kind: k.kind.clone(), type_name: k.type_name() });
-        }
-        components.push(ComponentSpec { name: c.name.clone(), source: c.source.clone(), fmu, connectors });
-    }
-    // Bindings: component level first, then system level (the higher level takes precedence).
-    for (i, c) in elements.components.iter().enumerate() {
-        for (name, value, origin) in binding_values(&c.parameter_bindings, &format!("component {}", c.name), ssd, base)?
-        {
-            parameters.push(ParameterSpec { component: i, variable: name, value, origin });
-        }
-    }
-    for (name, value, origin) in
-        binding_values(&system.parameter_bindings, &format!("system {}", system.name), ssd, base)?
-    {
-        let Some((comp, var)) = name.split_once('.') else {
-            return config(format!("{origin}: parameter {name:?} must be named Component.variable at system level"));
-        };
-        let Some(i) = components.iter().position(|c| c.name == comp) else {
-            return config(format!("{origin}: parameter {name:?}: there is no component {comp:?}"));
-        };
-        parameters.push(ParameterSpec { component: i, variable: var.to_string(), value, origin });
-    }
-    let mut connections = Vec::new();
-    for (n, k) in system.connections.iter().flat_map(|cs| &cs.connections).enumerate() {
-        let text = format!(
-            "{}.{} -> {}.{}",
-            k.start_element.as_deref().unwrap_or("<system>"),
-            k.start_connector,
-            k.end_element.as_deref().unwrap_or("<system>"),
-            k.end_connector
-        );
-        let origin = format!("{where_}: connection {} ({text})", n + 1);
-        let end_of = |element: &Option<String>, connector: &str| -> Result<(usize, String), Error> {
-            let Some(element) = element else {
-                return config(format!("{origin}: connections to system connectors are not supported"));
-            };
-            let Some(i) = components.iter().position(|c| &c.name == element) else {
-                return config(format!("{origin}: unknown element {element:?}"));
-            };
-            if !components[i].connectors.iter().any(|c| c.name == connector) {
-                return config(format!("{origin}: unknown connector {element}.{connector}: it is not declared in the component's Connectors"));
-            }
-            Ok((i, connector.to_string()))
-        };
-        let start = end_of(&k.start_element, &k.start_connector)?;
-        let end = end_of(&k.end_element, &k.end_connector)?;
-        connections.push(ConnectionSpec { start, end });
-    }
-    let mut experiment = ExperimentSpec::default();
-    if let Some(de) = doc.default_experiment {
-        experiment.start = de.start_time.unwrap_or(0.0);
-        experiment.stop = de.stop_time;
-        let mut osp_step = None;
-        for a in de.annotations.iter().flat_map(|a| &a.annotations) {
-            if a.kind == OSP_ANNOTATION {
-                match a.algorithm.as_ref().map(|alg| alg.fixed_step.as_ref()) {
-                    Some(Some(f)) if f.base_step_size.is_finite() && f.base_step_size > 0.0 => {
-                        osp_step = Some(f.base_step_size)
-                    }
-                    Some(Some(f)) => {
-                        return config(format!(
-                            "{where_}: annotation {OSP_ANNOTATION}: baseStepSize {} is not a positive step",
-                            f.base_step_size
-                        ))
-                    }
-                    Some(None) => log::warn!("{where_}: annotation {OSP_ANNOTATION}: no FixedStepAlgorithm, ignored"),
-                    None => {}
-                }
-                continue;
-            }
-            if a.kind != MASTER_ANNOTATION {
-                continue;
-            }
-            let Some(m) = &a.master else {
-                return config(format!("{where_}: annotation {MASTER_ANNOTATION} has no Master element"));
-            };
-            experiment.step = m.step_size;
-            experiment.output_interval = m.output_interval;
-            if let Some(method) = &m.method {
-                experiment.method = Some(method.parse().map_err(|e| Error::Config(format!("{where_}: {e}")))?);
-            }
-            experiment.plot = m.plot.as_deref().unwrap_or("").split_whitespace().map(String::from).collect();
-            if let Some(k) = m.interpolation {
-                if k > super::system::MAX_INTERPOLATION {
-                    return config(format!(
-                        "{where_}: annotation {MASTER_ANNOTATION}: interpolation {k}: expected 0 to {}",
-                        super::system::MAX_INTERPOLATION
-                    ));
-                }
-                experiment.interpolation = Some(k);
-            }
-        }
-        experiment.hold_step = osp_step;
-        // One step for every engine: the OSP annotation's baseStepSize (libcosim's) unless the
-        // master's own annotation gives one. Both given and different is a contradiction,
-        // except with interpolation: engines that hold inputs need the (shorter) OSP step.
-        let interpolates = experiment.interpolation.is_some_and(|k| k > 0);
-        match (experiment.step, osp_step) {
-            (Some(own), Some(osp)) if own != osp && !interpolates => {
-                return config(format!(
-                "{where_}: the {MASTER_ANNOTATION} stepSize {own} differs from the {OSP_ANNOTATION} baseStepSize {osp} (allowed only with interpolation > 0)"
-            ))
-            }
-            (None, Some(osp)) => experiment.step = Some(osp),
-            _ => {}
-        }
-    }
-    Ok(SystemSpec { name: doc.name, components, connections, parameters, experiment })
 }
 
 #[cfg(test)]

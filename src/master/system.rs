@@ -5,8 +5,8 @@
 //! step is, per instance, at most one fmi2SetReal with all its connected inputs, one
 //! fmi2DoStep and one fmi2GetReal with all its connected outputs.
 
-use super::importer::{FmuPackage, Instance, Interface, Library};
-use super::ssd::{Method, Scenario, SystemSpec, Value};
+use super::importer::{FmiVersion, FmuPackage, Instance, Interface, Library};
+use super::ssd::{Method, Scenario, SystemSpec, Value, MAX_INTERPOLATION};
 use super::{config, Error, FmuError};
 use fmi_model_description::{BaseType, Causality, Initial, Variability};
 use std::collections::HashMap;
@@ -18,7 +18,7 @@ mod interpolation;
 pub(crate) mod me;
 mod plan;
 use interpolation::Interpolation;
-pub use interpolation::MAX_INTERPOLATION;
+pub use interpolation::OrderUse;
 use plan::Plan;
 
 /// The type of a variable of one instance.
