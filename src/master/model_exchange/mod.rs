@@ -6,7 +6,7 @@
 //!
 //! [`solve`] drives any [`HybridSystem`]; the FMU system implements it over its Model Exchange
 //! instances. Why CVODE: the base's contact is stiff (about 1.6e4 rad/s at a damping ratio of
-//! 0.1, docs/model-exchange.md), which an explicit method could only follow with steps below
+//! 0.1, docs/model-exchange-master.md), which an explicit method could only follow with steps below
 //! 1e-4 s everywhere, and scenario (b) has about 1e3 events per second, so the solver must
 //! locate roots and restart cheaply; CVODE's BDF with a dense Newton solver and its root finder
 //! do both and are the solver FMPy and fmusim use for Model Exchange.
