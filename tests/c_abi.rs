@@ -12,7 +12,8 @@ use std::ptr::{null, null_mut};
 fn exports_the_full_api() {
     for fmu in Fmu::all() {
         let lib = unsafe { libloading::Library::new(&fmu.so_path) }.unwrap();
-        for name in functions::fmi2::FUNCTIONS.iter().chain(&["fmi2Instantiate"]) {
+        let me = &functions::fmi2::MODEL_EXCHANGE;
+        for name in functions::fmi2::FUNCTIONS.iter().chain(me).chain(&["fmi2Instantiate"]) {
             let sym = unsafe { lib.get::<unsafe extern "C" fn()>(name.as_bytes()) };
             assert!(sym.is_ok(), "{}: {name} is not exported", fmu.id);
         }

@@ -45,6 +45,20 @@ pub mod fmi2 {
     /// Get, Set, Free, SerializedSize, Serialize and Deserialize of the FMU state.
     pub const FMU_STATE: [&str; 6] =
         [FUNCTIONS[17], FUNCTIONS[18], FUNCTIONS[19], FUNCTIONS[20], FUNCTIONS[21], FUNCTIONS[22]];
+
+    /// The Model Exchange functions of `fmi2Functions.h` (section 3.2).
+    pub const MODEL_EXCHANGE: [&str; 10] = [
+        "fmi2EnterEventMode",
+        "fmi2NewDiscreteStates",
+        "fmi2EnterContinuousTimeMode",
+        "fmi2CompletedIntegratorStep",
+        "fmi2SetTime",
+        "fmi2SetContinuousStates",
+        "fmi2GetEventIndicators",
+        "fmi2GetContinuousStates",
+        "fmi2GetDerivatives",
+        "fmi2GetNominalsOfContinuousStates",
+    ];
 }
 
 pub mod fmi3 {

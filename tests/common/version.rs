@@ -60,12 +60,13 @@ impl Version for Fmu {
     const REAL: &'static str = "Real";
     const INSTANTIATE: &'static [&'static str] = &["fmi2Instantiate"];
     const FMU_STATE_FUNCTIONS: [&'static str; 6] = super::functions::fmi2::FMU_STATE;
-    const HEADER_FUNCTIONS: usize = 34;
+    const HEADER_FUNCTIONS: usize = 44;
     fn status_name(s: u32) -> &'static str {
         super::status_name(s)
     }
     fn functions() -> Vec<String> {
-        super::functions::fmi2::FUNCTIONS.map(String::from).to_vec()
+        let fmi2 = &super::functions::fmi2::FUNCTIONS;
+        fmi2.iter().chain(&super::functions::fmi2::MODEL_EXCHANGE).map(|f| f.to_string()).collect()
     }
     fn so_path(&self) -> &std::path::Path {
         &self.so_path

@@ -470,6 +470,35 @@ fn fmi2_cases() -> Vec<Case<Fmu>> {
         case!(GetStringStatus, "value NULL", REFUSED, |i, _| unsafe {
             i.fmu.lib.fmi2GetStringStatus(i.c, PENDING_STATUS, null_mut())
         }),
+        // Model Exchange's functions on a Co-Simulation instance: their rows have no
+        // Co-Simulation state, so each is refused in every state and changes nothing.
+        case!(EnterEventMode, "co-simulation instance", VALID, |i, _| unsafe { i.fmu.lib.fmi2EnterEventMode(i.c) }),
+        case!(NewDiscreteStates, "co-simulation instance", VALID, |i, _| unsafe {
+            let mut info = std::mem::zeroed();
+            i.fmu.lib.fmi2NewDiscreteStates(i.c, &mut info)
+        }),
+        case!(EnterContinuousTimeMode, "co-simulation instance", VALID, |i, _| unsafe {
+            i.fmu.lib.fmi2EnterContinuousTimeMode(i.c)
+        }),
+        case!(CompletedIntegratorStep, "co-simulation instance", VALID, |i, _| unsafe {
+            i.fmu.lib.fmi2CompletedIntegratorStep(i.c, 1, &mut 0, &mut 0)
+        }),
+        case!(SetTime, "co-simulation instance", VALID, |i, _| unsafe { i.fmu.lib.fmi2SetTime(i.c, 0.0) }),
+        case!(SetContinuousStates, "co-simulation instance", VALID, |i, _| unsafe {
+            i.fmu.lib.fmi2SetContinuousStates(i.c, [0.0].as_ptr(), 0)
+        }),
+        case!(GetEventIndicators, "co-simulation instance", VALID, |i, _| unsafe {
+            i.fmu.lib.fmi2GetEventIndicators(i.c, [0.0].as_mut_ptr(), 0)
+        }),
+        case!(GetContinuousStates, "co-simulation instance", VALID, |i, _| unsafe {
+            i.fmu.lib.fmi2GetContinuousStates(i.c, [0.0].as_mut_ptr(), 0)
+        }),
+        case!(GetDerivatives, "co-simulation instance", VALID, |i, _| unsafe {
+            i.fmu.lib.fmi2GetDerivatives(i.c, [0.0].as_mut_ptr(), 0)
+        }),
+        case!(GetNominalsOfContinuousStates, "co-simulation instance", VALID, |i, _| unsafe {
+            i.fmu.lib.fmi2GetNominalsOfContinuousStates(i.c, [0.0].as_mut_ptr(), 0)
+        }),
     ]
 }
 
@@ -537,7 +566,8 @@ impl Matrix for Fmu {
         // fmi2Instantiate in start/end, with each kind of argument.
         for (what, name, kind, guid_ok, with_logger, ok) in [
             ("valid", c"m".as_ptr(), CO_SIMULATION, true, true, true),
-            ("model exchange", c"m".as_ptr(), MODEL_EXCHANGE, true, true, false),
+            ("model exchange", c"m".as_ptr(), MODEL_EXCHANGE, true, true, fmu.md.model_exchange.is_some()),
+            ("model exchange, wrong GUID", c"m".as_ptr(), MODEL_EXCHANGE, false, true, false),
             ("unknown fmuType 7", c"m".as_ptr(), 7, true, true, false),
             ("wrong GUID", c"m".as_ptr(), CO_SIMULATION, false, true, false),
             ("empty name", c"".as_ptr(), CO_SIMULATION, true, true, false),

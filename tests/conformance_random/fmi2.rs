@@ -69,12 +69,12 @@ impl Walk for Fmu {
             }
         }
     }
-    /// fmi2Instantiate for Model Exchange: our FMUs are co-simulation only.
+    /// fmi2Instantiate for Model Exchange with another build's GUID.
     fn instantiation_refused(inst: &Instance) -> bool {
         let fmu = inst.fmu;
         let cb = callbacks(&*inst.sink);
         let c =
-            unsafe { fmu.lib.fmi2Instantiate(c"r".as_ptr(), MODEL_EXCHANGE, fmu.guid.as_ptr(), null(), &*cb, 0, 0) };
+            unsafe { fmu.lib.fmi2Instantiate(c"r".as_ptr(), MODEL_EXCHANGE, c"{other}".as_ptr(), null(), &*cb, 0, 0) };
         c.is_null()
     }
     fn own(d: &mut Driver<Fmu>, call: Call) {

@@ -188,14 +188,14 @@ impl Walk for Fmu3 {
             }
         }
     }
-    /// fmi3InstantiateModelExchange: our FMUs have no <ModelExchange>.
+    /// fmi3InstantiateModelExchange with another build's instantiationToken.
     fn instantiation_refused(inst: &Instance3) -> bool {
         let fmu = inst.fmu;
         let env = &*inst.sink as *const _ as *mut std::ffi::c_void;
         let c = unsafe {
             fmu.lib.fmi3InstantiateModelExchange(
                 c"r".as_ptr(),
-                fmu.token.as_ptr(),
+                c"{other}".as_ptr(),
                 null(),
                 false,
                 false,
