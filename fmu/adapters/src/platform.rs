@@ -129,8 +129,9 @@ impl FmuModel for PlatformFmu {
 
     fn check_step(&self, h: f64) -> Result<(), String> {
         // The platform's own copy too: a state from fmi2DeSerializeFMUstate may set it apart.
-        crate::check_substeps(h, self.vars.p.solver_step)?;
-        self.platform.as_ref().map_or(Ok(()), |p| crate::check_substeps(h, p.solver_step()))
+        let p = &self.vars.p;
+        crate::check_substeps(h, if p.event_step > 0.0 { p.event_step } else { p.solver_step })?;
+        self.platform.as_ref().map_or(Ok(()), |p| crate::check_substeps(h, p.internal_step()))
     }
 
     fn do_step(&mut self, time: f64, h: f64, messages: &mut Messages) -> Result<(), String> {

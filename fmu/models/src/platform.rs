@@ -11,8 +11,11 @@
 
 use serde::{Deserialize, Serialize};
 
+mod event_step;
+mod hybrid;
 mod interpolation;
 mod statics;
+pub use hybrid::{LegMode, ModeChange};
 pub use interpolation::PoseJets;
 use statics::{balance_matrix, balance_rhs, barycentric};
 pub use statics::{leg_points, normal_forces, static_lumped_masses, ActuatorLoads, PlatformParams};
@@ -93,6 +96,11 @@ pub struct Platform {
     /// (theta, sin theta, cos theta) for the body-to-inertial rotation: from the Procrustes sums
     /// when `update_theta` sets theta, else from libm; state, so a restored run repeats exactly.
     trig: (f64, f64, f64),
+    /// The hybrid model's discrete state (hybrid.rs): each leg's mode, and for a sliding leg the
+    /// unit direction and speed of its velocity at the last mode update (the anchor).
+    modes: [LegMode; 3],
+    slide_dir: [[f64; 2]; 3],
+    slide_speed: [f64; 3],
     /// (h, n, dt) of the last `advance` with h > 0: a cache, not state (h = 0 never matches).
     #[serde(skip)]
     substeps: (f64, u64, f64),
@@ -208,6 +216,9 @@ impl Platform {
             previous: None,
             trig: (f64::NAN, 0.0, 0.0),
             substeps: (0.0, 0, 0.0),
+            modes: [LegMode::Stuck; 3],
+            slide_dir: [[1.0, 0.0]; 3],
+            slide_speed: [0.0; 3],
         })
     }
 
@@ -229,6 +240,9 @@ impl Platform {
     /// sub-steps. The body-to-inertial rotation of the actuator forces uses the pose at the start
     /// of the call.
     pub fn advance(&mut self, loads: &ActuatorLoads, h: f64) -> AdvanceReport {
+        if self.uses_events() {
+            return self.advance_events(&|_| *loads, true, h);
+        }
         let raw = self.normal_forces(loads);
         let lifted = raw.map(|n| n < 0.0);
         let normal = raw.map(|n| n.max(0.0));
@@ -614,7 +628,10 @@ impl Platform {
             omega_z,
             normal: self.normal,
             friction: self.friction,
-            stuck: std::array::from_fn(|i| !self.lifted[i] && self.vx[i] == 0.0 && self.vy[i] == 0.0),
+            stuck: std::array::from_fn(|i| match self.uses_events() {
+                true => self.modes[i] == LegMode::Stuck,
+                false => !self.lifted[i] && self.vx[i] == 0.0 && self.vy[i] == 0.0,
+            }),
             lifted: self.lifted,
         }
     }
@@ -631,3 +648,6 @@ fn mat_vec(m: &[[f64; 3]; 3], v: &[f64; 3]) -> [f64; 3] {
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod hybrid_tests;

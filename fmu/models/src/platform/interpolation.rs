@@ -90,6 +90,9 @@ impl Platform {
     /// middles of its two halves. Unlike `advance`, it never stops early at rest (the loads may
     /// change later in the step).
     pub fn advance_polynomial(&mut self, loads_at: impl Fn(f64) -> ActuatorLoads, h: f64) -> AdvanceReport {
+        if self.uses_events() {
+            return self.advance_events(&loads_at, false, h);
+        }
         if h.is_nan() || h <= 0.0 {
             return self.advance(&loads_at(0.0), h);
         }

@@ -30,6 +30,9 @@ model_params! {
         /// Halving it changes x after 1 s of creep by < 0.1 % at 1000-1200 rad/s
         /// (1e-6 gives 0.2 % at 1000 rad/s).
         solver_step as "solver_step": "s" = 5e-7, positive, "Longest internal step inside each doStep";
+        /// Our addition (issue 23): RK4 between stick-slip events located inside the step
+        /// (platform/hybrid.rs, event_step.rs) instead of the leapfrog at `solver_step`.
+        event_step as "event_step": "s" = 0.0, non_negative, "Internal step of the hybrid integrator (RK4 between located stick-slip events); 0 = leapfrog at solver_step";
         /// The lumped masses are N_i,static / g (eq 4), hence > 0.
         gravity as "g": "m/s2" = crate::GRAVITY, positive, "Acceleration of gravity g";
     }

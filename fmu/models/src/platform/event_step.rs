@@ -1,0 +1,190 @@
+//! Co-Simulation on the hybrid model (hybrid.rs): classical RK4 on `derivatives_of` between
+//! events, each event located inside the internal step by root finding on the same event
+//! indicators, and the same `update_modes` applied there.
+//!
+//! Why RK4 at a step 10-20x the leapfrog's: the leapfrog needed 5e-7 s for its first-order errors
+//! at every stick-slip transition, not for the base's stiffness (omega_n dt = 0.014 there). With
+//! the transitions located, the dynamics between events are smooth and RK4's error per step is
+//! (omega_n dt)^5/120 relative: at dt = 1e-5 s (omega_n ~ 3e4 rad/s) about 2e-7 of the
+//! vibration amplitude per step (docs/performance.md measures the result against the converged
+//! reference).
+
+use super::hybrid::{LegMode, State};
+use super::{ActuatorLoads, AdvanceReport, Platform};
+
+/// Events located in one communication step before the rest of it is stepped without location
+/// (a guard against an endless chatter of events; never reached in the scenarios).
+const MAX_EVENTS_PER_STEP: usize = 100_000;
+/// An event is located to this fraction of the internal step.
+const TIME_TOLERANCE: f64 = 1e-10;
+/// Root-finding iterations per event (Illinois; bisection where it stalls).
+const MAX_ITERATIONS: usize = 80;
+
+impl Platform {
+    /// The hybrid integrator is selected (parameter `event_step` > 0).
+    pub fn uses_events(&self) -> bool {
+        self.params.event_step > 0.0
+    }
+
+    /// The longest internal step `advance` takes: `event_step` if the hybrid integrator is
+    /// selected, else `solver_step`.
+    pub fn internal_step(&self) -> f64 {
+        if self.uses_events() {
+            self.params.event_step
+        } else {
+            self.params.solver_step
+        }
+    }
+
+    /// Advances by `h` with the loads `loads_at(s)` at `s` seconds into the step (`held`: they
+    /// do not change over it), in n = ceil(h/event_step) RK4 steps, each cut at the events
+    /// located inside it.
+    pub fn advance_events(&mut self, loads_at: &impl Fn(f64) -> ActuatorLoads, held: bool, h: f64) -> AdvanceReport {
+        // The loads may have jumped at the communication point: an event iteration there.
+        let first = self.update_modes(&loads_at(0.0));
+        let mut report = AdvanceReport {
+            lifted_any: self.modes.contains(&LegMode::Lifted),
+            new_lift_off: first.lift_off.contains(&true),
+        };
+        if h.is_nan() || h <= 0.0 {
+            self.finish_events(&loads_at(0.0), first.state_changed);
+            return report;
+        }
+        let n = (h / self.params.event_step * (1.0 - 1e-12)).ceil().max(1.0) as u64;
+        let dt = h / n as f64;
+        let (mut t, mut events, mut moved) = (0.0, 0, first.state_changed);
+        'steps: for k in 1..=n {
+            let end = if k == n { h } else { k as f64 * dt };
+            while t < end {
+                if held && self.at_rest(&loads_at(t)) {
+                    // Every leg held with margin under constant loads: a fixed point.
+                    break 'steps;
+                }
+                moved = true;
+                self.anchor_sliding();
+                let x0 = self.state();
+                let x1 = self.rk4(&x0, t, end - t, loads_at);
+                let z1 = self.indicators_of(&x1, &loads_at(end));
+                if events >= MAX_EVENTS_PER_STEP || !self.due(&z1).contains(&true) {
+                    self.set_state(&x1);
+                    t = end;
+                    break;
+                }
+                let (s, x) = self.locate(&x0, t, end - t, x1, &z1, loads_at);
+                self.set_state(&x);
+                t = if s >= end - t { end } else { t + s };
+                events += 1;
+                let change = self.update_modes(&loads_at(t));
+                report.lifted_any |= self.modes.contains(&LegMode::Lifted);
+                report.new_lift_off |= change.lift_off.contains(&true);
+            }
+        }
+        self.finish_events(&loads_at(h), moved);
+        report
+    }
+
+    /// All legs stuck with |F_i| < mu_s N_i: nothing moves while the loads stay.
+    fn at_rest(&self, loads: &ActuatorLoads) -> bool {
+        if self.modes != [LegMode::Stuck; 3] {
+            return false;
+        }
+        let z = self.indicators_of(&self.state(), loads);
+        (0..3).all(|i| z[2 * i] > 0.0 && z[2 * i + 1] >= 0.0)
+    }
+
+    /// The outputs' fields after a hybrid step (the leapfrog's `outputs` reads them).
+    fn finish_events(&mut self, loads: &ActuatorLoads, moved: bool) {
+        let o = self.outputs_from_state(loads);
+        (self.normal, self.friction, self.lifted) = (o.normal, o.friction, o.lifted);
+        self.previous = None;
+        if moved {
+            self.update_theta();
+        }
+    }
+
+    /// Classical RK4 over `s` from state `x0` at `t` into the step, modes fixed.
+    fn rk4(&self, x0: &State, t: f64, s: f64, loads_at: &impl Fn(f64) -> ActuatorLoads) -> State {
+        let (l0, lm, l1) = (loads_at(t), loads_at(t + 0.5 * s), loads_at(t + s));
+        let add = |a: &State, k: &State, c: f64| -> State { std::array::from_fn(|j| a[j] + c * k[j]) };
+        let k1 = self.derivatives_of(x0, &l0);
+        let k2 = self.derivatives_of(&add(x0, &k1, 0.5 * s), &lm);
+        let k3 = self.derivatives_of(&add(x0, &k2, 0.5 * s), &lm);
+        let k4 = self.derivatives_of(&add(x0, &k3, s), &l1);
+        std::array::from_fn(|j| x0[j] + s / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]))
+    }
+
+    /// Which indicators say a mode change is due (the boundary cases as `update_modes` decides
+    /// them: a stuck leg at exactly mu_s N_i and a leg at exactly N_i = 0 stay).
+    fn due(&self, z: &[f64; 6]) -> [bool; 6] {
+        std::array::from_fn(|j| {
+            let mode = self.modes[j / 2];
+            match (mode, j % 2) {
+                (LegMode::Stuck, 0) => z[j] < 0.0,
+                (LegMode::Sliding, 0) => z[j] <= 0.0,
+                (LegMode::Lifted, 0) => false,
+                (LegMode::Lifted, _) => z[j] >= 0.0,
+                (_, _) => z[j] < 0.0,
+            }
+        })
+    }
+
+    /// Indicator `j` signed so that it decreases through 0 where its event is due.
+    fn margin(&self, z: &[f64; 6], j: usize) -> f64 {
+        if j % 2 == 1 && self.modes[j / 2] == LegMode::Lifted {
+            -z[j]
+        } else {
+            z[j]
+        }
+    }
+
+    /// The earliest event in (0, s]: the state just past it and its time into the RK4 step.
+    /// Illinois regula falsi on the smallest margin of the indicators found due, bracketed by
+    /// whether any indicator is due (so the bracket stays valid whatever the proposals).
+    fn locate(
+        &self,
+        x0: &State,
+        t: f64,
+        s: f64,
+        x_end: State,
+        z_end: &[f64; 6],
+        loads_at: &impl Fn(f64) -> ActuatorLoads,
+    ) -> (f64, State) {
+        let mut due = self.due(z_end);
+        let smallest = |z: &[f64; 6], due: &[bool; 6]| {
+            (0..6).filter(|&j| due[j]).map(|j| self.margin(z, j)).fold(f64::INFINITY, f64::min)
+        };
+        let z0 = self.indicators_of(x0, &loads_at(t));
+        let (mut lo, mut hi) = (0.0, s);
+        let (mut g_lo, mut g_hi) = (smallest(&z0, &due), smallest(z_end, &due));
+        let mut x_hi = x_end;
+        let mut last_side = 0i8;
+        for _ in 0..MAX_ITERATIONS {
+            let w = hi - lo;
+            if w <= TIME_TOLERANCE * s {
+                break;
+            }
+            let guess = if g_lo > 0.0 && g_hi <= 0.0 { lo + w * g_lo / (g_lo - g_hi) } else { lo + 0.5 * w };
+            let sigma = guess.clamp(lo + 1e-3 * w, hi - 1e-3 * w);
+            let x = self.rk4(x0, t, sigma, loads_at);
+            let z = self.indicators_of(&x, &loads_at(t + sigma));
+            let now_due = self.due(&z);
+            if now_due.contains(&true) {
+                for j in 0..6 {
+                    due[j] |= now_due[j];
+                }
+                (hi, x_hi, g_hi) = (sigma, x, smallest(&z, &due));
+                if last_side == 1 {
+                    g_lo *= 0.5;
+                }
+                last_side = 1;
+            } else {
+                (lo, g_lo) = (sigma, smallest(&z, &due));
+                if last_side == -1 {
+                    g_hi *= 0.5;
+                }
+                last_side = -1;
+            }
+        }
+        (hi, x_hi)
+    }
+}

@@ -1,0 +1,109 @@
+//! Unit tests of the hybrid model (hybrid.rs) and its Co-Simulation integrator (event_step.rs).
+
+use super::*;
+use crate::characterise::{run_prescribed, PrescribedDrive};
+
+fn hybrid(event_step: f64) -> PlatformParams {
+    PlatformParams { event_step, ..PlatformParams::default() }
+}
+
+#[test]
+fn stuck_robot_below_the_slip_threshold_stays_exactly_at_rest() {
+    let params = hybrid(1e-5);
+    for spin in [1.0, -1.0] {
+        let mut p = Platform::new(params.clone()).unwrap();
+        let mut drive = PrescribedDrive::translation(&params, spin * 700.0);
+        run_prescribed(&mut p, &mut drive, 0.0, 1e-5, 20_000, |_, p, lifted| {
+            let o = p.outputs();
+            assert_eq!((o.x, o.y, o.theta, o.vx, o.vy), (0.0, 0.0, 0.0, 0.0, 0.0));
+            assert_eq!(p.modes(), [LegMode::Stuck; 3]);
+            assert!(!lifted);
+        });
+    }
+}
+
+#[test]
+fn stick_to_slip_indicator_changes_sign_where_the_mode_changes() {
+    // Scale a horizontal actuator load: the stuck indicator mu_s N - |F| crosses 0 at the same
+    // load where update_modes lets leg 1 slide.
+    let params = hybrid(1e-5);
+    let at = |f: f64| {
+        let mut loads = ActuatorLoads::at_rest(&params);
+        (loads.d.f_x, loads.e.f_x) = (f, f);
+        loads
+    };
+    let p = Platform::new(params.clone()).unwrap();
+    let z = |f: f64| {
+        let mut z = [0.0; 6];
+        p.event_indicators(&at(f), &mut z);
+        z
+    };
+    // Bisect the load where the first leg's indicator crosses 0.
+    let (mut lo, mut hi) = (0.0, 1.0);
+    assert!(z(lo).iter().step_by(2).all(|&v| v > 0.0));
+    assert!(z(hi).iter().step_by(2).any(|&v| v < 0.0));
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if z(mid).iter().step_by(2).all(|&v| v >= 0.0) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let mut below = p.clone();
+    assert!(!below.update_modes(&at(lo)).modes_changed);
+    assert_eq!(below.modes(), [LegMode::Stuck; 3]);
+    let mut above = p.clone();
+    assert!(above.update_modes(&at(hi)).modes_changed);
+    assert!(above.modes().contains(&LegMode::Sliding), "{:?}", above.modes());
+}
+
+#[test]
+fn normal_force_indicator_changes_sign_where_a_leg_lifts() {
+    // A pitch moment n_y unloads the front or back legs; N_i is the indicator itself.
+    let params = hybrid(1e-5);
+    let p = Platform::new(params.clone()).unwrap();
+    let at = |n: f64| {
+        let mut loads = ActuatorLoads::at_rest(&params);
+        loads.d.n_y = n;
+        loads
+    };
+    let z = |n: f64| {
+        let mut z = [0.0; 6];
+        p.event_indicators(&at(n), &mut z);
+        z[3]
+    };
+    let (mut lo, mut hi) = (0.0, -1.0);
+    assert!(z(lo) > 0.0 && z(hi) < 0.0, "leg 2: {} {}", z(lo), z(hi));
+    for _ in 0..200 {
+        let mid = 0.5 * (lo + hi);
+        if z(mid) >= 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let mut below = p.clone();
+    below.update_modes(&at(lo));
+    assert_ne!(below.modes()[1], LegMode::Lifted);
+    let mut above = p.clone();
+    let change = above.update_modes(&at(hi));
+    assert_eq!(above.modes()[1], LegMode::Lifted);
+    assert_eq!(change.lift_off, [false, true, false]);
+}
+
+#[test]
+fn continuous_states_round_trip_and_derivatives_vanish_at_rest() {
+    let params = hybrid(1e-5);
+    let mut p = Platform::new(params.clone()).unwrap();
+    let mut x = [0.0; Platform::CONTINUOUS_STATES];
+    p.continuous_states(&mut x);
+    let mut dx = [1.0; Platform::CONTINUOUS_STATES];
+    p.state_derivatives(&ActuatorLoads::at_rest(&params), &mut dx);
+    assert_eq!(dx, [0.0; 12]);
+    x[2] = 1e-3;
+    p.set_continuous_states(&x);
+    let mut back = [0.0; 12];
+    p.continuous_states(&mut back);
+    assert_eq!(back, x);
+}
