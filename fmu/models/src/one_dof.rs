@@ -100,7 +100,8 @@ impl OneDof {
         let p = &self.params;
         let raw = p.mass * p.gravity - forces.f_z;
         let lifted = raw < 0.0;
-        let report = AdvanceReport { lifted_any: lifted, new_lift_off: lifted && !self.lifted };
+        let report =
+            AdvanceReport { lifted_any: lifted, new_lift_off: lifted && !self.lifted, ..AdvanceReport::default() };
         self.lifted = lifted;
         self.normal = raw.max(0.0);
         if h.is_nan() || h <= 0.0 {

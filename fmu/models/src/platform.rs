@@ -30,6 +30,9 @@ pub struct AdvanceReport {
     pub lifted_any: bool,
     /// A leg in contact at the start of this step lifted during it.
     pub new_lift_off: bool,
+    /// Hybrid integrator only: events located and RK4 steps taken in this step.
+    pub events: u32,
+    pub rk4_steps: u32,
 }
 
 /// Everything the platform exposes, inertial frame.
@@ -101,6 +104,10 @@ pub struct Platform {
     modes: [LegMode; 3],
     slide_dir: [[f64; 2]; 3],
     slide_speed: [f64; 3],
+    /// Co-Simulation only, within one RK4 step: the sliding legs whose friction direction is
+    /// frozen at the anchor (event_step.rs, `anchor_step`); false outside `advance_events`.
+    #[serde(skip)]
+    frozen: [bool; 3],
     /// (h, n, dt) of the last `advance` with h > 0: a cache, not state (h = 0 never matches).
     #[serde(skip)]
     substeps: (f64, u64, f64),
@@ -219,6 +226,7 @@ impl Platform {
             modes: [LegMode::Stuck; 3],
             slide_dir: [[1.0, 0.0]; 3],
             slide_speed: [0.0; 3],
+            frozen: [false; 3],
         })
     }
 
@@ -249,6 +257,7 @@ impl Platform {
         let report = AdvanceReport {
             lifted_any: lifted.iter().any(|&l| l),
             new_lift_off: (0..3).any(|i| lifted[i] && !self.lifted[i]),
+            ..AdvanceReport::default()
         };
         self.normal = normal;
         self.lifted = lifted;

@@ -17,8 +17,20 @@ use super::{ActuatorLoads, AdvanceReport, Platform};
 const MAX_EVENTS_PER_STEP: usize = 100_000;
 /// An event is located to this fraction of the internal step.
 const TIME_TOLERANCE: f64 = 1e-10;
+/// The largest turn of a sliding leg's velocity in one RK4 step, rad (RK4's error in the turn:
+/// about MAX_TURN^5/120 relative), and the shortest step that limit makes, as a fraction of
+/// `event_step`.
+const MAX_TURN: f64 = 0.2;
+const MIN_SPAN: f64 = 1e-6;
 /// Root-finding iterations per event (Illinois; bisection where it stalls).
 const MAX_ITERATIONS: usize = 80;
+
+/// The start of an RK4 step: state, its derivative, and its time into the communication step.
+struct Start {
+    x: State,
+    k1: State,
+    t: f64,
+}
 
 impl Platform {
     /// The hybrid integrator is selected (parameter `event_step` > 0).
@@ -45,6 +57,7 @@ impl Platform {
         let mut report = AdvanceReport {
             lifted_any: self.modes.contains(&LegMode::Lifted),
             new_lift_off: first.lift_off.contains(&true),
+            ..AdvanceReport::default()
         };
         if h.is_nan() || h <= 0.0 {
             self.finish_events(&loads_at(0.0), first.state_changed);
@@ -61,26 +74,63 @@ impl Platform {
                     break 'steps;
                 }
                 moved = true;
-                self.anchor_sliding();
                 let x0 = self.state();
-                let x1 = self.rk4(&x0, t, end - t, loads_at);
-                let z1 = self.indicators_of(&x1, &loads_at(end));
+                self.anchor_step(&x0, &loads_at(t), end - t);
+                let start = Start { x: x0, k1: self.derivatives_of(&x0, &loads_at(t)), t };
+                let span = self.rotation_limited(&x0, &start.k1, end - t, dt);
+                let (x1, z1) = self.rk4(&start, span, loads_at);
+                report.rk4_steps += 1;
                 if events >= MAX_EVENTS_PER_STEP || !self.due(&z1).contains(&true) {
                     self.set_state(&x1);
-                    t = end;
-                    break;
+                    t = if span >= end - t { end } else { t + span };
+                    continue;
                 }
-                let (s, x) = self.locate(&x0, t, end - t, x1, &z1, loads_at);
+                let (s, x, due) = self.locate(&start, span, x1, &z1, loads_at);
                 self.set_state(&x);
                 t = if s >= end - t { end } else { t + s };
                 events += 1;
-                let change = self.update_modes(&loads_at(t));
+                report.events += 1;
+                // A sliding leg found reversing stops here (its residual speed is the location error).
+                let stopping = std::array::from_fn(|i| due[2 * i] && self.modes[i] == LegMode::Sliding);
+                let change = self.update_modes_stopping(&loads_at(t), stopping);
                 report.lifted_any |= self.modes.contains(&LegMode::Lifted);
                 report.new_lift_off |= change.lift_off.contains(&true);
             }
         }
+        self.frozen = [false; 3];
         self.finish_events(&loads_at(h), moved);
         report
+    }
+
+    /// Anchors each sliding leg for the RK4 step of up to `span` from state `x0`. A fast leg
+    /// (friction could not stop it within the step: M |v| >= span mu N) keeps the exact Coulomb
+    /// law, anchored at its velocity. A slow one (just broken away, or about to stop) has its
+    /// velocity's direction locked to the force by friction within M |v| / (mu N) seconds, too
+    /// fast for an explicit step: its friction direction is frozen for the step at that of
+    /// M v + span F (the implicit Coulomb step's), so the step stays smooth and a stop shows as
+    /// the velocity along it crossing zero. The error is the turn of that direction within the
+    /// step, which follows the slow turn of the force.
+    fn anchor_step(&mut self, x0: &State, loads: &ActuatorLoads, span: f64) {
+        let lf = self.leg_forces(x0, loads);
+        for i in 0..3 {
+            self.frozen[i] = false;
+            if self.modes[i] != LegMode::Sliding {
+                continue;
+            }
+            let (vx, vy) = (x0[4 * i + 2], x0[4 * i + 3]);
+            let speed = (vx * vx + vy * vy).sqrt();
+            let m = self.masses[i];
+            let limit = span * self.mu_kinetic(speed) * lf.normal[i].max(0.0);
+            let (wx, wy) = (m * vx + span * lf.f[i][0], m * vy + span * lf.f[i][1]);
+            let w = (wx * wx + wy * wy).sqrt();
+            if m * speed < limit && w > 0.0 {
+                self.frozen[i] = true;
+                self.slide_dir[i] = [wx / w, wy / w];
+                self.slide_speed[i] = speed;
+            } else {
+                self.anchor(i);
+            }
+        }
     }
 
     /// All legs stuck with |F_i| < mu_s N_i: nothing moves while the loads stay.
@@ -102,15 +152,42 @@ impl Platform {
         }
     }
 
-    /// Classical RK4 over `s` from state `x0` at `t` into the step, modes fixed.
-    fn rk4(&self, x0: &State, t: f64, s: f64, loads_at: &impl Fn(f64) -> ActuatorLoads) -> State {
-        let (l0, lm, l1) = (loads_at(t), loads_at(t + 0.5 * s), loads_at(t + s));
+    /// Classical RK4 over `s` from state `x0` at `t` into the step, modes fixed; with the end
+    /// state, the event indicators there. A sliding leg's indicator is the smallest velocity along
+    /// its anchor over the end state and the last stage's (x0 + s k3, the midpoint rule's
+    /// prediction): past a stop, Coulomb friction flips with the velocity in the stages and the
+    /// end state alone can miss the reversal; the stage sees it, to the midpoint rule's O(s^3).
+    fn rk4(&self, start: &Start, s: f64, loads_at: &impl Fn(f64) -> ActuatorLoads) -> (State, [f64; 6]) {
+        let (x0, k1, t) = (&start.x, start.k1, start.t);
+        let (lm, l1) = (loads_at(t + 0.5 * s), loads_at(t + s));
         let add = |a: &State, k: &State, c: f64| -> State { std::array::from_fn(|j| a[j] + c * k[j]) };
-        let k1 = self.derivatives_of(x0, &l0);
         let k2 = self.derivatives_of(&add(x0, &k1, 0.5 * s), &lm);
         let k3 = self.derivatives_of(&add(x0, &k2, 0.5 * s), &lm);
-        let k4 = self.derivatives_of(&add(x0, &k3, s), &l1);
-        std::array::from_fn(|j| x0[j] + s / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]))
+        let last_stage = add(x0, &k3, s);
+        let k4 = self.derivatives_of(&last_stage, &l1);
+        let x: State = std::array::from_fn(|j| x0[j] + s / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j]));
+        let z = self.indicators_of(&x, &l1);
+        (x, z)
+    }
+
+    /// `span` shortened so that no sliding leg's velocity turns by more than `MAX_TURN` rad in
+    /// it (at the rate |a x v|/|v|^2 of the step start), but not below `MIN_SPAN` of `dt`. Where
+    /// a leg's speed passes close to zero without stopping (its force beats friction), Coulomb
+    /// friction swings round within |v|/|a| seconds; RK4 must resolve that swing, or it makes an
+    /// error of order |a| dt in the velocity at every such passage (first order in dt).
+    fn rotation_limited(&self, x0: &State, k1: &State, span: f64, dt: f64) -> f64 {
+        let mut limit = span;
+        for i in 0..3 {
+            if self.modes[i] != LegMode::Sliding || self.frozen[i] {
+                continue;
+            }
+            let (vx, vy, ax, ay) = (x0[4 * i + 2], x0[4 * i + 3], k1[4 * i + 2], k1[4 * i + 3]);
+            let turn_rate = (ax * vy - ay * vx).abs() / (vx * vx + vy * vy);
+            if turn_rate * limit > MAX_TURN {
+                limit = MAX_TURN / turn_rate;
+            }
+        }
+        limit.max(MIN_SPAN * dt).min(span)
     }
 
     /// Which indicators say a mode change is due (the boundary cases as `update_modes` decides
@@ -142,18 +219,18 @@ impl Platform {
     /// whether any indicator is due (so the bracket stays valid whatever the proposals).
     fn locate(
         &self,
-        x0: &State,
-        t: f64,
+        start: &Start,
         s: f64,
         x_end: State,
         z_end: &[f64; 6],
         loads_at: &impl Fn(f64) -> ActuatorLoads,
-    ) -> (f64, State) {
+    ) -> (f64, State, [bool; 6]) {
         let mut due = self.due(z_end);
         let smallest = |z: &[f64; 6], due: &[bool; 6]| {
             (0..6).filter(|&j| due[j]).map(|j| self.margin(z, j)).fold(f64::INFINITY, f64::min)
         };
-        let z0 = self.indicators_of(x0, &loads_at(t));
+        let z0 = self.indicators_of(&start.x, &loads_at(start.t));
+        let mut due_hi = due;
         let (mut lo, mut hi) = (0.0, s);
         let (mut g_lo, mut g_hi) = (smallest(&z0, &due), smallest(z_end, &due));
         let mut x_hi = x_end;
@@ -165,14 +242,13 @@ impl Platform {
             }
             let guess = if g_lo > 0.0 && g_hi <= 0.0 { lo + w * g_lo / (g_lo - g_hi) } else { lo + 0.5 * w };
             let sigma = guess.clamp(lo + 1e-3 * w, hi - 1e-3 * w);
-            let x = self.rk4(x0, t, sigma, loads_at);
-            let z = self.indicators_of(&x, &loads_at(t + sigma));
+            let (x, z) = self.rk4(start, sigma, loads_at);
             let now_due = self.due(&z);
             if now_due.contains(&true) {
                 for j in 0..6 {
                     due[j] |= now_due[j];
                 }
-                (hi, x_hi, g_hi) = (sigma, x, smallest(&z, &due));
+                (hi, x_hi, g_hi, due_hi) = (sigma, x, smallest(&z, &due), now_due);
                 if last_side == 1 {
                     g_lo *= 0.5;
                 }
@@ -185,6 +261,6 @@ impl Platform {
                 last_side = -1;
             }
         }
-        (hi, x_hi)
+        (hi, x_hi, due_hi)
     }
 }

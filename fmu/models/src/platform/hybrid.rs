@@ -168,13 +168,17 @@ impl Platform {
                 let n = normal.max(0.0);
                 let (vx, vy) = (x[4 * i + 2], x[4 * i + 3]);
                 let speed = (vx * vx + vy * vy).sqrt();
-                if speed > 0.0 {
+                let dir = self.slide_dir[i];
+                if !self.frozen[i] && vx * dir[0] + vy * dir[1] > 0.0 {
                     let k = -self.mu_kinetic(speed) * n / speed;
                     [k * vx, k * vy]
                 } else {
-                    // Just broken away: kinetic friction against the anchor (the break-away force).
-                    let k = -self.mu_kinetic(0.0) * n;
-                    [k * self.slide_dir[i][0], k * self.slide_dir[i][1]]
+                    // Just broken away (v = 0): kinetic friction against the anchor, the break-away
+                    // force's direction. Past a stop (v . u_i <= 0, beyond the mode's domain): the
+                    // same, so that the state and the indicator go on smoothly through the event
+                    // instead of friction flipping with the velocity. Frozen: see `anchor_step`.
+                    let k = -self.mu_kinetic(speed) * n;
+                    [k * dir[0], k * dir[1]]
                 }
             }
         }
@@ -249,6 +253,13 @@ impl Platform {
     /// Event update: re-decides each leg's mode from the current state and loads (zeroing a
     /// velocity that sticks); reports whether a mode or a state changed and what to log.
     pub fn update_modes(&mut self, loads: &ActuatorLoads) -> ModeChange {
+        self.update_modes_stopping(loads, [false; 3])
+    }
+
+    /// `update_modes`, with the sliding legs in `stopping` taken as stopped (the CS integrator
+    /// located their velocity reversal).
+    #[allow(clippy::needless_range_loop)]
+    pub(super) fn update_modes_stopping(&mut self, loads: &ActuatorLoads, stopping: [bool; 3]) -> ModeChange {
         let x = self.state();
         let lf = self.leg_forces(&x, loads);
         let mut change = ModeChange::default();
@@ -270,7 +281,8 @@ impl Platform {
                 LegMode::Stuck => true,
                 LegMode::Sliding => {
                     let along = vx * self.slide_dir[i][0] + vy * self.slide_dir[i][1];
-                    speed == 0.0 || (along <= 0.0 && speed <= (STOP_FRACTION * self.slide_speed[i]).max(STOP_FLOOR))
+                    let slow = speed <= (STOP_FRACTION * self.slide_speed[i]).max(STOP_FLOOR);
+                    speed == 0.0 || stopping[i] || (along <= 0.0 && slow)
                 }
             };
             if !stop {

@@ -1,7 +1,7 @@
 //! Unit tests of the hybrid model (hybrid.rs) and its Co-Simulation integrator (event_step.rs).
 
 use super::*;
-use crate::characterise::{run_prescribed, PrescribedDrive};
+use crate::characterise::{creep_velocity, run_prescribed, PrescribedDrive};
 
 fn hybrid(event_step: f64) -> PlatformParams {
     PlatformParams { event_step, ..PlatformParams::default() }
@@ -106,4 +106,42 @@ fn continuous_states_round_trip_and_derivatives_vanish_at_rest() {
     let mut back = [0.0; 12];
     p.continuous_states(&mut back);
     assert_eq!(back, x);
+}
+
+#[test]
+fn hybrid_creep_converges_to_the_fine_leapfrog() {
+    // The hybrid at 5e-6 s (10x the leapfrog's solver_step) against the leapfrog at a tenth of its
+    // own: within 0.3 % at 1000 rad/s (the creep is a small residue of larger slips there) and
+    // 0.1 % at 1100-1200 rad/s.
+    for (w, tol) in [(1000.0, 3e-3), (1100.0, 1e-3), (1200.0, 1e-3)] {
+        let fine = creep_velocity(&PlatformParams { solver_step: 5e-8, ..PlatformParams::default() }, w, 1.0);
+        let v = creep_velocity(&hybrid(5e-6), w, 1.0);
+        eprintln!("{w} rad/s: leapfrog 5e-8 s {fine:e}, hybrid 5e-6 s {v:e}");
+        assert!((v - fine).abs() < tol * fine.abs(), "{w}: {v} vs {fine}");
+    }
+}
+
+#[test]
+fn hybrid_symmetric_robot_in_translation_has_no_y_or_theta_drift() {
+    let params = hybrid(5e-6);
+    let mut p = Platform::new(params.clone()).unwrap();
+    let mut drive = PrescribedDrive::translation(&params, 1200.0);
+    let (mut max_y, mut max_th) = (0.0f64, 0.0f64);
+    run_prescribed(&mut p, &mut drive, 0.0, 1e-5, 30_000, |_, p, _| {
+        let o = p.outputs();
+        (max_y, max_th) = (max_y.max(o.y.abs()), max_th.max(o.theta.abs()));
+    });
+    let x = p.outputs().x;
+    assert!(x.abs() > 1e-4, "it moves: x = {x}");
+    assert!(max_y <= 1e-12 && max_th <= 1e-12, "y {max_y}, theta {max_th}");
+}
+
+#[test]
+fn hybrid_reversing_both_spins_reverses_vx() {
+    for w in [1100.0, 1200.0] {
+        let fwd = creep_velocity(&hybrid(5e-6), w, 1.0);
+        let back = creep_velocity(&hybrid(5e-6), w, -1.0);
+        assert!(fwd * back < 0.0);
+        assert!((fwd + back).abs() < 0.01 * fwd.abs(), "{fwd} vs {back}");
+    }
 }

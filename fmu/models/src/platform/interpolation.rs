@@ -129,7 +129,7 @@ impl Platform {
         if changed {
             self.update_theta();
         }
-        AdvanceReport { lifted_any, new_lift_off }
+        AdvanceReport { lifted_any, new_lift_off, ..AdvanceReport::default() }
     }
 
     /// One sub-step under `ld` (kick `dt_kick`, drift `drift`); whether the state changed.
