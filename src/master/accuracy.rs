@@ -6,7 +6,7 @@
 
 use super::api::simulate;
 use super::run::RunOptions;
-use super::ssd::{Method, Scenario};
+use super::ssd::{Method, Scenario, Value};
 use super::Error;
 use std::path::Path;
 
@@ -89,6 +89,17 @@ impl Case {
     /// Runs the scenario with `setting` and `method` (every communication point recorded) and
     /// returns its three figures.
     pub fn figures(self, scenario: &Scenario, method: Method, setting: Setting) -> Result<[f64; 3], Error> {
+        self.figures_with(scenario, method, setting, &[])
+    }
+
+    /// `figures` with parameters set on the components (e.g. `Platform.event_step`).
+    pub fn figures_with(
+        self,
+        scenario: &Scenario,
+        method: Method,
+        setting: Setting,
+        parameters: &[(String, Value)],
+    ) -> Result<[f64; 3], Error> {
         let opts = RunOptions {
             method: Some(method),
             step: Some(setting.step),
@@ -98,7 +109,7 @@ impl Case {
             signals: Some(self.signals().iter().map(|s| s.to_string()).collect()),
             ..Default::default()
         };
-        let run = simulate(scenario, &opts, &[])?;
+        let run = simulate(scenario, &opts, parameters)?;
         if let Some(f) = run.failure {
             return Err(Error::Fmu(f));
         }

@@ -96,6 +96,32 @@ impl InputDerivatives {
     }
 }
 
+/// Answers one output-derivative call from one evaluation of the model's jets: `pick(vr)` gives
+/// the output's jet and how many times it is differentiated already (1 for a rate output whose
+/// jet is that of its integral), so order k is the jet's derivative k + shift (at most 2).
+pub fn answer_from_jets(
+    vrs: &[u32],
+    orders: &[u32],
+    out: &mut [Option<f64>],
+    pick: impl Fn(u32) -> Option<(Jet, u32)>,
+) {
+    for ((o, &vr), &k) in out.iter_mut().zip(vrs).zip(orders) {
+        *o = pick(vr).and_then(|(jet, shift)| match k + shift {
+            1 => Some(jet.d1),
+            2 => Some(jet.d2),
+            _ => None,
+        });
+    }
+}
+
+impl InputDerivatives {
+    /// The most input `index` (value `value`) moves within `h`: |u' h + u'' h^2/2| <= |u'| h + |u''| h^2/2.
+    pub fn deviation(&self, index: usize, h: f64) -> f64 {
+        let [d1, d2] = self.rates.get(index).copied().unwrap_or_default();
+        d1.abs() * h + 0.5 * d2.abs() * h * h
+    }
+}
+
 /// Most internal steps one fmi2DoStep may take: beyond it a call would hang the host for
 /// minutes, so the step is refused instead (about 0.3 s of work for the Platform).
 pub const MAX_SUBSTEPS: f64 = 1e7;

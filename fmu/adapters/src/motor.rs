@@ -105,22 +105,21 @@ impl FmuModel for VibrationMotorFmu {
 
     /// theta, omega (eq 6) and the eq (2) loads from the rotor's state, with V_s as set for the
     /// coming step (held unless its derivatives are set); current = (V_s - k_T omega)/R.
-    fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
+    fn output_derivatives(&self, vrs: &[u32], orders: &[u32], out: &mut [Option<f64>]) {
         let voltage = self.voltage();
         let (theta, omega) = self.motor.state_jets(&voltage);
         let [f_x, f_z, n_y] = self.motor.force_jets(theta, omega);
         let p = &self.motor.params;
         let current = (voltage - omega.scale(p.torque_constant)).scale(1.0 / p.resistance);
-        let jet = match vr {
-            MotorVariables::theta => theta,
-            MotorVariables::omega => omega,
-            MotorVariables::f_x => f_x,
-            MotorVariables::f_z => f_z,
-            MotorVariables::n_y => n_y,
-            MotorVariables::current => current,
-            _ => return None,
-        };
-        Some(if order == 1 { jet.d1 } else { jet.d2 })
+        crate::answer_from_jets(vrs, orders, out, |vr| match vr {
+            MotorVariables::theta => Some((theta, 0)),
+            MotorVariables::omega => Some((omega, 0)),
+            MotorVariables::f_x => Some((f_x, 0)),
+            MotorVariables::f_z => Some((f_z, 0)),
+            MotorVariables::n_y => Some((n_y, 0)),
+            MotorVariables::current => Some((current, 0)),
+            _ => None,
+        });
     }
 
     const MAX_INPUT_DERIVATIVE_ORDER: u32 = 2;

@@ -78,6 +78,17 @@ impl PlatformFmu {
     }
 }
 
+impl PlatformFmu {
+    /// The most each load moves within `h` under its polynomial (`InputDerivatives::deviation`).
+    fn deviation(&self, h: f64) -> ActuatorLoads {
+        let u = |i: usize| self.input_derivatives.deviation(i, h);
+        ActuatorLoads {
+            d: MotorForces { f_x: u(0), f_z: u(1), n_y: u(2) },
+            e: MotorForces { f_x: u(3), f_z: u(4), n_y: u(5) },
+        }
+    }
+}
+
 impl FmuModel for PlatformFmu {
     type Vars = PlatformVariables;
 
@@ -138,7 +149,7 @@ impl FmuModel for PlatformFmu {
         let report = if self.input_derivatives.any() {
             // Each sub-step's kick takes the loads' polynomials at its own time.
             let mut platform = self.platform.take().ok_or("the platform was not initialized")?;
-            let report = platform.advance_polynomial(|s| self.loads_at(s), h);
+            let report = platform.advance_bounded(|s| self.loads_at(s), &self.deviation(h), h);
             self.platform = Some(platform);
             self.input_derivatives.clear();
             report
@@ -169,22 +180,18 @@ impl FmuModel for PlatformFmu {
     /// The pose for the step that starts, with the loads as set (`Platform::pose_jets`): x, y,
     /// theta to order 2, and v_x, v_y, omega_z (their first derivatives) to order 1. The normal
     /// and friction forces follow the loads directly and jump at stick-slip: none.
-    fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
-        let pose = self.platform.as_ref()?.pose_jets(&self.loads());
-        let (jet, shift) = match vr {
-            PlatformVariables::x => (pose.x, 0),
-            PlatformVariables::y => (pose.y, 0),
-            PlatformVariables::theta => (pose.theta, 0),
-            PlatformVariables::v_x => (pose.x, 1),
-            PlatformVariables::v_y => (pose.y, 1),
-            PlatformVariables::omega_z => (pose.theta, 1),
-            _ => return None,
-        };
-        match order + shift {
-            1 => Some(jet.d1),
-            2 => Some(jet.d2),
+    fn output_derivatives(&self, vrs: &[u32], orders: &[u32], out: &mut [Option<f64>]) {
+        let Some(platform) = self.platform.as_ref() else { return out.fill(None) };
+        let pose = platform.pose_jets(&self.loads());
+        crate::answer_from_jets(vrs, orders, out, |vr| match vr {
+            PlatformVariables::x => Some((pose.x, 0)),
+            PlatformVariables::y => Some((pose.y, 0)),
+            PlatformVariables::theta => Some((pose.theta, 0)),
+            PlatformVariables::v_x => Some((pose.x, 1)),
+            PlatformVariables::v_y => Some((pose.y, 1)),
+            PlatformVariables::omega_z => Some((pose.theta, 1)),
             _ => None,
-        }
+        });
     }
 
     const MAX_INPUT_DERIVATIVE_ORDER: u32 = 2;

@@ -171,19 +171,18 @@ impl FmuModel for PositionControllerFmu {
     /// Eq (11) with the inputs' derivatives set for the coming step (zero, i.e. held inputs, if
     /// none were set) and the integral's own rate. Under the phase law the speed references
     /// give none.
-    fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
-        let controller = self.controller.as_ref()?;
+    fn output_derivatives(&self, vrs: &[u32], orders: &[u32], out: &mut [Option<f64>]) {
+        let Some(controller) = self.controller.as_ref() else { return out.fill(None) };
         let (jets, _) = self.time_jets();
         let (references, [e_x, e_theta, omega_ff]) = controller.output_jets(&jets, controller.integral_jet(&jets));
-        let jet = match vr {
-            PositionControllerVariables::omega_ref_d => references?[0],
-            PositionControllerVariables::omega_ref_e => references?[1],
-            PositionControllerVariables::e_x => e_x,
-            PositionControllerVariables::e_theta => e_theta,
-            PositionControllerVariables::omega_ff => omega_ff,
-            _ => return None,
-        };
-        Some(if order == 1 { jet.d1 } else { jet.d2 })
+        crate::answer_from_jets(vrs, orders, out, |vr| match vr {
+            PositionControllerVariables::omega_ref_d => Some((references?[0], 0)),
+            PositionControllerVariables::omega_ref_e => Some((references?[1], 0)),
+            PositionControllerVariables::e_x => Some((e_x, 0)),
+            PositionControllerVariables::e_theta => Some((e_theta, 0)),
+            PositionControllerVariables::omega_ff => Some((omega_ff, 0)),
+            _ => None,
+        });
     }
 
     const MAX_INPUT_DERIVATIVE_ORDER: u32 = 2;

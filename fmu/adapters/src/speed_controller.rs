@@ -101,15 +101,14 @@ impl FmuModel for SpeedControllerFmu {
 
     /// V_s and V_unsaturated from eq (10) with the inputs' derivatives set for the coming step
     /// (zero, i.e. held inputs, if none were set) and the integral's own rate.
-    fn output_derivative(&self, vr: u32, order: u32) -> Option<f64> {
+    fn output_derivatives(&self, vrs: &[u32], orders: &[u32], out: &mut [Option<f64>]) {
         let jets = self.input_jets();
         let (raw, voltage) = self.controller.output_jets(&jets, self.controller.integral_jet(&jets));
-        let jet = match vr {
-            SpeedControllerVariables::V_s => voltage,
-            SpeedControllerVariables::V_unsaturated => raw,
-            _ => return None,
-        };
-        Some(if order == 1 { jet.d1 } else { jet.d2 })
+        crate::answer_from_jets(vrs, orders, out, |vr| match vr {
+            SpeedControllerVariables::V_s => Some((voltage, 0)),
+            SpeedControllerVariables::V_unsaturated => Some((raw, 0)),
+            _ => None,
+        });
     }
 
     const MAX_INPUT_DERIVATIVE_ORDER: u32 = 2;

@@ -53,6 +53,24 @@ impl Ramp {
 
 /// Steps `m` (at time `t0`) by `h` twice with the inputs on their ramps; the outputs `vrs` at
 /// t0, t0 + h, t0 + 2h.
+/// One output derivative, asked alone through the batched hook.
+fn derivative(m: &impl FmuModel, vr: u32, order: u32) -> Option<f64> {
+    let mut out = [None];
+    m.output_derivatives(&[vr], &[order], &mut out);
+    out[0]
+}
+
+/// All of `vrs` at orders 1 and 2 in one call answer as each asked alone (one set of jets).
+fn batched_equals_single(m: &impl FmuModel, vrs: &[u32]) {
+    let all: Vec<u32> = vrs.iter().flat_map(|&v| [v, v]).collect();
+    let orders: Vec<u32> = vrs.iter().flat_map(|_| [1, 2]).collect();
+    let mut out = vec![None; all.len()];
+    m.output_derivatives(&all, &orders, &mut out);
+    for ((&v, &k), got) in all.iter().zip(&orders).zip(&out) {
+        assert_eq!(got.map(f64::to_bits), derivative(m, v, k).map(f64::to_bits), "vr {v} order {k}");
+    }
+}
+
 fn trace<M: FmuModel>(m: &M, t0: f64, ramps: &[Ramp], vrs: &[u32], h: f64) -> Vec<[f64; 3]> {
     let mut m = m.clone();
     let mut out = vec![[0.0; 3]; vrs.len()];
@@ -82,15 +100,16 @@ fn check_output_derivatives<M: FmuModel>(m: &M, t0: f64, ramps: &[Ramp], names: 
     }
     m0.calculate_outputs();
     let vrs: Vec<u32> = names.iter().map(|n| vr::<M>(n)).collect();
+    batched_equals_single(&m0, &vrs);
     let ys = trace(m, t0, ramps, &vrs, h);
     for ((name, &v), y) in names.iter().zip(&vrs).zip(&ys) {
         let fd1 = (-3.0 * y[0] + 4.0 * y[1] - y[2]) / (2.0 * h);
         let fd2 = (y[0] - 2.0 * y[1] + y[2]) / (h * h);
         let noise = 1e-15 * y.iter().fold(0.0f64, |a, x| a.max(x.abs()));
-        let d1 = m0.output_derivative(v, 1).unwrap_or_else(|| panic!("{name}: no first derivative"));
+        let d1 = derivative(&m0, v, 1).unwrap_or_else(|| panic!("{name}: no first derivative"));
         let scale1 = d1.abs().max(fd1.abs());
         assert!((d1 - fd1).abs() <= rel * scale1 + noise / h, "{name}': {d1} vs differences {fd1}");
-        if let Some(d2) = m0.output_derivative(v, 2) {
+        if let Some(d2) = derivative(&m0, v, 2) {
             let scale2 = d2.abs().max(fd2.abs());
             let tol = rel * scale2 + 1e-9 * scale1 / h + 4.0 * noise / (h * h);
             assert!((d2 - fd2).abs() <= tol, "{name}'': {d2} vs differences {fd2}");
@@ -179,7 +198,7 @@ fn speed_controller_derivatives_follow_the_inputs_polynomials() {
     // Saturated: V_s is held at V_max, its derivative and partials are 0.
     let sat: SpeedControllerFmu = initialized(&[("omega_ref", 5000.0), ("omega", 100.0)]);
     assert!(sat.vars.saturated);
-    assert_eq!(sat.output_derivative(vr::<SpeedControllerFmu>("V_s"), 1), Some(0.0));
+    assert_eq!(derivative(&sat, vr::<SpeedControllerFmu>("V_s"), 1), Some(0.0));
     check_partials(&sat, 1e-6, 1e-8);
 }
 

@@ -116,6 +116,15 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
         None
     }
 
+    /// One fmi2GetRealOutputDerivatives/fmi3GetOutputDerivatives call at once: `out[i]` =
+    /// `output_derivative(vrs[i], orders[i])`. Override it where the derivatives come from one
+    /// evaluation (such as a set of jets), to evaluate it once per call.
+    fn output_derivatives(&self, vrs: &[u32], orders: &[u32], out: &mut [Option<f64>]) {
+        for ((o, &vr), &k) in out.iter_mut().zip(vrs).zip(orders) {
+            *o = self.output_derivative(vr, k);
+        }
+    }
+
     /// The highest order of input derivatives `set_input_derivative` takes. Greater than 0 makes
     /// canInterpolateInputs = true in modelDescription.xml; 0 (the default):
     /// fmi2SetRealInputDerivatives is not supported.
@@ -126,6 +135,13 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// time. Called only for Real inputs, orders 1 ..= `MAX_INPUT_DERIVATIVE_ORDER` and finite
     /// values. A model that takes them keeps its behaviour with none set.
     fn set_input_derivative(&mut self, _vr: u32, _order: u32, _value: f64) {}
+
+    /// One fmi2SetRealInputDerivatives call at once, `(vr, order, value)` each (all checked).
+    fn set_input_derivatives(&mut self, values: &[(u32, u32, f64)]) {
+        for &(vr, k, v) in values {
+            self.set_input_derivative(vr, k, v);
+        }
+    }
 
     /// fmi2GetDirectionalDerivative's entries: the partial derivative d(unknown)/d(known) of the
     /// Real output `unknown` with respect to the Real input `known`, at the current point (inputs

@@ -15,6 +15,7 @@ mod event_step;
 mod hybrid;
 mod interpolation;
 mod statics;
+pub use event_step::LoadChange;
 pub use hybrid::{LegMode, ModeChange};
 pub use interpolation::PoseJets;
 use statics::{balance_matrix, balance_rhs, barycentric};
@@ -249,7 +250,7 @@ impl Platform {
     /// of the call.
     pub fn advance(&mut self, loads: &ActuatorLoads, h: f64) -> AdvanceReport {
         if self.uses_events() {
-            return self.advance_events(&|_| *loads, true, h);
+            return self.advance_events(&|_| *loads, LoadChange::Held, h);
         }
         let raw = self.normal_forces(loads);
         let lifted = raw.map(|n| n < 0.0);

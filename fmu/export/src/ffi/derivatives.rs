@@ -46,25 +46,31 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 
-    /// The derivatives asked for, in order, or the message of the first one refused.
+    /// The derivatives asked for, in order, or the message of the first one refused: every
+    /// request checked, then answered by one `output_derivatives` call of the model.
     fn output_derivatives(&self, call: &str, vrs: &[u32], orders: &[fmi2Integer]) -> Result<Vec<f64>, String> {
         let max = M::MAX_OUTPUT_DERIVATIVE_ORDER;
-        let mut out = Vec::with_capacity(vrs.len());
+        let mut decls = Vec::with_capacity(vrs.len());
+        let mut ks = Vec::with_capacity(vrs.len());
         for (&vr, &order) in vrs.iter().zip(orders) {
             let d = real_of::<M>(call, vr, Causality::Output)?;
-            let k = order_in(call, d, order, max, "maxOutputDerivativeOrder")?;
-            match self.live.model.output_derivative(vr, k) {
-                Some(x) if x.is_finite() => out.push(x),
-                Some(x) => return Err(format!("{call}: derivative of order {k} of {} is {x}", d.name)),
-                None => {
-                    return Err(format!(
+            ks.push(order_in(call, d, order, max, "maxOutputDerivativeOrder")?);
+            decls.push(d);
+        }
+        let mut answers = vec![None; vrs.len()];
+        self.live.model.output_derivatives(vrs, &ks, &mut answers);
+        answers
+            .into_iter()
+            .zip(decls.iter().zip(&ks))
+            .map(|(answer, (d, k))| match answer {
+                Some(x) if x.is_finite() => Ok(x),
+                Some(x) => Err(format!("{call}: derivative of order {k} of {} is {x}", d.name)),
+                None => Err(format!(
                     "{call}: {} has no derivative of order {k} (it is not smooth in time; see the FMU's documentation)",
                     d.name
-                ))
-                }
-            }
-        }
-        Ok(out)
+                )),
+            })
+            .collect()
     }
 }
 
@@ -149,9 +155,7 @@ pub unsafe fn set_real_input_derivatives<M: FmuModel>(
                 Err(e) => return inst.error(&e),
             }
         }
-        for (vr, k, v) in checked {
-            inst.live.model.set_input_derivative(vr, k, v);
-        }
+        inst.live.model.set_input_derivatives(&checked);
         OK
     })
 }

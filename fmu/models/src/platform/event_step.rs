@@ -25,6 +25,17 @@ const MIN_SPAN: f64 = 1e-6;
 /// Root-finding iterations per event (Illinois; bisection where it stalls).
 const MAX_ITERATIONS: usize = 80;
 
+/// What the caller knows of how the loads change over a step (for the at-rest exit).
+#[derive(Clone, Copy, Debug)]
+pub enum LoadChange {
+    /// Constant over the step.
+    Held,
+    /// Each component moves at most this much from its value at the step start (non-negative).
+    Bounded(ActuatorLoads),
+    /// Anything.
+    Unknown,
+}
+
 /// The start of an RK4 step: state, its derivative, and its time into the communication step.
 struct Start {
     x: State,
@@ -51,7 +62,13 @@ impl Platform {
     /// Advances by `h` with the loads `loads_at(s)` at `s` seconds into the step (`held`: they
     /// do not change over it), in n = ceil(h/event_step) RK4 steps, each cut at the events
     /// located inside it.
-    pub fn advance_events(&mut self, loads_at: &impl Fn(f64) -> ActuatorLoads, held: bool, h: f64) -> AdvanceReport {
+    pub fn advance_events(
+        &mut self,
+        loads_at: &impl Fn(f64) -> ActuatorLoads,
+        change: LoadChange,
+        h: f64,
+    ) -> AdvanceReport {
+        let held = matches!(change, LoadChange::Held);
         // The loads may have jumped at the communication point: an event iteration there.
         let first = self.update_modes(&loads_at(0.0));
         let mut report = AdvanceReport {
@@ -62,6 +79,12 @@ impl Platform {
         if h.is_nan() || h <= 0.0 {
             self.finish_events(&loads_at(0.0), first.state_changed);
             return report;
+        }
+        if let LoadChange::Bounded(deviation) = change {
+            if self.stays_stuck(&loads_at(0.0), &deviation) {
+                self.finish_events(&loads_at(h), first.state_changed);
+                return report;
+            }
         }
         let n = (h / self.params.event_step * (1.0 - 1e-12)).ceil().max(1.0) as u64;
         let dt = h / n as f64;
@@ -140,6 +163,35 @@ impl Platform {
         }
         let z = self.indicators_of(&self.state(), loads);
         (0..3).all(|i| z[2 * i] > 0.0 && z[2 * i + 1] >= 0.0)
+    }
+
+    /// Every leg stuck now and provably for the whole step, whatever the loads do within
+    /// `deviation` of `loads`. With all legs stuck the state is frozen, so leg i's holding force
+    /// changes only by its actuator share: |F_i(s)| <= |F_i(0)| + dF_i, dF_i = |w_di| df_xd +
+    /// |w_ei| df_xe (w the barycentric weights, df the deviations). The balance's right-hand side
+    /// moves by at most r = (df_zd + df_ze, d (df_zd + df_ze), h_o (df_xd + df_xe) + dn_yd +
+    /// dn_ye), so N_i(s) >= N_i(0) - dN_i, dN_i = sum_j |inv(B)_ij| r_j. The bound: if
+    /// |F_i(0)| + dF_i < mu_s (N_i(0) - dN_i) for every leg, none can break loose or lift.
+    fn stays_stuck(&self, loads: &ActuatorLoads, deviation: &ActuatorLoads) -> bool {
+        if self.modes != [LegMode::Stuck; 3] {
+            return false;
+        }
+        let lf = self.leg_forces(&self.state(), loads);
+        let (dd, de) = (&deviation.d, &deviation.e);
+        let dz = dd.f_z.abs() + de.f_z.abs();
+        let p = &self.params;
+        let drhs = [
+            dz,
+            p.motor_offset.abs() * dz,
+            p.axis_height * (dd.f_x.abs() + de.f_x.abs()) + dd.n_y.abs() + de.n_y.abs(),
+        ];
+        (0..3).all(|i| {
+            let [fx, fy] = lf.f[i];
+            let df = self.share_d[i].abs() * dd.f_x.abs() + self.share_e[i].abs() * de.f_x.abs();
+            let dn: f64 = (0..3).map(|j| self.balance_inv[i][j].abs() * drhs[j]).sum();
+            let n_low = lf.normal[i] - dn;
+            n_low >= 0.0 && (fx * fx + fy * fy).sqrt() + df < p.mu_s * n_low
+        })
     }
 
     /// The outputs' fields after a hybrid step (the leapfrog's `outputs` reads them).

@@ -1,7 +1,7 @@
 //! Issue 13 on the platform: the pose's time derivatives for the step that starts (output
 //! derivatives) and a step whose loads are polynomials in time (input interpolation).
 
-use super::{ActuatorLoads, AdvanceReport, Kick, Masses, Platform, StepLoads};
+use super::{ActuatorLoads, AdvanceReport, Kick, LoadChange, Masses, Platform, StepLoads};
 use crate::taylor::Jet;
 
 /// The pose (x, y, theta) as time jets (see `Platform::pose_jets`).
@@ -67,7 +67,15 @@ impl Platform {
     /// derivatives of the step that starts.
     pub fn pose_jets(&self, loads: &ActuatorLoads) -> PoseJets {
         let o = self.outputs();
-        let acc = self.accelerations(&self.loads_for(loads, self.rotation()));
+        let acc = if self.uses_events() {
+            // The hybrid model's accelerations in the modes the step will start in.
+            let mut start = self.clone();
+            start.update_modes(loads);
+            let dx = start.derivatives_of(&start.state(), loads);
+            std::array::from_fn(|i| [dx[4 * i + 2], dx[4 * i + 3]])
+        } else {
+            self.accelerations(&self.loads_for(loads, self.rotation()))
+        };
         let mean = |k: usize| (acc[0][k] + acc[1][k] + acc[2][k]) / 3.0;
         let (c, cv) = self.centred();
         let ca: [[f64; 2]; 3] = std::array::from_fn(|i| [acc[i][0] - mean(0), acc[i][1] - mean(1)]);
@@ -91,7 +99,7 @@ impl Platform {
     /// change later in the step).
     pub fn advance_polynomial(&mut self, loads_at: impl Fn(f64) -> ActuatorLoads, h: f64) -> AdvanceReport {
         if self.uses_events() {
-            return self.advance_events(&loads_at, false, h);
+            return self.advance_events(&loads_at, LoadChange::Unknown, h);
         }
         if h.is_nan() || h <= 0.0 {
             return self.advance(&loads_at(0.0), h);
@@ -130,6 +138,21 @@ impl Platform {
             self.update_theta();
         }
         AdvanceReport { lifted_any, new_lift_off, ..AdvanceReport::default() }
+    }
+
+    /// `advance_polynomial` where each load component stays within `deviation` of its value at
+    /// the step start: the hybrid integrator then keeps its at-rest exit where that bound shows
+    /// that no stuck leg can break loose (`stays_stuck`); the leapfrog ignores the bound.
+    pub fn advance_bounded(
+        &mut self,
+        loads_at: impl Fn(f64) -> ActuatorLoads,
+        deviation: &ActuatorLoads,
+        h: f64,
+    ) -> AdvanceReport {
+        if self.uses_events() {
+            return self.advance_events(&loads_at, LoadChange::Bounded(*deviation), h);
+        }
+        self.advance_polynomial(loads_at, h)
     }
 
     /// One sub-step under `ld` (kick `dt_kick`, drift `drift`); whether the state changed.
