@@ -119,7 +119,7 @@ impl Platform {
     }
 
     /// (sin, cos) of the leg triangle's rotation in state `x`: S/r, C/r of the Procrustes sums.
-    fn rotation_of(&self, x: &State) -> (f64, f64) {
+    pub(super) fn rotation_of(&self, x: &State) -> (f64, f64) {
         let mx = (x[0] + x[4] + x[8]) / 3.0;
         let my = (x[1] + x[5] + x[9]) / 3.0;
         let (mut s, mut c) = (0.0, 0.0);

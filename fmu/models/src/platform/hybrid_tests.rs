@@ -145,3 +145,65 @@ fn hybrid_reversing_both_spins_reverses_vx() {
         assert!((fwd + back).abs() < 0.01 * fwd.abs(), "{fwd} vs {back}");
     }
 }
+
+/// Actuation power, friction and dashpot dissipation rates (W) and the base's kinetic plus spring
+/// energy (J) of platform `p` under `loads`, from its state alone (the same for both
+/// integrators): friction by the Coulomb law, -mu(|v|) N_i |v_i| on every moving leg in contact.
+fn energy_terms(p: &Platform, loads: &ActuatorLoads) -> ([f64; 3], f64) {
+    let x = p.state();
+    let (s, c) = p.rotation_of(&x);
+    let normal = p.normal_forces(loads);
+    let (mut act, mut fric, mut dash, mut energy) = (0.0, 0.0, 0.0, 0.0);
+    for i in 0..3 {
+        let (vx, vy) = (x[4 * i + 2], x[4 * i + 3]);
+        let f = p.share_d[i] * loads.d.f_x + p.share_e[i] * loads.e.f_x;
+        act += c * f * vx + s * f * vy;
+        let speed = (vx * vx + vy * vy).sqrt();
+        if speed > 0.0 && normal[i] >= 0.0 {
+            fric += p.mu_kinetic(speed) * normal[i] * speed;
+        }
+        energy += 0.5 * p.masses[i] * speed * speed;
+    }
+    for (k, &(i, j)) in SPRINGS.iter().enumerate() {
+        let (dx, dy) = (x[4 * j] - x[4 * i], x[4 * j + 1] - x[4 * i + 1]);
+        let (dvx, dvy) = (x[4 * j + 2] - x[4 * i + 2], x[4 * j + 3] - x[4 * i + 3]);
+        let strain = dx * dx + dy * dy - p.rest_len2;
+        // Eq (5)'s spring force is the gradient of k/(8 L^2) (|d|^2 - L^2)^2.
+        energy += 0.25 * p.spring_coef * strain * strain;
+        let rate = dvx * dx + dvy * dy;
+        dash += p.damper_coef[k] * rate * rate;
+    }
+    ([act, fric, dash], energy)
+}
+
+/// Over scenario (b)'s drive (omega_D = 1200, omega_E = -1050 rad/s, c = (2, 2) mm, 0.4 s) the
+/// actuation work equals the change of kinetic and spring energy plus what friction and the
+/// dashpots dissipate (powers integrated by the trapezoid rule at h = 1e-6 s); returns
+/// (actuation work, relative imbalance).
+fn energy_balance(params: PlatformParams) -> (f64, f64) {
+    let params = PlatformParams { cm_x: 2e-3, cm_y: 2e-3, ..params };
+    let mut p = Platform::new(params.clone()).unwrap();
+    let mut drive = PrescribedDrive::new(&params, 1200.0, -1050.0, 0.0, 0.0);
+    let h = 1e-6;
+    let (mut work, mut dissipated) = (0.0, 0.0);
+    let (_, e0) = energy_terms(&p, &drive.loads(0.0));
+    for k in 0..400_000 {
+        let loads = drive.loads((k as f64 + 0.5) * h);
+        let (before, _) = energy_terms(&p, &loads);
+        p.advance(&loads, h);
+        let (after, _) = energy_terms(&p, &loads);
+        work += 0.5 * h * (before[0] + after[0]);
+        dissipated += 0.5 * h * (before[1] + after[1] + before[2] + after[2]);
+    }
+    let (_, e1) = energy_terms(&p, &drive.loads(0.4));
+    (work, (work - (e1 - e0) - dissipated).abs() / work)
+}
+
+#[test]
+fn energy_balance_holds_within_1e_3_for_both_integrators() {
+    for (name, params) in [("leapfrog", PlatformParams::default()), ("hybrid", hybrid(1e-5))] {
+        let (work, imbalance) = energy_balance(params);
+        eprintln!("{name}: actuation work {work:e} J, imbalance {imbalance:e} of it");
+        assert!(work > 0.0 && imbalance < 1e-3, "{name}: {imbalance}");
+    }
+}
