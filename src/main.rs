@@ -88,9 +88,10 @@ enum Cmd {
         #[arg(long, default_value = "out/paper")]
         out: PathBuf,
     },
-    /// Accuracy against the fine step: scenarios (b) and (c) at h = 5e-6 s held, then at each
-    /// step of 1e-5 to 2e-4 s held and with input interpolation of order 1 and 2; prints the
-    /// distance of each run's summary figures from the reference (docs/performance.md).
+    /// Accuracy against the converged reference: scenarios (b) and (c) at h = 5e-7 s and
+    /// 6.25e-8 s held (Platform internal step = h), then at each step of 1e-5 to 2e-4 s held
+    /// and with input interpolation of order 1 and 2 with the scenarios' own parameters; prints
+    /// the distance of each run's summary figures from the reference (docs/performance.md).
     Accuracy {
         /// Where the .fmu files are.
         #[arg(long, default_value = "out/fmus")]
@@ -101,9 +102,10 @@ enum Cmd {
         /// Interpolation orders to tabulate (comma-separated).
         #[arg(long, value_delimiter = ',', default_values_t = [0u32, 1, 2])]
         orders: Vec<u32>,
-        /// The reference's step (held inputs), s.
-        #[arg(long, default_value_t = master::accuracy::REFERENCE_STEP)]
-        reference: f64,
+        /// The reference's communication step (held inputs, Platform internal step = h), s;
+        /// default: each scenario's converged reference (`Case::reference_step`).
+        #[arg(long)]
+        reference: Option<f64>,
     },
     /// List the FMUs the workspace builds (build.rs's registry): one model identifier a line,
     /// or JSON (for tests/python/conftest.py), or the README's Markdown table.
@@ -183,6 +185,27 @@ fn print_report(r: &RunReport) {
     }
 }
 
+/// The run's setting: communication step, interpolation order and the Platform's internal
+/// integrator (its `event_step` parameter in the scenario: the hybrid RK4 with located events,
+/// else the leapfrog at its solver_step).
+fn platform_setting(folder: &Path, fmus: &Path, r: &RunReport) -> String {
+    let scenario = master::Scenario::open(folder, Some(fmus)).ok();
+    let event_step = scenario.as_ref().and_then(|s| {
+        let platform = s.spec.components.iter().position(|c| c.name == "Platform")?;
+        s.spec.parameters.iter().find(|p| p.component == platform && p.variable == "event_step").and_then(|p| {
+            match p.value {
+                master::ssd::Value::Real(v) => Some(v),
+                _ => None,
+            }
+        })
+    });
+    let internal = match event_step {
+        Some(dt) if dt > 0.0 => format!("Platform: RK4 between located stick-slip events, internal step <= {dt:e} s"),
+        _ => "Platform: leapfrog at its solver_step".to_string(),
+    };
+    format!("h = {:e} s, interpolation order {}, {internal}", r.step, r.interpolation)
+}
+
 fn max_abs(v: &[f64]) -> f64 {
     v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
@@ -211,6 +234,7 @@ fn paper(out: &Path) -> Result<(), String> {
     let opts = RunOptions { out_dir: out.to_path_buf(), progress: true, no_plot: true, ..Default::default() };
     let report = master::run_scenario(&ssp, &opts).map_err(|e| e.to_string())?;
     print_report(&report);
+    println!("setting       = {}", platform_setting(&root.join("scenarios/fig10_closed_loop"), &fmus, &report));
     let rec = &report.recording;
     let time = rec.column("time").unwrap();
     let col = |n: &str| rec.column(n).ok_or_else(|| format!("{n} is not recorded"));
@@ -252,12 +276,13 @@ fn paper(out: &Path) -> Result<(), String> {
     report.into_result().map(|_| ()).map_err(|e| e.to_string())
 }
 
-fn accuracy(fmus: &Path, method: Method, reference_step: f64, orders: &[u32]) -> Result<(), String> {
+fn accuracy(fmus: &Path, method: Method, reference: Option<f64>, orders: &[u32]) -> Result<(), String> {
     use master::accuracy::{self, Case};
     let root = microrobot::package::workspace_root();
     for case in Case::ALL {
         let scenario = accuracy::open(&root, case, fmus).map_err(|e| e.to_string())?;
         eprintln!("{} ({method:?}): reference and {} runs", case.title(), orders.len() * accuracy::STEPS.len());
+        let reference_step = reference.unwrap_or(case.reference_step());
         let (reference, rows) = accuracy::table(case, &scenario, method, reference_step, orders, &mut |r| {
             eprintln!(
                 "  h = {:e}, interpolation {}: distance {:.2e}",

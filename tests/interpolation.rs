@@ -5,7 +5,8 @@
 #[path = "common/master.rs"]
 mod common;
 use common::*;
-use microrobot::master::accuracy::{self, Case, Setting, HOLD_DEFAULT, REFERENCE_STEP};
+use microrobot::master::accuracy::{self, Case, Setting};
+use microrobot::master::ssd::Value;
 use microrobot::master::{api, Method, RunOptions, Scenario, System};
 
 const SCENARIO_FMUS: &[&str] = &["SpeedController", "VibrationMotor", "Platform"];
@@ -43,7 +44,7 @@ fn each_connection_passes_the_derivatives_both_ends_support() {
 fn interpolation_0_runs_at_the_hold_step_of_the_ssd() {
     let mut scenario = open(Case::OpenLoop);
     let exp = &scenario.spec.experiment;
-    assert_eq!((exp.interpolation, exp.step, exp.hold_step), (Some(2), Some(1e-5), Some(1e-5)), "fig6_7's");
+    assert_eq!((exp.interpolation, exp.step, exp.hold_step), (Some(2), Some(5e-5), Some(1e-5)), "fig6_7's");
     scenario.spec.experiment.step = Some(1e-4); // as mr:Master stepSize="1e-4" would say
     let run = |interpolation| {
         let opts = RunOptions { stop: Some(0.01), interpolation, ..Default::default() };
@@ -54,28 +55,29 @@ fn interpolation_0_runs_at_the_hold_step_of_the_ssd() {
     assert_eq!((held.step, held.interpolation, held.steps), (1e-5, 0, 1000));
 }
 
-/// The CI check of the accuracy rule on scenario (b) (x, y, theta at 0.4 s), h = 1e-4 s with
-/// interpolation of order 2 against the fine step. The issue's reference, h = 5e-6 s held, is
-/// itself about 3e-8 m from the held runs' limit in x (they converge slowly, docs/performance.md),
-/// more than h = 1e-5 s held is from it, so the rule is checked against h = 1e-6 s held (the
-/// platform's solver step): 400,000 steps, about 2 s in release; the whole test about 4 s.
+/// The CI check of the default setting (issue 23): the scenarios' own (h = 5e-5 s, order 2, the
+/// Platform's hybrid integrator at event_step 2e-5 s) within 1 % of each figure of a converged
+/// reference (e_x(0.9 s): 0.05 um). (b) against its converged reference (h = 5e-7 s held, internal
+/// step = h, 1.3 s); (c) against h = 2.5e-7 s held (7 s): its converged reference is at 6.25e-8 s
+/// (30 s, `cargo microrobot accuracy`), from which 2.5e-7 s is 0.0006 %, 0.002 um and 0.32 % away.
 #[test]
-fn scenario_b_at_1e_4_with_interpolation_is_no_further_from_the_fine_step_than_1e_5_held() {
-    let scenario = open(Case::OpenLoop);
-    let figures = |step, interpolation| {
-        Case::OpenLoop.figures(&scenario, Method::GaussSeidel, Setting { step, interpolation }).unwrap()
-    };
-    let fine = figures(1e-6, 0);
-    let issue_reference = figures(REFERENCE_STEP, 0);
-    let (default, held, interpolated) = (figures(HOLD_DEFAULT.step, 0), figures(1e-4, 0), figures(1e-4, 2));
-    let from = |r: &[f64; 3]| [default, held, interpolated].map(|f| accuracy::distance(&f, r));
-    let [bar, held_d, interpolated_d] = from(&fine);
-    println!("distances from h = 1e-6 s held (x, y, theta): 1e-5 held {bar:?}, 1e-4 held {held_d:?}, 1e-4 order 2 {interpolated_d:?}");
-    println!("from h = 5e-6 s held: {:?}", from(&issue_reference));
-    assert!(accuracy::within(&interpolated_d, &bar), "h = 1e-4 s order 2: {interpolated_d:?} > the bar {bar:?}");
-    // The test can fail: held at the same step the figures are further than the bar.
-    assert!(!accuracy::within(&held_d, &bar), "h = 1e-4 s held {held_d:?} is within the bar {bar:?}");
-    // Against the issue's reference, interpolation still brings x and theta closer than holding.
-    let [_, held_5, interpolated_5] = from(&issue_reference);
-    assert!(interpolated_5[0] < held_5[0] && interpolated_5[2] < held_5[2], "{interpolated_5:?} vs {held_5:?}");
+fn the_default_setting_is_within_1_percent_of_the_converged_reference() {
+    for (case, reference_step) in [(Case::OpenLoop, Case::OpenLoop.reference_step()), (Case::ClosedLoop, 2.5e-7)] {
+        let scenario = open(case);
+        let (step, interpolation) =
+            (scenario.spec.experiment.step.unwrap(), scenario.spec.experiment.interpolation.unwrap());
+        assert_eq!((step, interpolation), (5e-5, 2), "{case:?}: the ssd's default");
+        let reference = case.reference(&scenario, Method::GaussSeidel, reference_step).unwrap();
+        let bound = case.bound(&reference);
+        let default = case.figures(&scenario, Method::GaussSeidel, Setting { step, interpolation }).unwrap();
+        let d = accuracy::distance(&default, &reference);
+        println!("{case:?}: reference {reference:?}, default {default:?}, distance {d:?}, bound {bound:?}");
+        assert!(accuracy::within(&d, &bound), "{case:?}: {d:?} beyond {bound:?}");
+        // The test can fail: one RK4 step per communication step (event_step = h) is too coarse.
+        let coarse = [("Platform.event_step".to_string(), Value::Real(5e-5))];
+        let setting = Setting { step, interpolation };
+        let coarse = case.figures_with(&scenario, Method::GaussSeidel, setting, &coarse).unwrap();
+        let d = accuracy::distance(&coarse, &reference);
+        assert!(!accuracy::within(&d, &bound), "{case:?}: event_step 5e-5 s {d:?} within {bound:?}");
+    }
 }

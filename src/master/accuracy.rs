@@ -1,8 +1,9 @@
-//! Accuracy of a communication step and interpolation order against the fine step, for
-//! scenarios (b) and (c) (issue 13): each is run at the reference step (h = 5e-6 s, inputs
-//! held) and at the steps asked, and the distance of its three summary figures from the
-//! reference's is reported. Behind `microrobot accuracy`, the table in docs/performance.md and
-//! the CI test tests/interpolation.rs.
+//! Accuracy of a communication step and interpolation order against the converged reference,
+//! for scenarios (b) and (c) (issues 13 and 23): each is run at its reference (inputs held, the
+//! Platform's hybrid integrator at internal step = h, h = `Case::reference_step`) and at the
+//! settings asked, and the distance of its three summary figures from the reference's is
+//! reported. Behind `microrobot accuracy`, the tables in docs/performance.md and the CI test
+//! tests/interpolation.rs.
 
 use super::api::simulate;
 use super::run::RunOptions;
@@ -10,14 +11,13 @@ use super::ssd::{Method, Scenario, Value};
 use super::Error;
 use std::path::Path;
 
-/// The reference: the fine step with inputs held.
-pub const REFERENCE_STEP: f64 = 5e-6;
-
 /// The steps of the table.
-pub const STEPS: [f64; 5] = [1e-5, 2e-5, 5e-5, 1e-4, 2e-4];
+pub const STEPS: [f64; 6] = [1e-5, 2e-5, 4e-5, 5e-5, 1e-4, 2e-4];
 
-/// Today's default, whose distance from the reference is the bar: h = 1e-5 s, inputs held.
-pub const HOLD_DEFAULT: Setting = Setting { step: 1e-5, interpolation: 0 };
+/// How far a setting may be from the reference: 1 % of each figure, but e_x(0.9 s) (near zero)
+/// within 0.05 um.
+pub const RELATIVE_BOUND: f64 = 0.01;
+pub const E_X_END_BOUND: f64 = 5e-8;
 
 /// A communication step and an interpolation order.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,6 +58,32 @@ impl Case {
         match self {
             Case::OpenLoop => ["x (m)", "y (m)", "theta (rad)"],
             Case::ClosedLoop => ["max |e_x| (m)", "e_x(0.9 s) (m)", "max |theta| (rad)"],
+        }
+    }
+
+    /// The converged reference's communication step (inputs held, Platform internal step = h):
+    /// halving it again moves (b)'s figures by < 1e-5 and (c)'s by 0.002 %, 0.0007 um and 0.12 %
+    /// (docs/performance.md, "The converged reference").
+    pub fn reference_step(self) -> f64 {
+        match self {
+            Case::OpenLoop => 5e-7,
+            Case::ClosedLoop => 6.25e-8,
+        }
+    }
+
+    /// The figures of the reference at communication step `step` (inputs held, the Platform's
+    /// hybrid integrator at internal step `step`).
+    pub fn reference(self, scenario: &Scenario, method: Method, step: f64) -> Result<[f64; 3], Error> {
+        let internal = [("Platform.event_step".to_string(), Value::Real(step))];
+        self.figures_with(scenario, method, Setting { step, interpolation: 0 }, &internal)
+    }
+
+    /// The bound per figure around `reference` (`RELATIVE_BOUND`, `E_X_END_BOUND`).
+    pub fn bound(self, reference: &[f64; 3]) -> [f64; 3] {
+        let relative = reference.map(|r| RELATIVE_BOUND * r.abs());
+        match self {
+            Case::OpenLoop => relative,
+            Case::ClosedLoop => [relative[0], E_X_END_BOUND, relative[2]],
         }
     }
 
@@ -145,7 +171,8 @@ pub struct Row {
     pub distance: [f64; 3],
 }
 
-/// The reference figures and one row per step and order of `orders`, for `case`.
+/// The reference figures (at communication step `reference_step`) and one row per step and
+/// order of `orders`, for `case`, each with the scenario's own parameters.
 pub fn table(
     case: Case,
     scenario: &Scenario,
@@ -154,7 +181,7 @@ pub fn table(
     orders: &[u32],
     on_row: &mut dyn FnMut(&Row),
 ) -> Result<([f64; 3], Vec<Row>), Error> {
-    let reference = case.figures(scenario, method, Setting { step: reference_step, interpolation: 0 })?;
+    let reference = case.reference(scenario, method, reference_step)?;
     let mut rows = Vec::new();
     for &interpolation in orders {
         for &step in &STEPS {
@@ -168,13 +195,13 @@ pub fn table(
     Ok((reference, rows))
 }
 
-/// The Markdown table of `rows` against `reference`, marking each row no further than today's
-/// default (h = 1e-5 s, held) on all three figures.
+/// The Markdown table of `rows` against `reference`, marking each row within the bound
+/// (`Case::bound`) on all three figures.
 pub fn markdown(case: Case, reference_step: f64, reference: &[f64; 3], rows: &[Row]) -> String {
     let names = case.figure_names().map(|n| n.replace('|', "\\|"));
-    let bar = rows.iter().find(|r| r.setting == HOLD_DEFAULT).map(|r| r.distance);
+    let bound = case.bound(reference);
     let mut s = format!(
-        "{}: distance from the reference (h = {reference_step:e} s, held: {} = {:.6e}, {} = {:.6e}, {} = {:.6e})\n\n",
+        "{}: distance from the converged reference (h = {reference_step:e} s held, Platform internal step = h: {} = {:.6e}, {} = {:.6e}, {} = {:.6e})\n\n",
         case.title(),
         names[0],
         reference[0],
@@ -183,20 +210,17 @@ pub fn markdown(case: Case, reference_step: f64, reference: &[f64; 3], rows: &[R
         names[2],
         reference[2]
     );
-    s +=
-        &format!("| h (s) | inputs | {} | {} | {} | no further than h = 1e-5 s held |\n", names[0], names[1], names[2]);
+    s += &format!(
+        "| h (s) | inputs | {} | {} | {} | within 1 % (e_x(0.9 s): 0.05 um) |\n",
+        names[0], names[1], names[2]
+    );
     s += "|---|---|---|---|---|---|\n";
     for r in rows {
         let inputs = match r.setting.interpolation {
             0 => "held".to_string(),
             k => format!("order {k}"),
         };
-        let verdict = match bar {
-            Some(_) if r.setting == HOLD_DEFAULT => "(the bar)",
-            Some(b) if within(&r.distance, &b) => "yes",
-            Some(_) => "no",
-            None => "",
-        };
+        let verdict = if within(&r.distance, &bound) { "yes" } else { "no" };
         let d = r.distance;
         s += &format!("| {:e} | {inputs} | {:.2e} | {:.2e} | {:.2e} | {verdict} |\n", r.setting.step, d[0], d[1], d[2]);
     }
