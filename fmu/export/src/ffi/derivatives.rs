@@ -46,33 +46,53 @@ impl<M: FmuModel> Instance<M> {
         }
     }
 
-    /// The derivatives asked for, in order, or the message of the first one refused: every
-    /// request checked, then answered by one `output_derivatives` call of the model.
-    fn output_derivatives(&self, call: &str, vrs: &[u32], orders: &[fmi2Integer]) -> Result<Vec<f64>, String> {
+    /// The derivatives asked for, in order, into `values`, or the message of the first one
+    /// refused (then `values` is untouched): every request checked, then answered by one
+    /// `output_derivatives` call of the model. Up to `ON_STACK` requests allocate nothing.
+    fn output_derivatives(
+        &self,
+        call: &str,
+        vrs: &[u32],
+        orders: &[fmi2Integer],
+        values: &mut [f64],
+    ) -> Result<(), String> {
         let max = M::MAX_OUTPUT_DERIVATIVE_ORDER;
-        let mut decls = Vec::with_capacity(vrs.len());
-        let mut ks = Vec::with_capacity(vrs.len());
-        for (&vr, &order) in vrs.iter().zip(orders) {
+        let n = vrs.len();
+        let (mut ks_stack, mut answers_stack) = ([0u32; ON_STACK], [None; ON_STACK]);
+        let (mut ks_heap, mut answers_heap);
+        let (ks, answers) = if n <= ON_STACK {
+            (&mut ks_stack[..n], &mut answers_stack[..n])
+        } else {
+            (ks_heap, answers_heap) = (vec![0; n], vec![None; n]);
+            (&mut ks_heap[..], &mut answers_heap[..])
+        };
+        for ((k, &vr), &order) in ks.iter_mut().zip(vrs).zip(orders) {
             let d = real_of::<M>(call, vr, Causality::Output)?;
-            ks.push(order_in(call, d, order, max, "maxOutputDerivativeOrder")?);
-            decls.push(d);
+            *k = order_in(call, d, order, max, "maxOutputDerivativeOrder")?;
         }
-        let mut answers = vec![None; vrs.len()];
-        self.live.model.output_derivatives(vrs, &ks, &mut answers);
-        answers
-            .into_iter()
-            .zip(decls.iter().zip(&ks))
-            .map(|(answer, (d, k))| match answer {
-                Some(x) if x.is_finite() => Ok(x),
-                Some(x) => Err(format!("{call}: derivative of order {k} of {} is {x}", d.name)),
-                None => Err(format!(
+        self.live.model.output_derivatives(vrs, ks, answers);
+        for ((answer, &vr), &k) in answers.iter().zip(vrs).zip(ks.iter()) {
+            let name = || real_of::<M>(call, vr, Causality::Output).map_or("?", |d| d.name);
+            match answer {
+                Some(x) if x.is_finite() => {}
+                Some(x) => return Err(format!("{call}: derivative of order {k} of {} is {x}", name())),
+                None => {
+                    return Err(format!(
                     "{call}: {} has no derivative of order {k} (it is not smooth in time; see the FMU's documentation)",
-                    d.name
-                )),
-            })
-            .collect()
+                    name()
+                ))
+                }
+            }
+        }
+        for (v, answer) in values.iter_mut().zip(answers.iter()) {
+            *v = answer.unwrap_or(f64::NAN);
+        }
+        Ok(())
     }
 }
+
+/// Requests per derivative call handled without a heap allocation.
+const ON_STACK: usize = 32;
 
 pub unsafe fn get_real_output_derivatives<M: FmuModel>(
     c: fmi2Component,
@@ -110,11 +130,8 @@ pub unsafe fn get_output_derivatives_in<M: FmuModel>(
         if let Err(s) = inst.refresh_outputs(name).and_then(|_| inst.require_finite_inputs(name)) {
             return s;
         }
-        match inst.output_derivatives(name, vrs, orders) {
-            Ok(d) => {
-                values.copy_from_slice(&d);
-                OK
-            }
+        match inst.output_derivatives(name, vrs, orders, values) {
+            Ok(()) => OK,
             Err(e) => inst.error(&e),
         }
     })
@@ -139,9 +156,16 @@ pub unsafe fn set_real_input_derivatives<M: FmuModel>(
         else {
             return inst.error(&format!("{SET}: vr, order or value is NULL with nvr = {n}"));
         };
-        // Everything is checked before the model sees any of it.
-        let mut checked = Vec::with_capacity(n);
-        for ((&vr, &order), &v) in vrs.iter().zip(orders).zip(values) {
+        // Everything is checked before the model sees any of it (up to ON_STACK without allocating).
+        let mut stack = [(0u32, 0u32, 0.0f64); ON_STACK];
+        let mut heap;
+        let checked: &mut [(u32, u32, f64)] = if n <= ON_STACK {
+            &mut stack[..n]
+        } else {
+            heap = vec![(0, 0, 0.0); n];
+            &mut heap
+        };
+        for (((&vr, &order), &v), slot) in vrs.iter().zip(orders).zip(values).zip(checked.iter_mut()) {
             let k = real_of::<M>(SET, vr, Causality::Input).and_then(|d| {
                 let k = order_in(SET, d, order, M::MAX_INPUT_DERIVATIVE_ORDER, "the input derivative order")?;
                 if v.is_finite() {
@@ -151,11 +175,11 @@ pub unsafe fn set_real_input_derivatives<M: FmuModel>(
                 }
             });
             match k {
-                Ok(k) => checked.push((vr, k, v)),
+                Ok(k) => *slot = (vr, k, v),
                 Err(e) => return inst.error(&e),
             }
         }
-        inst.live.model.set_input_derivatives(&checked);
+        inst.live.model.set_input_derivatives(checked);
         OK
     })
 }
