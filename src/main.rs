@@ -98,9 +98,10 @@ enum Cmd {
         #[arg(long, default_value = "out/paper")]
         out: PathBuf,
     },
-    /// Accuracy against the fine step: scenarios (b) and (c) at h = 5e-6 s held, then at each
-    /// step of 1e-5 to 2e-4 s held and with input interpolation of order 1 and 2; prints the
-    /// distance of each run's summary figures from the reference (docs/performance.md).
+    /// Accuracy against the converged reference: scenarios (b) and (c) at h = 5e-7 s and
+    /// 6.25e-8 s held (Platform internal step = h), then at each step of 1e-5 to 2e-4 s held
+    /// and with input interpolation of order 1 and 2 with the scenarios' own parameters; prints
+    /// the distance of each run's summary figures from the reference (docs/performance.md).
     Accuracy {
         /// Where the .fmu files are.
         #[arg(long, default_value = "out/fmus")]
@@ -111,9 +112,10 @@ enum Cmd {
         /// Interpolation orders to tabulate (comma-separated).
         #[arg(long, value_delimiter = ',', default_values_t = [0u32, 1, 2])]
         orders: Vec<u32>,
-        /// The reference's step (held inputs), s.
-        #[arg(long, default_value_t = master::accuracy::REFERENCE_STEP)]
-        reference: f64,
+        /// The reference's communication step (held inputs, Platform internal step = h), s;
+        /// default: each scenario's converged reference (`Case::reference_step`).
+        #[arg(long)]
+        reference: Option<f64>,
         /// Measure against the model-exchange method's run instead of the fine step (a build
         /// with --features model-exchange).
         #[arg(long)]
@@ -209,6 +211,27 @@ fn print_report(report: &RunReport) {
     }
 }
 
+/// The run's setting: communication step, interpolation order and the Platform's internal
+/// integrator (its `event_step` parameter in the scenario: the hybrid RK4 with located events,
+/// else the leapfrog at its solver_step).
+fn platform_setting(folder: &Path, fmus: &Path, r: &RunReport) -> String {
+    let scenario = master::Scenario::open(folder, Some(fmus)).ok();
+    let event_step = scenario.as_ref().and_then(|s| {
+        let platform = s.spec.components.iter().position(|c| c.name == "Platform")?;
+        s.spec.parameters.iter().find(|p| p.component == platform && p.variable == "event_step").and_then(|p| {
+            match p.value {
+                master::ssd::Value::Real(v) => Some(v),
+                _ => None,
+            }
+        })
+    });
+    let internal = match event_step {
+        Some(dt) if dt > 0.0 => format!("Platform: RK4 between located stick-slip events, internal step <= {dt:e} s"),
+        _ => "Platform: leapfrog at its solver_step".to_string(),
+    };
+    format!("h = {:e} s, interpolation order {}, {internal}", r.run.step, r.run.interpolation)
+}
+
 fn max_abs(v: &[f64]) -> f64 {
     v.iter().fold(0.0f64, |m, x| m.max(x.abs()))
 }
@@ -237,6 +260,7 @@ fn paper(out: &Path) -> Result<(), String> {
     let opts = RunOptions { out_dir: out.to_path_buf(), progress: true, no_plot: true, ..Default::default() };
     let report = master::run_scenario(&ssp, &opts).map_err(|e| e.to_string())?;
     print_report(&report);
+    println!("setting       = {}", platform_setting(&root.join("scenarios/fig10_closed_loop"), &fmus, &report));
     let rec = &report.run.recording;
     let time = rec.column("time").unwrap();
     let col = |n: &str| rec.column(n).ok_or_else(|| format!("{n} is not recorded"));
@@ -278,20 +302,31 @@ fn paper(out: &Path) -> Result<(), String> {
     report.into_result().map(|_| ()).map_err(|e| e.to_string())
 }
 
-fn accuracy(fmus: &Path, method: Method, reference: master::accuracy::Reference, orders: &[u32]) -> Result<(), String> {
+fn accuracy(
+    fmus: &Path,
+    method: Method,
+    reference: Option<f64>,
+    model_exchange: bool,
+    orders: &[u32],
+) -> Result<(), String> {
     use master::accuracy::{self, Case};
     let root = microrobot::package::workspace_root();
     for case in Case::ALL {
         let scenario = accuracy::open(&root, case, fmus).map_err(|e| e.to_string())?;
         eprintln!("{} ({method:?}): reference and {} runs", case.title(), orders.len() * accuracy::STEPS.len());
-        let (figures, rows) = accuracy::table(case, &scenario, method, reference, orders, &mut |r| {
-            eprintln!(
-                "  h = {:e}, interpolation {}: distance {:.2e}",
-                r.setting.step, r.setting.interpolation, r.distance[0]
-            );
-        })
-        .map_err(|e| e.to_string())?;
-        println!("{}", accuracy::markdown(case, reference, &figures, &rows));
+        let reference_step = reference.unwrap_or(case.reference_step());
+        let (reference, rows) =
+            accuracy::table(case, &scenario, method, reference_step, model_exchange, orders, &mut |r| {
+                eprintln!(
+                    "  h = {:e}, interpolation {}: distance {:.2e}",
+                    r.setting.step, r.setting.interpolation, r.distance[0]
+                );
+            })
+            .map_err(|e| e.to_string())?;
+        if model_exchange {
+            println!("(The reference below is the model-exchange run, not the step it names.)\n");
+        }
+        println!("{}", accuracy::markdown(case, reference_step, &reference, &rows));
     }
     Ok(())
 }
@@ -348,8 +383,7 @@ fn main() -> ExitCode {
         })(),
         Cmd::Paper { out } => paper(&out),
         Cmd::Accuracy { fmus, method, orders, reference, model_exchange_reference } => {
-            let reference = master::accuracy::Reference { step: reference, model_exchange: model_exchange_reference };
-            accuracy(&fmus, method, reference, &orders)
+            accuracy(&fmus, method, reference, model_exchange_reference, &orders)
         }
         Cmd::Characterise { out } => microrobot::characterise::write_all(&out),
         Cmd::Crosscheck { out, fmus } => {

@@ -105,6 +105,7 @@ pub struct System {
     steps: u64,
     initialized: bool,
     /// The model-exchange method: each instance's (continuous states, event indicators).
+    #[cfg_attr(not(feature = "model-exchange"), allow(dead_code))]
     model_exchange: Vec<(usize, usize)>,
     /// Keeps unpacked FMUs and loaded libraries alive.
     _libraries: Vec<Arc<Library>>,
