@@ -95,6 +95,7 @@ fn method_name(m: Method) -> &'static str {
     match m {
         Method::GaussSeidel => "gauss-seidel",
         Method::Jacobi => "jacobi",
+        Method::ModelExchange => "model-exchange",
     }
 }
 
