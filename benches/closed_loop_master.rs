@@ -9,7 +9,8 @@
 use criterion::{criterion_group, criterion_main, BatchSize, Criterion};
 use microrobot::master::ssd::Value;
 use microrobot::master::{ssd::Scenario, system::System};
-use microrobot_models::closed_loop::{scenario_c_platform, ClosedLoop, ClosedLoopConfig};
+use microrobot_models::closed_loop::{ClosedLoop, ClosedLoopConfig};
+use microrobot_models::feedforward::scenario_c_platform;
 use microrobot_models::platform::PlatformParams;
 use std::path::Path;
 use std::time::{Duration, Instant};
