@@ -81,6 +81,10 @@ if ! locale -a 2>/dev/null | grep -qi '^de_DE\.utf-\?8$'; then
   as_root sed -i 's/^# *de_DE.UTF-8 UTF-8/de_DE.UTF-8 UTF-8/' /etc/locale.gen
   as_root locale-gen >/dev/null
 fi
+# The master's Model Exchange method (`--features model-exchange`, src/master/model_exchange/):
+# SUNDIALS' CVODE from Debian (6.4); sundials-sys binds it with bindgen (libclang, above). Only
+# the tests of that feature need it: the Co-Simulation build and the paper's run do not.
+install libsundials-dev
 # The formatter and the linter .ci/run calls.
 if ! cargo fmt --version >/dev/null 2>&1 || ! cargo clippy --version >/dev/null 2>&1; then
   echo "setup: adding the rustfmt and clippy components"

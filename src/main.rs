@@ -62,7 +62,8 @@ enum Cmd {
         /// FMU folder for a scenario folder's resources/<Id>.fmu (out/fmus/fmi3: the FMI 3.0 set; scenarios/README.md).
         #[arg(long, default_value = "out/fmus")]
         fmus: PathBuf,
-        /// Co-simulation algorithm (default: the ssd annotation, else gauss-seidel).
+        /// Co-simulation algorithm, or model-exchange (one solver over every FMU's states; a
+        /// build with --features model-exchange). Default: the ssd annotation, else gauss-seidel.
         #[arg(long)]
         method: Option<Method>,
         /// Communication step size in s (default: the ssd annotation, else the FMUs' smallest).
@@ -88,15 +89,22 @@ enum Cmd {
         /// At time T set Component.variable (an unconnected Real input) to V: T:Component.variable=V.
         #[arg(long = "set-at")]
         set_at: Vec<String>,
+        /// The model-exchange method's relative tolerance (default 1e-6).
+        #[arg(long)]
+        rtol: Option<f64>,
+        /// The model-exchange method's absolute tolerance (default 1e-9).
+        #[arg(long)]
+        atol: Option<f64>,
     },
     /// Build the FMUs, package scenarios/fig10_closed_loop, run it and summarise (out/paper).
     Paper {
         #[arg(long, default_value = "out/paper")]
         out: PathBuf,
     },
-    /// Accuracy against the fine step: scenarios (b) and (c) at h = 5e-6 s held, then at each
-    /// step of 1e-5 to 2e-4 s held and with input interpolation of order 1 and 2; prints the
-    /// distance of each run's summary figures from the reference (docs/performance.md).
+    /// Accuracy against the converged reference: scenarios (b) and (c) at h = 5e-7 s and
+    /// 6.25e-8 s held (Platform internal step = h), then at each step of 1e-5 to 2e-4 s held
+    /// and with input interpolation of order 1 and 2 with the scenarios' own parameters; prints
+    /// the distance of each run's summary figures from the reference (docs/performance.md).
     Accuracy {
         /// Where the .fmu files are.
         #[arg(long, default_value = "out/fmus")]
@@ -107,9 +115,14 @@ enum Cmd {
         /// Interpolation orders to tabulate (comma-separated).
         #[arg(long, value_delimiter = ',', default_values_t = [0u32, 1, 2])]
         orders: Vec<u32>,
-        /// The reference's step (held inputs), s.
-        #[arg(long, default_value_t = master::accuracy::REFERENCE_STEP)]
-        reference: f64,
+        /// The reference's communication step (held inputs, Platform internal step = h), s;
+        /// default: each scenario's converged reference (`Case::reference_step`).
+        #[arg(long)]
+        reference: Option<f64>,
+        /// Measure against the model-exchange method's run instead of the fine step (a build
+        /// with --features model-exchange).
+        #[arg(long)]
+        model_exchange_reference: bool,
     },
     /// List the FMUs the workspace builds (build.rs's registry): one model identifier a line,
     /// or JSON (for tests/python/conftest.py), or the README's Markdown table.
@@ -180,16 +193,30 @@ fn parse_set_at(s: &str) -> Result<master::Perturbation, String> {
 fn print_report(report: &RunReport) {
     let r = &report.run;
     let interpolation = master::system::OrderUse::describe(&r.interpolation_use);
-    println!(
-        "{} steps of {} s ({:?}, {interpolation}, order {}) to t = {} s: {:.3} s wall (+ {:.3} s loading)",
-        r.steps,
-        r.step,
-        r.method,
-        r.order.join(" -> "),
-        r.end_time,
-        r.wall.as_secs_f64(),
-        r.load.as_secs_f64()
-    );
+    if r.method == Method::ModelExchange {
+        println!(
+            "{} solver steps (ModelExchange, order {}) to t = {} s: {:.3} s wall (+ {:.3} s loading)",
+            r.steps,
+            r.order.join(" -> "),
+            r.end_time,
+            r.wall.as_secs_f64(),
+            r.load.as_secs_f64()
+        );
+    } else {
+        println!(
+            "{} steps of {} s ({:?}, {interpolation}, order {}) to t = {} s: {:.3} s wall (+ {:.3} s loading)",
+            r.steps,
+            r.step,
+            r.method,
+            r.order.join(" -> "),
+            r.end_time,
+            r.wall.as_secs_f64(),
+            r.load.as_secs_f64()
+        );
+    }
+    if let Some(solver) = &r.solver {
+        println!("{solver}");
+    }
     println!("{} rows -> {}", r.recording.rows(), report.csv.display());
     if let Some(p) = &report.png {
         println!("plot -> {}", p.display());
@@ -197,6 +224,27 @@ fn print_report(report: &RunReport) {
     for (inst, n, first) in &r.warnings {
         eprintln!("warning: {inst} logged {n} warning(s); first: {}", first.join(" | "));
     }
+}
+
+/// The run's setting: communication step, interpolation order and the Platform's internal
+/// integrator (its `event_step` parameter in the scenario: the hybrid RK4 with located events,
+/// else the leapfrog at its solver_step).
+fn platform_setting(folder: &Path, fmus: &Path, r: &RunReport) -> String {
+    let scenario = master::Scenario::open(folder, Some(fmus)).ok();
+    let event_step = scenario.as_ref().and_then(|s| {
+        let platform = s.spec.components.iter().position(|c| c.name == "Platform")?;
+        s.spec.parameters.iter().find(|p| p.component == platform && p.variable == "event_step").and_then(|p| {
+            match p.value {
+                master::ssd::Value::Real(v) => Some(v),
+                _ => None,
+            }
+        })
+    });
+    let internal = match event_step {
+        Some(dt) if dt > 0.0 => format!("Platform: RK4 between located stick-slip events, internal step <= {dt:e} s"),
+        _ => "Platform: leapfrog at its solver_step".to_string(),
+    };
+    format!("h = {:e} s, interpolation order {}, {internal}", r.run.step, r.run.interpolation)
 }
 
 fn max_abs(v: &[f64]) -> f64 {
@@ -232,6 +280,7 @@ fn paper(out: &Path) -> Result<(), String> {
     let opts = RunOptions { out_dir: out.to_path_buf(), progress: true, no_plot: true, ..Default::default() };
     let report = master::run_scenario(&ssp, &opts).map_err(|e| e.to_string())?;
     print_report(&report);
+    println!("setting       = {}", platform_setting(&root.join("scenarios/fig10_closed_loop"), &fmus, &report));
     let rec = &report.run.recording;
     let time = rec.column("time").unwrap();
     let col = |n: &str| rec.column(n).ok_or_else(|| format!("{n} is not recorded"));
@@ -284,19 +333,30 @@ fn paper(out: &Path) -> Result<(), String> {
     report.into_result().map(|_| ()).map_err(|e| e.to_string())
 }
 
-fn accuracy(fmus: &Path, method: Method, reference_step: f64, orders: &[u32]) -> Result<(), String> {
+fn accuracy(
+    fmus: &Path,
+    method: Method,
+    reference: Option<f64>,
+    model_exchange: bool,
+    orders: &[u32],
+) -> Result<(), String> {
     use master::accuracy::{self, Case};
     let root = microrobot::package::workspace_root();
     for case in Case::ALL {
         let scenario = accuracy::open(&root, case, fmus).map_err(|e| e.to_string())?;
         eprintln!("{} ({method:?}): reference and {} runs", case.title(), orders.len() * accuracy::STEPS.len());
-        let (reference, rows) = accuracy::table(case, &scenario, method, reference_step, orders, &mut |r| {
-            eprintln!(
-                "  h = {:e}, interpolation {}: distance {:.2e}",
-                r.setting.step, r.setting.interpolation, r.distance[0]
-            );
-        })
-        .map_err(|e| e.to_string())?;
+        let reference_step = reference.unwrap_or(case.reference_step());
+        let (reference, rows) =
+            accuracy::table(case, &scenario, method, reference_step, model_exchange, orders, &mut |r| {
+                eprintln!(
+                    "  h = {:e}, interpolation {}: distance {:.2e}",
+                    r.setting.step, r.setting.interpolation, r.distance[0]
+                );
+            })
+            .map_err(|e| e.to_string())?;
+        if model_exchange {
+            println!("(The reference below is the model-exchange run, not the step it names.)\n");
+        }
         println!("{}", accuracy::markdown(case, reference_step, &reference, &rows));
     }
     Ok(())
@@ -312,34 +372,50 @@ fn main() -> ExitCode {
             let out = out.unwrap_or_else(|| PathBuf::from("out").join(format!("{}.ssp", scenario_name(&scenario))));
             master::package_ssp(&scenario, &fmus, &out).map(|p| println!("{}", p.display())).map_err(|e| e.to_string())
         }
-        Cmd::Run { scenario, out, fmus, method, step, interpolation, stop, interval, signals, plot, set_at } => {
-            (|| {
-                let perturbations = set_at.iter().map(|s| parse_set_at(s)).collect::<Result<Vec<_>, _>>()?;
-                let out = out.unwrap_or_else(|| PathBuf::from("out").join(scenario_name(&scenario)));
-                let opts = RunOptions {
-                    fmu_dir: Some(fmus),
-                    out_dir: out,
-                    method,
-                    step,
-                    interpolation,
-                    stop,
-                    output_interval: interval,
-                    signals,
-                    plot,
-                    no_plot: false,
-                    progress: true,
-                    perturbations,
-                };
-                let report = master::run_scenario(&scenario, &opts).map_err(|e| e.to_string())?;
-                print_report(&report);
-                report
-                    .into_result()
-                    .map(|_| ())
-                    .map_err(|e| format!("{e}\n(results up to the failure are kept in the CSV)"))
-            })()
-        }
+        Cmd::Run {
+            scenario,
+            out,
+            fmus,
+            method,
+            step,
+            interpolation,
+            stop,
+            interval,
+            signals,
+            plot,
+            set_at,
+            rtol,
+            atol,
+        } => (|| {
+            let perturbations = set_at.iter().map(|s| parse_set_at(s)).collect::<Result<Vec<_>, _>>()?;
+            let out = out.unwrap_or_else(|| PathBuf::from("out").join(scenario_name(&scenario)));
+            let opts = RunOptions {
+                fmu_dir: Some(fmus),
+                out_dir: out,
+                method,
+                step,
+                interpolation,
+                stop,
+                output_interval: interval,
+                signals,
+                plot,
+                no_plot: false,
+                progress: true,
+                perturbations,
+                rtol,
+                atol,
+            };
+            let report = master::run_scenario(&scenario, &opts).map_err(|e| e.to_string())?;
+            print_report(&report);
+            report
+                .into_result()
+                .map(|_| ())
+                .map_err(|e| format!("{e}\n(results up to the failure are kept in the CSV)"))
+        })(),
         Cmd::Paper { out } => paper(&out),
-        Cmd::Accuracy { fmus, method, orders, reference } => accuracy(&fmus, method, reference, &orders),
+        Cmd::Accuracy { fmus, method, orders, reference, model_exchange_reference } => {
+            accuracy(&fmus, method, reference, model_exchange_reference, &orders)
+        }
         Cmd::Characterise { out } => microrobot::characterise::write_all(&out),
         Cmd::Compatibility { out, fmus, records } => compatibility::write(&fmus, &records, &out).map(|dirs| {
             eprintln!("{} folders in {}", dirs.len(), out.display());

@@ -42,6 +42,9 @@ pub struct RunOptions {
     /// Show a progress bar (only drawn when stderr is a terminal).
     pub progress: bool,
     pub perturbations: Vec<Perturbation>,
+    /// The model-exchange method's relative and absolute tolerances (default 1e-6, 1e-9).
+    pub rtol: Option<f64>,
+    pub atol: Option<f64>,
 }
 
 /// Where parameter values given to [`simulate`] come from, in error messages.
@@ -58,6 +61,12 @@ pub struct Prepared {
     pub stop: f64,
     /// Steps between two recorded rows.
     pub every: u64,
+    /// The output interval (the model-exchange method records on it).
+    pub interval: f64,
+    /// The model-exchange method's relative and absolute tolerances, where given.
+    pub solver: (Option<f64>, Option<f64>),
+    /// The model-exchange method's counts once it has run.
+    solver_summary: Option<String>,
     perturbations: Vec<Perturbation>,
 }
 
@@ -77,19 +86,18 @@ impl Prepared {
                 c.connectors.iter().filter(|k| k.kind == "output").map(move |k| format!("{}.{}", c.name, k.name))
             })
             .collect();
-        let mut system = if parameters.is_empty() {
-            System::load(scenario)?
-        } else {
-            let mut spec = scenario.spec.clone();
-            for (name, value) in parameters {
-                spec.parameters.push(parameter_spec(&spec, name, value)?);
-            }
-            System::load_spec(&spec)?
-        };
-        if let Some(m) = opts.method {
-            system.method = m;
+        // The method decides the interface each FMU is instantiated for.
+        let mut spec = scenario.spec.clone();
+        spec.experiment.method = opts.method.or(spec.experiment.method);
+        for (name, value) in parameters {
+            spec.parameters.push(parameter_spec(&spec, name, value)?);
         }
-        let interpolation = opts.interpolation.or(exp.interpolation).unwrap_or(0);
+        let mut system = System::load_spec(&spec)?;
+        // Model Exchange has no communication step, so no input extrapolation over one.
+        let interpolation = match system.method {
+            Method::ModelExchange => 0,
+            _ => opts.interpolation.or(exp.interpolation).unwrap_or(0),
+        };
         system.set_interpolation(interpolation)?;
         // Interpolation turned off where the ssd turns it on: the step made for holding inputs.
         let hold_step = (interpolation == 0 && exp.interpolation.is_some_and(|k| k > 0)).then_some(exp.hold_step);
@@ -139,7 +147,19 @@ impl Prepared {
         let every = ((interval / h).round() as u64).max(1);
         let mut perturbations = opts.perturbations.clone();
         perturbations.sort_by(|a, b| a.time.total_cmp(&b.time));
-        Ok(Prepared { system, recording, to_plot, step: h, stop, every, perturbations })
+        let solver = (opts.rtol, opts.atol);
+        Ok(Prepared {
+            system,
+            recording,
+            to_plot,
+            step: h,
+            stop,
+            every,
+            interval,
+            solver,
+            solver_summary: None,
+            perturbations,
+        })
     }
 
     /// The run's result once `advance` is done: `load` and `wall` are the wall times of
@@ -159,6 +179,7 @@ impl Prepared {
             warnings: system.warnings(),
             failure,
             recording: self.recording,
+            solver: self.solver_summary,
         }
     }
 
@@ -177,6 +198,10 @@ impl Prepared {
         on_row: &mut dyn FnMut(&[f64]) -> Result<(), Error>,
         on_progress: &mut dyn FnMut(u64, &System),
     ) -> Result<Option<FmuError>, Error> {
+        #[cfg(feature = "model-exchange")]
+        if self.system.method == Method::ModelExchange {
+            return self.advance_model_exchange(on_row);
+        }
         let (system, recording) = (&mut self.system, &mut self.recording);
         let (h, stop, every) = (self.step, self.stop, self.every);
         let mut failure = None;
@@ -227,6 +252,39 @@ impl Prepared {
 
 /// `Component.variable` = value as an ssd system-level binding would give it, with the same
 /// errors for a name that is not `Component.variable` or names no component.
+#[cfg(feature = "model-exchange")]
+impl Prepared {
+    /// The whole run with the model-exchange method: rows at the output interval; an FMU
+    /// failure ends it as in Co-Simulation (the rows so far kept), a solver failure is an error.
+    pub fn advance_model_exchange(
+        &mut self,
+        on_row: &mut dyn FnMut(&[f64]) -> Result<(), Error>,
+    ) -> Result<Option<FmuError>, Error> {
+        if !self.perturbations.is_empty() {
+            return config("--set-at is not supported with the model-exchange method");
+        }
+        let defaults = super::model_exchange::SolverOptions::default();
+        let options = super::model_exchange::SolverOptions {
+            rtol: self.solver.0.unwrap_or(defaults.rtol),
+            atol: self.solver.1.unwrap_or(defaults.atol),
+            ..defaults
+        };
+        let recording = &mut self.recording;
+        let mut on_record = |system: &mut System| -> Result<(), Error> {
+            let row = recording.sample(system)?;
+            on_row(row)
+        };
+        match super::system::me::run(&mut self.system, self.stop, self.interval, &options, &mut on_record) {
+            Ok(stats) => {
+                self.solver_summary = Some(stats.summary());
+                Ok(None)
+            }
+            Err(Error::Fmu(e)) => Ok(Some(e)),
+            Err(e) => Err(e),
+        }
+    }
+}
+
 fn parameter_spec(spec: &SystemSpec, name: &str, value: &Value) -> Result<ParameterSpec, Error> {
     let origin = PARAMETERS_ORIGIN;
     let Some((comp, var)) = name.split_once('.') else {
@@ -274,6 +332,8 @@ pub struct Simulated {
     /// Warnings each instance logged: (instance, count, first few).
     pub warnings: Vec<(String, usize, Vec<String>)>,
     pub failure: Option<FmuError>,
+    /// The model-exchange method: the solver's steps, evaluations and events.
+    pub solver: Option<String>,
 }
 
 /// Runs an opened scenario in memory: `opts` as for `microrobot run` (its `out_dir`, `plot`,

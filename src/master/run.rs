@@ -3,7 +3,7 @@
 
 use super::api::{Prepared, RunOptions, Simulated};
 use super::output::{plot, CsvWriter};
-use super::ssd::{Scenario, SSD_NAME};
+use super::ssd::{Method, Scenario, SSD_NAME};
 use super::system::System;
 use super::{config, Error};
 use std::io::{IsTerminal, Write};
@@ -74,6 +74,7 @@ pub fn run_scenario(path: &Path, opts: &RunOptions) -> Result<RunReport, Error> 
         let on_top: usize = uses.iter().filter(|u| u.order == top).map(|u| u.connections).sum();
         let all: usize = uses.iter().map(|u| u.connections).sum();
         let title = match (top, on_top == all) {
+            _ if system.method == Method::ModelExchange => format!("{} (model exchange)", system.name),
             (0, _) => format!("{} ({:?}, h = {h} s)", system.name, system.method),
             (k, true) => format!("{} ({:?}, h = {h} s, interpolation {k})", system.name, system.method),
             (k, false) => {

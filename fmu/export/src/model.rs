@@ -59,6 +59,32 @@ impl Messages {
     }
 }
 
+/// One continuous state of a Model Exchange model: the declared Real variable that holds it and
+/// the declared Real variable that holds its time derivative (both written by
+/// `calculate_outputs`), and its nominal magnitude for the importer's error control.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContinuousState {
+    pub state: &'static str,
+    pub derivative: &'static str,
+    pub nominal: f64,
+}
+
+/// What an event update (fmi2NewDiscreteStates, fmi3UpdateDiscreteStates) found: the flags of
+/// the standard's event info. The update iterates to a fixed point itself, so no further
+/// iteration is ever needed (newDiscreteStatesNeeded = false).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct EventUpdate {
+    /// A continuous state jumped (re-initialised): the importer must read them again.
+    pub values_of_continuous_states_changed: bool,
+    /// The nominals changed.
+    pub nominals_changed: bool,
+    /// The model asks to end the simulation.
+    pub terminate_simulation: bool,
+    /// The next time event after this instant, if any (the model's time events: a switching
+    /// instant of an input-free law, for example).
+    pub next_event_time: Option<f64>,
+}
+
 /// A co-simulation model: plain data (its declared variables plus internal state) and its
 /// equations. The FFI layer owns the FMI state machine; these methods are only called in
 /// legal states, with values already checked for type and settability.
@@ -116,6 +142,15 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
         None
     }
 
+    /// One fmi2GetRealOutputDerivatives/fmi3GetOutputDerivatives call at once: `out[i]` =
+    /// `output_derivative(vrs[i], orders[i])`. Override it where the derivatives come from one
+    /// evaluation (such as a set of jets), to evaluate it once per call.
+    fn output_derivatives(&self, vrs: &[u32], orders: &[u32], out: &mut [Option<f64>]) {
+        for ((o, &vr), &k) in out.iter_mut().zip(vrs).zip(orders) {
+            *o = self.output_derivative(vr, k);
+        }
+    }
+
     /// The highest order of input derivatives `set_input_derivative` takes. Greater than 0 makes
     /// canInterpolateInputs = true in modelDescription.xml; 0 (the default):
     /// fmi2SetRealInputDerivatives is not supported.
@@ -127,6 +162,13 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// values. A model that takes them keeps its behaviour with none set.
     fn set_input_derivative(&mut self, _vr: u32, _order: u32, _value: f64) {}
 
+    /// One fmi2SetRealInputDerivatives call at once, `(vr, order, value)` each (all checked).
+    fn set_input_derivatives(&mut self, values: &[(u32, u32, f64)]) {
+        for &(vr, k, v) in values {
+            self.set_input_derivative(vr, k, v);
+        }
+    }
+
     /// fmi2GetDirectionalDerivative's entries: the partial derivative d(unknown)/d(known) of the
     /// Real output `unknown` with respect to the Real input `known`, at the current point (inputs
     /// and state as they are now; called with the outputs up to date). The default answers from
@@ -137,5 +179,41 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     fn output_partial(&self, unknown: u32, known: u32) -> Option<f64> {
         let (unknown, known) = (Self::Vars::declaration(unknown)?, Self::Vars::declaration(known)?);
         (!unknown.depends_on.contains(&known.name)).then_some(0.0)
+    }
+
+    // Model Exchange (FMI 2.0 chapter 3, FMI 3.0 section 3): the importer's solver integrates
+    // the continuous states; the model evaluates its equations at the time, states and inputs
+    // it is given, and changes its discrete state (modes) only in an event update.
+
+    /// Whether the FMU offers Model Exchange (false: Co-Simulation only, and the Model Exchange
+    /// instantiate functions refuse).
+    const MODEL_EXCHANGE: bool = false;
+
+    /// The continuous states, in the order of the state vector x.
+    const CONTINUOUS_STATES: &'static [ContinuousState] = &[];
+
+    /// The event indicators: declared Real variables (local) that `calculate_outputs` writes
+    /// from the current time, states, inputs and modes. A change of sign of one of them is a
+    /// state event: the importer then calls `update_discrete_states`.
+    const EVENT_INDICATORS: &'static [&'static str] = &[];
+
+    /// Called once a Model Exchange instance leaves Initialization Mode (after `initialize`):
+    /// from here on the model holds its modes (discrete state) between events, where a
+    /// Co-Simulation step re-decides them as it goes.
+    fn start_model_exchange(&mut self) {}
+
+    /// Sets the model's time (fmi2SetTime); the outputs are recomputed before they are read.
+    fn set_time(&mut self, _time: f64) {}
+
+    /// Overwrites the continuous states (fmi2SetContinuousStates), `x.len()` =
+    /// `CONTINUOUS_STATES.len()`, finite. The state variables and derivatives are brought up to
+    /// date by the next `calculate_outputs`.
+    fn set_continuous_states(&mut self, _x: &[f64]) {}
+
+    /// The event update at `time` (Event Mode: after initialization, a state or time event, or
+    /// an input change the importer signals): re-decides the discrete state from the current
+    /// continuous state and inputs. `Err` is a model failure (the error state).
+    fn update_discrete_states(&mut self, _time: f64, _messages: &mut Messages) -> Result<EventUpdate, String> {
+        Ok(EventUpdate::default())
     }
 }
