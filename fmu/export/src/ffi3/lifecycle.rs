@@ -57,19 +57,20 @@ pub unsafe fn instantiate_co_simulation<M: FmuModel>(
         }
         // providesIntermediateUpdate=false: intermediateUpdate is never called, so the
         // required intermediate variables (and earlyReturnAllowed) change nothing.
-        unsafe {
-            create::<M>(
-                Api::Fmi3,
-                Interface::CoSimulation,
-                CALL,
-                logger,
-                "instantiationToken",
-                instantiation_token,
-                resource_path,
-            )
-        }
+        unsafe { create3::<M>(Interface::CoSimulation, CALL, logger, instantiation_token, resource_path) }
     }));
     result.unwrap_or(std::ptr::null_mut())
+}
+
+/// The shared instantiation once the interface's own arguments are checked.
+unsafe fn create3<M: FmuModel>(
+    interface: Interface,
+    call: &str,
+    logger: Logger,
+    token: fmi3String,
+    resource_path: fmi3String,
+) -> fmi3Instance {
+    unsafe { create::<M>(Api::Fmi3, interface, call, logger, "instantiationToken", token, resource_path) }
 }
 
 /// fmi3InstantiateModelExchange: NULL, with a message where a logger was given, on a bad
@@ -85,15 +86,12 @@ pub unsafe fn instantiate_model_exchange<M: FmuModel>(
 ) -> fmi3Instance {
     install_panic_hook();
     let result = catch_unwind(AssertUnwindSafe(|| {
-        const CALL: &str = "fmi3InstantiateModelExchange";
         let logger = logger_of(instance_name, environment, log, logging_on);
         unsafe {
-            create::<M>(
-                Api::Fmi3,
+            create3::<M>(
                 Interface::ModelExchange,
-                CALL,
+                "fmi3InstantiateModelExchange",
                 logger,
-                "instantiationToken",
                 instantiation_token,
                 resource_path,
             )
