@@ -9,7 +9,7 @@
 #[path = "../tests/common/mod.rs"]
 mod common;
 
-use common::{Fmu, Instance, Variables, OK};
+use common::{Api, Fmu, Instance, Sim, Variables, OK};
 use criterion::{criterion_group, Criterion};
 use std::time::{Duration, Instant};
 
