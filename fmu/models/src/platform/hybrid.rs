@@ -26,7 +26,10 @@
 //! crosses zero if the velocity turns by 90 degrees without stopping; `update_modes` tells the
 //! two apart by the speed left (a stop leaves at most `STOP_FRACTION` of the anchor speed, or
 //! `STOP_FLOOR`) and in the second case only re-anchors u_i. The CS integrator re-anchors at
-//! every internal step (`anchor_sliding`), so a turn by 90 degrees within one is a stop.
+//! every internal step and limits each step to a small turn of a sliding leg's velocity
+//! (event_step.rs, `anchor_step`, `rotation_limited`), so there a crossing is always a stop.
+//! Beyond a stop (v . u_i <= 0) the sliding mode's field keeps friction along -u_i, so that
+//! the state and the indicator pass the event smoothly for the root finder.
 //! A stopped leg sticks if |F_i| <= mu_s N_i; otherwise it breaks away at once along F_i with
 //! kinetic friction (mode sliding at v = 0, anchor F_i/|F_i|). Friction is exact Coulomb
 //! (Stribeck optional), never regularised.
