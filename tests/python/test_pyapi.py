@@ -91,7 +91,8 @@ def test_default_run_is_the_cli_run_array_for_array(ssp, tmp_path):
     names, cols = read_csv(tmp_path / "results.csv")
     r = microrobot.run(ssp)
     assert_same(r, names, cols)
-    assert len(r) == 9001 and r.steps == 90000 and r.method == "gauss-seidel" and r.interpolation == 2
+    # the ssd default since issue 23: h = 5e-5 s, order 2 (18,000 steps of 0.9 s)
+    assert len(r) == 9001 and r.steps == 18000 and r.method == "gauss-seidel" and r.interpolation == 2
     # the summary is what numpy computes from the CLI's CSV
     s = r.summary()
     assert s.max_abs_e_x == np.max(np.abs(cols["PositionController.e_x"]))
