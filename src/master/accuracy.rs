@@ -62,8 +62,8 @@ impl Case {
     }
 
     /// The converged reference's communication step (inputs held, Platform internal step = h):
-    /// halving it again moves (b)'s figures by < 1e-5 and (c)'s by 0.002 %, 0.0007 um and 0.12 %
-    /// (docs/performance.md, "The converged reference").
+    /// halving it again moves (b)'s figures by < 1e-5 and (c)'s by 0.0012 %, 0.0008 um and
+    /// 0.073 % (docs/performance.md, "The converged reference").
     pub fn reference_step(self) -> f64 {
         match self {
             Case::OpenLoop => 5e-7,
