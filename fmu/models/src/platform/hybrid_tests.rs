@@ -207,3 +207,30 @@ fn energy_balance_holds_within_1e_3_for_both_integrators() {
         assert!(work > 0.0 && imbalance < 1e-3, "{name}: {imbalance}");
     }
 }
+
+#[test]
+fn interpolated_step_keeps_the_at_rest_exit_only_where_the_bound_proves_it() {
+    let params = hybrid(1e-5);
+    let rest = ActuatorLoads::at_rest(&params);
+    let h = 1e-4;
+    // f_x of both motors ramps at `rate` N/s from 0: with a small rate no leg can reach mu_s N_i
+    // within h (the bound holds), so the step takes no RK4 step and nothing moves.
+    let step = |rate: f64| {
+        let mut p = Platform::new(params.clone()).unwrap();
+        let loads_at = |s: f64| {
+            let mut l = rest;
+            (l.d.f_x, l.e.f_x) = (rate * s, rate * s);
+            l
+        };
+        let mut deviation = ActuatorLoads::default();
+        (deviation.d.f_x, deviation.e.f_x) = (rate.abs() * h, rate.abs() * h);
+        let report = p.advance_bounded(loads_at, &deviation, h);
+        (report, p.outputs())
+    };
+    let (quiet, o) = step(10.0);
+    assert_eq!((quiet.rk4_steps, o.x, o.vx), (0, 0.0, 0.0));
+    // A ramp to 1 N per motor within h, more than mu_s (M + m_d + m_e) g = 0.47 N: the bound
+    // fails, the step is integrated, and the robot moves.
+    let (loud, o) = step(1e4);
+    assert!(loud.rk4_steps > 0 && o.x != 0.0, "{loud:?} {}", o.x);
+}
