@@ -6,7 +6,7 @@
 //! tests/interpolation.rs.
 
 use super::api::simulate;
-use super::run::RunOptions;
+use super::api::RunOptions;
 use super::ssd::{Method, Scenario, Value};
 use super::Error;
 use std::path::Path;
