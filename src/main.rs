@@ -1,6 +1,7 @@
 //! `microrobot`: builds the FMUs, packages and runs the paper's scenarios with the
 //! co-simulation master.
 
+mod compatibility;
 mod crosscheck;
 
 use clap::{Parser, Subcommand};
@@ -31,7 +32,9 @@ enum Cmd {
         /// Folder for the .fmu files.
         #[arg(long, default_value = "out/fmus")]
         out: PathBuf,
-        /// Platforms to build (linux64, win64, aarch64-linux; comma-separated). Default: every available one.
+        /// Platforms to build (linux64, win64, aarch64-linux, comma-separated, or all); an asked
+        /// platform's missing toolchain is installed (bash scripts/setup.sh --cross). Default:
+        /// every available one.
         #[arg(long, value_delimiter = ',')]
         platform: Vec<String>,
         /// Cargo profile of the FMU libraries (fmu, release, dev, ...).
@@ -123,6 +126,18 @@ enum Cmd {
         #[arg(long, default_value = "out/characterise")]
         out: PathBuf,
     },
+    /// Compatibility information in the FMI project's layout (fmus/ and results/ folders, see
+    /// src/compatibility.rs) from the .fmu files, crosscheck/ and the records the tests wrote.
+    Compatibility {
+        #[arg(long, default_value = "out/compatibility")]
+        out: PathBuf,
+        /// Where the .fmu files are.
+        #[arg(long, default_value = "out/fmus")]
+        fmus: PathBuf,
+        /// Where the tests wrote their records.
+        #[arg(long, default_value = compatibility::RECORDS)]
+        records: PathBuf,
+    },
     /// FMI Cross-Check files of every FMU (<Id>/<Id>_ref.csv, _in.csv, _ref.opt); see src/crosscheck.rs.
     Crosscheck {
         /// Folder for the <Id>/ folders (the repository keeps them in crosscheck/).
@@ -213,7 +228,10 @@ fn max_abs(v: &[f64]) -> f64 {
 
 fn fmus(out: &Path, platforms: &[String], profile: &str) -> Result<(), String> {
     use microrobot::package::{self, Platform};
-    let asked = platforms.iter().map(|p| Platform::parse(p)).collect::<Result<Vec<_>, _>>()?;
+    let asked = match platforms {
+        [all] if all.as_str() == "all" => Platform::ALL.to_vec(),
+        _ => platforms.iter().map(|p| Platform::parse(p)).collect::<Result<Vec<_>, _>>()?,
+    };
     let built = package::build(out, (!asked.is_empty()).then_some(&asked[..]), profile)?;
     for p in &built.fmus {
         println!("{}", p.display());
@@ -227,8 +245,10 @@ fn fmus(out: &Path, platforms: &[String], profile: &str) -> Result<(), String> {
 }
 
 fn paper(out: &Path) -> Result<(), String> {
+    use microrobot::package::{self, FmiVersion, Platform, CROSS_SETUP};
     let fmus = PathBuf::from("out/fmus");
-    microrobot::package::build_all(&fmus)?;
+    // The closed loop runs here, on linux64: the other platforms wait for `cargo fmus --platform all`.
+    let built = package::build(&fmus, Some(&[Platform::Linux64]), package::PROFILE)?;
     let root = microrobot::package::workspace_root();
     let ssp = PathBuf::from("out/fig10_closed_loop.ssp");
     master::package_ssp(&root.join("scenarios/fig10_closed_loop"), &fmus, &ssp).map_err(|e| e.to_string())?;
@@ -274,6 +294,17 @@ fn paper(out: &Path) -> Result<(), String> {
         report.run.wall.as_secs_f64(),
         report.run.load.as_secs_f64()
     );
+    let folders = |v: FmiVersion| built.platforms.iter().filter_map(|p| p.folder_for(v)).collect::<Vec<_>>().join(", ");
+    println!(
+        "FMUs          = {} files in {} (FMI 2.0: binaries/{}) and {} (FMI 3.0: binaries/{})",
+        built.fmus.len(),
+        FmiVersion::Fmi2.out_dir(&fmus).display(),
+        folders(FmiVersion::Fmi2),
+        FmiVersion::Fmi3.out_dir(&fmus).display(),
+        folders(FmiVersion::Fmi3)
+    );
+    let rest: Vec<_> = Platform::ALL.iter().filter(|p| !built.platforms.contains(p)).map(|p| p.folder()).collect();
+    println!("other platforms: `cargo fmus --platform all` adds {} (it runs {CROSS_SETUP} first)", rest.join(", "));
     report.into_result().map(|_| ()).map_err(|e| e.to_string())
 }
 
@@ -335,6 +366,9 @@ fn main() -> ExitCode {
         Cmd::Paper { out } => paper(&out),
         Cmd::Accuracy { fmus, method, orders, reference } => accuracy(&fmus, method, reference, &orders),
         Cmd::Characterise { out } => microrobot::characterise::write_all(&out),
+        Cmd::Compatibility { out, fmus, records } => compatibility::write(&fmus, &records, &out).map(|dirs| {
+            eprintln!("{} folders in {}", dirs.len(), out.display());
+        }),
         Cmd::Crosscheck { out, fmus } => {
             crosscheck::write_all(&fmus, &out).map(|dirs| dirs.iter().for_each(|d| println!("{}", d.display())))
         }
