@@ -78,7 +78,7 @@ fn illegal_calls() -> Vec<(State, &'static str, Call)> {
             .map(|v| v.vr)
             .expect("an input or parameter")
     }
-    vec![
+    let mut calls: Vec<(State, &'static str, Call)> = vec![
         (State::Instantiated, "fmi2DoStep", |i| i.do_step(0.0, 1e-4)),
         (State::Instantiated, "fmi2ExitInitializationMode", |i| i.exit_init()),
         (State::Instantiated, "fmi2Terminate", |i| i.terminate()),
@@ -93,32 +93,27 @@ fn illegal_calls() -> Vec<(State, &'static str, Call)> {
         (State::StepComplete, "fmi2EnterInitializationMode", |i| i.enter_init()),
         (State::StepComplete, "fmi2ExitInitializationMode", |i| i.exit_init()),
         (State::StepComplete, "fmi2SetupExperiment", |i| i.setup(0.0, None)),
-        (State::Terminated, "fmi2DoStep", |i| {
+    ];
+    // After fmi2Terminate and after an error alike, nothing may step or start the run again.
+    let after_the_end: [(&'static str, Call); 6] = [
+        ("fmi2DoStep", |i| {
             let t = i.t;
             i.do_step(t, 1e-4)
         }),
-        (State::Terminated, "fmi2Terminate", |i| i.terminate()),
-        (State::Terminated, "fmi2ExitInitializationMode", |i| i.exit_init()),
-        (State::Terminated, "fmi2EnterInitializationMode", |i| i.enter_init()),
-        (State::Terminated, "fmi2SetupExperiment", |i| i.setup(0.0, None)),
-        (State::Terminated, "fmi2SetReal", |i| {
+        ("fmi2Terminate", |i| i.terminate()),
+        ("fmi2ExitInitializationMode", |i| i.exit_init()),
+        ("fmi2EnterInitializationMode", |i| i.enter_init()),
+        ("fmi2SetupExperiment", |i| i.setup(0.0, None)),
+        ("fmi2SetReal", |i| {
             let vr = an_input_or_param(i);
             i.set_real(&[vr], &[0.5])
         }),
-        (State::Error, "fmi2DoStep", |i| {
-            let t = i.t;
-            i.do_step(t, 1e-4)
-        }),
-        (State::Error, "fmi2Terminate", |i| i.terminate()),
-        (State::Error, "fmi2ExitInitializationMode", |i| i.exit_init()),
-        (State::Error, "fmi2EnterInitializationMode", |i| i.enter_init()),
-        (State::Error, "fmi2SetupExperiment", |i| i.setup(0.0, None)),
-        (State::Error, "fmi2GetRealStatus", |i| i.real_status(LAST_SUCCESSFUL_TIME).0),
-        (State::Error, "fmi2SetReal", |i| {
-            let vr = an_input_or_param(i);
-            i.set_real(&[vr], &[0.5])
-        }),
-    ]
+    ];
+    for state in [State::Terminated, State::Error] {
+        calls.extend(after_the_end.map(|(name, call)| (state, name, call)));
+    }
+    calls.push((State::Error, "fmi2GetRealStatus", |i| i.real_status(LAST_SUCCESSFUL_TIME).0));
+    calls
 }
 
 #[test]
@@ -279,138 +274,56 @@ fn null_arguments_and_unknown_value_references_are_refused() {
             let mut r = [0.0f64];
             let mut i = [0i32];
             let mut s: [fmi2String; 1] = [null()];
-            let what = |w: &str| format!("{w} in {state:?}");
+            let refused_in = |w: &str, status| refused(&inst, &before, &format!("{w} in {state:?}"), status);
             unsafe {
-                refused(&inst, &before, &what("GetReal(vr NULL)"), l.fmi2GetReal(c, null(), 1, r.as_mut_ptr()));
-                refused(&inst, &before, &what("GetReal(value NULL)"), l.fmi2GetReal(c, vr.as_ptr(), 1, null_mut()));
-                refused(&inst, &before, &what("GetInteger(vr NULL)"), l.fmi2GetInteger(c, null(), 1, i.as_mut_ptr()));
-                refused(
-                    &inst,
-                    &before,
-                    &what("GetBoolean(value NULL)"),
-                    l.fmi2GetBoolean(c, vr.as_ptr(), 1, null_mut()),
-                );
-                refused(&inst, &before, &what("GetString(value NULL)"), l.fmi2GetString(c, vr.as_ptr(), 1, null_mut()));
-                refused(&inst, &before, &what("SetReal(vr NULL)"), l.fmi2SetReal(c, null(), 1, r.as_ptr()));
-                refused(&inst, &before, &what("SetReal(value NULL)"), l.fmi2SetReal(c, vr.as_ptr(), 1, null()));
-                refused(&inst, &before, &what("SetInteger(value NULL)"), l.fmi2SetInteger(c, vr.as_ptr(), 1, null()));
-                refused(&inst, &before, &what("SetBoolean(vr NULL)"), l.fmi2SetBoolean(c, null(), 1, i.as_ptr()));
-                refused(&inst, &before, &what("SetString(value NULL)"), l.fmi2SetString(c, vr.as_ptr(), 1, null()));
-                refused(
-                    &inst,
-                    &before,
-                    &what("SetString(string NULL)"),
-                    l.fmi2SetString(c, vr.as_ptr(), 1, s.as_ptr()),
-                );
-                refused(
-                    &inst,
-                    &before,
-                    &what("GetReal(unknown vr)"),
-                    l.fmi2GetReal(c, bad.as_ptr(), 1, r.as_mut_ptr()),
-                );
-                refused(&inst, &before, &what("SetReal(unknown vr)"), l.fmi2SetReal(c, bad.as_ptr(), 1, r.as_ptr()));
-                refused(
-                    &inst,
-                    &before,
-                    &what("GetInteger(unknown vr)"),
-                    l.fmi2GetInteger(c, bad.as_ptr(), 1, i.as_mut_ptr()),
-                );
-                refused(
-                    &inst,
-                    &before,
-                    &what("GetString(unknown vr)"),
-                    l.fmi2GetString(c, bad.as_ptr(), 1, s.as_mut_ptr()),
-                );
-                refused(&inst, &before, &what("GetFMUstate(NULL)"), l.fmi2GetFMUstate(c, null_mut()));
-                refused(&inst, &before, &what("SetFMUstate(NULL)"), l.fmi2SetFMUstate(c, null_mut()));
-                refused(&inst, &before, &what("FreeFMUstate(NULL)"), l.fmi2FreeFMUstate(c, null_mut()));
-                refused(
-                    &inst,
-                    &before,
-                    &what("SerializedFMUstateSize(NULL state)"),
-                    l.fmi2SerializedFMUstateSize(c, null_mut(), &mut 0),
-                );
+                refused_in("GetReal(vr NULL)", l.fmi2GetReal(c, null(), 1, r.as_mut_ptr()));
+                refused_in("GetReal(value NULL)", l.fmi2GetReal(c, vr.as_ptr(), 1, null_mut()));
+                refused_in("GetInteger(vr NULL)", l.fmi2GetInteger(c, null(), 1, i.as_mut_ptr()));
+                refused_in("GetBoolean(value NULL)", l.fmi2GetBoolean(c, vr.as_ptr(), 1, null_mut()));
+                refused_in("GetString(value NULL)", l.fmi2GetString(c, vr.as_ptr(), 1, null_mut()));
+                refused_in("SetReal(vr NULL)", l.fmi2SetReal(c, null(), 1, r.as_ptr()));
+                refused_in("SetReal(value NULL)", l.fmi2SetReal(c, vr.as_ptr(), 1, null()));
+                refused_in("SetInteger(value NULL)", l.fmi2SetInteger(c, vr.as_ptr(), 1, null()));
+                refused_in("SetBoolean(vr NULL)", l.fmi2SetBoolean(c, null(), 1, i.as_ptr()));
+                refused_in("SetString(value NULL)", l.fmi2SetString(c, vr.as_ptr(), 1, null()));
+                refused_in("SetString(string NULL)", l.fmi2SetString(c, vr.as_ptr(), 1, s.as_ptr()));
+                refused_in("GetReal(unknown vr)", l.fmi2GetReal(c, bad.as_ptr(), 1, r.as_mut_ptr()));
+                refused_in("SetReal(unknown vr)", l.fmi2SetReal(c, bad.as_ptr(), 1, r.as_ptr()));
+                refused_in("GetInteger(unknown vr)", l.fmi2GetInteger(c, bad.as_ptr(), 1, i.as_mut_ptr()));
+                refused_in("GetString(unknown vr)", l.fmi2GetString(c, bad.as_ptr(), 1, s.as_mut_ptr()));
+                refused_in("GetFMUstate(NULL)", l.fmi2GetFMUstate(c, null_mut()));
+                refused_in("SetFMUstate(NULL)", l.fmi2SetFMUstate(c, null_mut()));
+                refused_in("FreeFMUstate(NULL)", l.fmi2FreeFMUstate(c, null_mut()));
+                refused_in("SerializedFMUstateSize(NULL state)", l.fmi2SerializedFMUstateSize(c, null_mut(), &mut 0));
                 let mut st = null_mut();
                 assert_eq!(l.fmi2GetFMUstate(c, &mut st), OK);
-                refused(
-                    &inst,
-                    &before,
-                    &what("SerializedFMUstateSize(size NULL)"),
-                    l.fmi2SerializedFMUstateSize(c, st, null_mut()),
-                );
-                refused(
-                    &inst,
-                    &before,
-                    &what("SerializeFMUstate(NULL buffer)"),
-                    l.fmi2SerializeFMUstate(c, st, null_mut(), 100000),
-                );
-                refused(
-                    &inst,
-                    &before,
-                    &what("DeSerializeFMUstate(NULL bytes)"),
-                    l.fmi2DeSerializeFMUstate(c, null(), 100, &mut st),
-                );
+                refused_in("SerializedFMUstateSize(size NULL)", l.fmi2SerializedFMUstateSize(c, st, null_mut()));
+                refused_in("SerializeFMUstate(NULL buffer)", l.fmi2SerializeFMUstate(c, st, null_mut(), 100000));
+                refused_in("DeSerializeFMUstate(NULL bytes)", l.fmi2DeSerializeFMUstate(c, null(), 100, &mut st));
                 let bytes = inst.serialize(st).unwrap();
-                refused(
-                    &inst,
-                    &before,
-                    &what("DeSerializeFMUstate(NULL out)"),
+                refused_in(
+                    "DeSerializeFMUstate(NULL out)",
                     l.fmi2DeSerializeFMUstate(c, bytes.as_ptr() as *const c_char, bytes.len(), null_mut()),
                 );
                 assert_eq!(l.fmi2FreeFMUstate(c, &mut st), OK);
-                refused(
-                    &inst,
-                    &before,
-                    &what("SetDebugLogging(categories NULL)"),
-                    l.fmi2SetDebugLogging(c, 1, 2, null()),
-                );
+                refused_in("SetDebugLogging(categories NULL)", l.fmi2SetDebugLogging(c, 1, 2, null()));
                 let cats = [null::<c_char>()];
-                refused(
-                    &inst,
-                    &before,
-                    &what("SetDebugLogging(category NULL)"),
-                    l.fmi2SetDebugLogging(c, 1, 1, cats.as_ptr()),
-                );
+                refused_in("SetDebugLogging(category NULL)", l.fmi2SetDebugLogging(c, 1, 1, cats.as_ptr()));
                 if matches!(state, State::StepComplete | State::Terminated) {
-                    refused(
-                        &inst,
-                        &before,
-                        &what("GetRealStatus(value NULL)"),
-                        l.fmi2GetRealStatus(c, LAST_SUCCESSFUL_TIME, null_mut()),
-                    );
-                    refused(
-                        &inst,
-                        &before,
-                        &what("GetBooleanStatus(value NULL)"),
-                        l.fmi2GetBooleanStatus(c, TERMINATED, null_mut()),
-                    );
-                    refused(
-                        &inst,
-                        &before,
-                        &what("GetStatus(value NULL)"),
-                        l.fmi2GetStatus(c, DO_STEP_STATUS, null_mut()),
-                    );
+                    refused_in("GetRealStatus(value NULL)", l.fmi2GetRealStatus(c, LAST_SUCCESSFUL_TIME, null_mut()));
+                    refused_in("GetBooleanStatus(value NULL)", l.fmi2GetBooleanStatus(c, TERMINATED, null_mut()));
+                    refused_in("GetStatus(value NULL)", l.fmi2GetStatus(c, DO_STEP_STATUS, null_mut()));
                 }
                 // A partly valid request is refused whole.
                 if state != State::Instantiated {
                     let mixed = [vr[0], bad[0]];
                     let mut out = [-1.5f64, -2.5];
-                    refused(
-                        &inst,
-                        &before,
-                        &what("GetReal(valid + unknown)"),
-                        l.fmi2GetReal(c, mixed.as_ptr(), 2, out.as_mut_ptr()),
-                    );
+                    refused_in("GetReal(valid + unknown)", l.fmi2GetReal(c, mixed.as_ptr(), 2, out.as_mut_ptr()));
                 }
                 let settable = fmu.inputs().into_iter().chain(fmu.parameters()).find(|v| v.ty == Ty::Real);
                 if let (Some(v), State::Instantiated | State::InitializationMode) = (settable, state) {
                     let mixed = [v.vr, bad[0]];
-                    refused(
-                        &inst,
-                        &before,
-                        &what("SetReal(valid + unknown)"),
-                        l.fmi2SetReal(c, mixed.as_ptr(), 2, [0.25, 0.5].as_ptr()),
-                    );
+                    refused_in("SetReal(valid + unknown)", l.fmi2SetReal(c, mixed.as_ptr(), 2, [0.25, 0.5].as_ptr()));
                 }
             }
             assert_eq!(probe(&inst), Some(state));

@@ -195,36 +195,39 @@ impl TypedCalls for Fmu3 {
         let (l, c) = (inst.lib(), inst.c);
         let vrs = [vr];
         let v = vrs.as_ptr();
+        // The getter and the setter of each numeric type, on two values of that type's zero.
+        macro_rules! get_and_set {
+            ($($get:ident, $set:ident, $zero:expr;)*) => {
+                vec![$(
+                    (stringify!($get), l.$get(c, v, 1, [$zero; 2].as_mut_ptr(), nv)),
+                    (stringify!($set), l.$set(c, v, 1, [$zero; 2].as_ptr(), nv)),
+                )*]
+            };
+        }
+        let mut calls = unsafe {
+            get_and_set! {
+                fmi3GetFloat32, fmi3SetFloat32, 0.0;
+                fmi3GetFloat64, fmi3SetFloat64, 0.0;
+                fmi3GetInt8, fmi3SetInt8, 0;
+                fmi3GetUInt8, fmi3SetUInt8, 0;
+                fmi3GetInt16, fmi3SetInt16, 0;
+                fmi3GetUInt16, fmi3SetUInt16, 0;
+                fmi3GetInt32, fmi3SetInt32, 0;
+                fmi3GetUInt32, fmi3SetUInt32, 0;
+                fmi3GetInt64, fmi3SetInt64, 0;
+                fmi3GetUInt64, fmi3SetUInt64, 0;
+                fmi3GetBoolean, fmi3SetBoolean, false;
+            }
+        };
         unsafe {
-            vec![
-                ("fmi3GetFloat32", l.fmi3GetFloat32(c, v, 1, [0.0; 2].as_mut_ptr(), nv)),
-                ("fmi3GetFloat64", l.fmi3GetFloat64(c, v, 1, [0.0; 2].as_mut_ptr(), nv)),
-                ("fmi3GetInt8", l.fmi3GetInt8(c, v, 1, [0; 2].as_mut_ptr(), nv)),
-                ("fmi3GetUInt8", l.fmi3GetUInt8(c, v, 1, [0; 2].as_mut_ptr(), nv)),
-                ("fmi3GetInt16", l.fmi3GetInt16(c, v, 1, [0; 2].as_mut_ptr(), nv)),
-                ("fmi3GetUInt16", l.fmi3GetUInt16(c, v, 1, [0; 2].as_mut_ptr(), nv)),
-                ("fmi3GetInt32", l.fmi3GetInt32(c, v, 1, [0; 2].as_mut_ptr(), nv)),
-                ("fmi3GetUInt32", l.fmi3GetUInt32(c, v, 1, [0; 2].as_mut_ptr(), nv)),
-                ("fmi3GetInt64", l.fmi3GetInt64(c, v, 1, [0; 2].as_mut_ptr(), nv)),
-                ("fmi3GetUInt64", l.fmi3GetUInt64(c, v, 1, [0; 2].as_mut_ptr(), nv)),
-                ("fmi3GetBoolean", l.fmi3GetBoolean(c, v, 1, [false; 2].as_mut_ptr(), nv)),
+            calls.extend([
                 ("fmi3GetString", l.fmi3GetString(c, v, 1, [null(); 2].as_mut_ptr(), nv)),
                 ("fmi3GetBinary", l.fmi3GetBinary(c, v, 1, [0; 2].as_mut_ptr(), [null(); 2].as_mut_ptr(), nv)),
-                ("fmi3SetFloat32", l.fmi3SetFloat32(c, v, 1, [0.0; 2].as_ptr(), nv)),
-                ("fmi3SetFloat64", l.fmi3SetFloat64(c, v, 1, [0.0; 2].as_ptr(), nv)),
-                ("fmi3SetInt8", l.fmi3SetInt8(c, v, 1, [0; 2].as_ptr(), nv)),
-                ("fmi3SetUInt8", l.fmi3SetUInt8(c, v, 1, [0; 2].as_ptr(), nv)),
-                ("fmi3SetInt16", l.fmi3SetInt16(c, v, 1, [0; 2].as_ptr(), nv)),
-                ("fmi3SetUInt16", l.fmi3SetUInt16(c, v, 1, [0; 2].as_ptr(), nv)),
-                ("fmi3SetInt32", l.fmi3SetInt32(c, v, 1, [0; 2].as_ptr(), nv)),
-                ("fmi3SetUInt32", l.fmi3SetUInt32(c, v, 1, [0; 2].as_ptr(), nv)),
-                ("fmi3SetInt64", l.fmi3SetInt64(c, v, 1, [0; 2].as_ptr(), nv)),
-                ("fmi3SetUInt64", l.fmi3SetUInt64(c, v, 1, [0; 2].as_ptr(), nv)),
-                ("fmi3SetBoolean", l.fmi3SetBoolean(c, v, 1, [false; 2].as_ptr(), nv)),
                 ("fmi3SetString", l.fmi3SetString(c, v, 1, [c"".as_ptr(); 2].as_ptr(), nv)),
                 ("fmi3SetBinary", l.fmi3SetBinary(c, v, 1, [0; 2].as_ptr(), [null(); 2].as_ptr(), nv)),
-            ]
+            ]);
         }
+        calls
     }
     fn more_refusals(fmu: &Fmu3) -> (Vec<String>, usize) {
         let mut failures = Vec::new();

@@ -27,11 +27,24 @@ fn config_error(ssd: &str) -> String {
     e
 }
 
+/// The two-motor system with the first `from` (in MotorD, or the one place it stands) rewritten
+/// to `to` is refused with an error naming every one of `parts`.
+fn refused_when_edited(from: &str, to: &str, parts: &[&str]) {
+    let ssd = two_motors("1", "1", 0.01);
+    assert!(ssd.contains(from), "{from:?} is not in the description");
+    let e = config_error(&ssd.replacen(from, to, 1));
+    for part in parts {
+        assert!(e.contains(part), "{part:?} not named in: {e}");
+    }
+}
+
 #[test]
 fn unknown_connector() {
-    let ssd = two_motors("1", "1", 0.01).replacen("<ssd:Connector name=\"omega\"", "<ssd:Connector name=\"omgea\"", 1);
-    let e = config_error(&ssd);
-    assert!(e.contains("unknown connector MotorD.omgea"), "{e}");
+    refused_when_edited(
+        "<ssd:Connector name=\"omega\"",
+        "<ssd:Connector name=\"omgea\"",
+        &["unknown connector MotorD.omgea"],
+    );
 }
 
 #[test]
@@ -44,9 +57,7 @@ fn connection_to_an_undeclared_connector() {
 
 #[test]
 fn unknown_parameter() {
-    let ssd = two_motors("1", "1", 0.01).replace("MotorD.phi", "MotorD.psi");
-    let e = config_error(&ssd);
-    assert!(e.contains("unknown parameter MotorD.psi"), "{e}");
+    refused_when_edited("MotorD.phi", "MotorD.psi", &["unknown parameter MotorD.psi"]);
 }
 
 #[test]
@@ -58,37 +69,29 @@ fn missing_fmu() {
 
 #[test]
 fn connector_type_mismatch() {
-    let ssd = two_motors("1", "1", 0.01).replacen(
+    refused_when_edited(
         "<ssd:Connector name=\"omega\" kind=\"output\"><ssc:Real/>",
         "<ssd:Connector name=\"omega\" kind=\"output\"><ssc:Boolean/>",
-        1,
-    );
-    let e = config_error(&ssd);
-    assert!(
-        e.contains("type mismatch") && e.contains("MotorD.omega") && e.contains("Boolean") && e.contains("Real"),
-        "{e}"
+        &["type mismatch", "MotorD.omega", "Boolean", "Real"],
     );
 }
 
 #[test]
 fn parameter_type_mismatch() {
-    let ssd = two_motors("1", "1", 0.01).replace(
+    refused_when_edited(
         "<ssv:Parameter name=\"MotorD.phi\"><ssv:Real value=\"1.5707963267948966\"/>",
         "<ssv:Parameter name=\"MotorD.phi\"><ssv:Integer value=\"1\"/>",
+        &["type mismatch", "MotorD.phi", "Integer"],
     );
-    let e = config_error(&ssd);
-    assert!(e.contains("type mismatch") && e.contains("MotorD.phi") && e.contains("Integer"), "{e}");
 }
 
 #[test]
 fn connector_kind_mismatch() {
-    let ssd = two_motors("1", "1", 0.01).replacen(
+    refused_when_edited(
         "<ssd:Connector name=\"omega\" kind=\"output\"",
         "<ssd:Connector name=\"omega\" kind=\"input\"",
-        1,
+        &["MotorD.omega", "causality"],
     );
-    let e = config_error(&ssd);
-    assert!(e.contains("MotorD.omega") && e.contains("causality"), "{e}");
 }
 
 /// The armature current depends directly on V_s, so feeding each motor's current into the
@@ -115,9 +118,7 @@ fn algebraic_loop() {
 
 #[test]
 fn unparsable_xml() {
-    let ssd = two_motors("1", "1", 0.01).replace("</ssd:Elements>", "</ssd:Elemnts>");
-    let e = config_error(&ssd);
-    assert!(e.contains("cannot parse the XML"), "{e}");
+    refused_when_edited("</ssd:Elements>", "</ssd:Elemnts>", &["cannot parse the XML"]);
 }
 
 #[test]

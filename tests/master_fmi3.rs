@@ -12,16 +12,6 @@ use std::path::{Path, PathBuf};
 
 const IDS: [&str; 5] = ["TrajectoryGenerator", "PositionController", "SpeedController", "VibrationMotor", "Platform"];
 
-/// The FMI 3.0 FMUs `cargo fmus` writes to out/fmus/fmi3; fails (never skips) when one is missing.
-fn fmi3_dir(ids: &[&str]) -> PathBuf {
-    let dir = root().join("out/fmus/fmi3");
-    for id in ids {
-        let f = dir.join(format!("{id}.fmu"));
-        assert!(f.is_file(), "{} is missing: run `cargo fmus` first to build the FMUs", f.display());
-    }
-    dir
-}
-
 fn closed_loop() -> PathBuf {
     root().join("scenarios/fig10_closed_loop")
 }

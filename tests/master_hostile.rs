@@ -40,9 +40,20 @@ fn zip_bytes(entries: &[(String, Vec<u8>)]) -> Vec<u8> {
 
 /// The VibrationMotor FMU with `edit` applied to its entry list.
 fn motor_fmu(edit: impl FnOnce(&mut Vec<(String, Vec<u8>)>)) -> Vec<u8> {
-    let mut e = motor_entries();
-    edit(&mut e);
-    zip_bytes(&e)
+    edited_zip(motor_entries(), edit)
+}
+
+fn edited_zip(mut entries: Vec<(String, Vec<u8>)>, edit: impl FnOnce(&mut Vec<(String, Vec<u8>)>)) -> Vec<u8> {
+    edit(&mut entries);
+    zip_bytes(&entries)
+}
+
+/// Rewrites the modelDescription.xml entry with `edit`, after `check` has read the original.
+fn edit_description(entries: &mut [(String, Vec<u8>)], check: impl FnOnce(&str), edit: impl FnOnce(String) -> String) {
+    let md = entries.iter_mut().find(|(n, _)| n == "modelDescription.xml").unwrap();
+    let text = String::from_utf8(md.1.clone()).unwrap();
+    check(&text);
+    md.1 = edit(text).into_bytes();
 }
 
 fn two_motor_ssd() -> String {
@@ -77,17 +88,30 @@ impl Case {
         std::fs::write(self.path("case.ssp"), bytes).unwrap();
         self.run("case.ssp")
     }
-    fn run(&self, what: &str) -> String {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_microrobot"))
+    /// Writes `bytes` as case.ssp and runs it with `options`: it succeeds, writes results and
+    /// leaves no temp folder behind.
+    fn run_ssp_succeeds(&self, bytes: &[u8], options: &[&std::ffi::OsStr]) {
+        std::fs::write(self.path("case.ssp"), bytes).unwrap();
+        let out = self.microrobot_run("case.ssp", options);
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(self.path("out/results.csv").is_file());
+        assert_eq!(std::fs::read_dir(self.path("tmp")).unwrap().count(), 0, "temp folders left behind");
+    }
+    /// `microrobot run [options] <what> --out out` with TMPDIR set to the case's tmp folder.
+    fn microrobot_run(&self, what: &str, options: &[&std::ffi::OsStr]) -> std::process::Output {
+        std::process::Command::new(env!("CARGO_BIN_EXE_microrobot"))
             .arg("run")
+            .args(options)
             .arg(self.path(what))
             .arg("--out")
             .arg(self.path("out"))
-            .arg("--fmus")
-            .arg(self.path("no-fmus"))
             .env("TMPDIR", self.path("tmp"))
             .output()
-            .unwrap();
+            .unwrap()
+    }
+    fn run(&self, what: &str) -> String {
+        let no_fmus = self.path("no-fmus");
+        let out = self.microrobot_run(what, &["--fmus".as_ref(), no_fmus.as_os_str()]);
         let err = String::from_utf8_lossy(&out.stderr).into_owned();
         assert!(!out.status.success(), "the run succeeded: {err}");
         assert!(out.stdout.is_empty(), "stdout: {}", String::from_utf8_lossy(&out.stdout));
@@ -107,6 +131,11 @@ impl Case {
     }
 }
 
+/// An .ssp holding `fmu` is refused naming every one of `parts`.
+fn fmu_is_refused(fmu: Vec<u8>, parts: &[&str]) {
+    has(&Case::new().run_ssp(&ssp(fmu, vec![])), parts);
+}
+
 fn has(err: &str, parts: &[&str]) {
     eprintln!("message: {}", err.trim());
     for p in parts {
@@ -118,15 +147,7 @@ fn has(err: &str, parts: &[&str]) {
 fn the_untouched_archive_runs() {
     // The baseline the hostile cases differ from: the same .ssp built from the real FMU works.
     let c = Case::new();
-    std::fs::write(c.path("case.ssp"), ssp(motor_fmu(|_| {}), vec![])).unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_microrobot"))
-        .args(["run".as_ref(), c.path("case.ssp").as_os_str(), "--out".as_ref(), c.path("out").as_os_str()])
-        .env("TMPDIR", c.path("tmp"))
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(c.path("out/results.csv").is_file());
-    assert_eq!(std::fs::read_dir(c.path("tmp")).unwrap().count(), 0, "temp folders left behind");
+    c.run_ssp_succeeds(&ssp(motor_fmu(|_| {}), vec![]), &[]);
 }
 
 #[test]
@@ -161,10 +182,8 @@ fn ssp_symlink_entry_is_refused() {
 
 #[test]
 fn fmu_entry_escaping_from_inside_the_ssp_is_refused() {
-    let c = Case::new();
     let fmu = motor_fmu(|e| e.push(("binaries/linux64/../../../../../escaped.so".into(), b"x".to_vec())));
-    let e = c.run_ssp(&ssp(fmu, vec![]));
-    has(&e, &["FMU ", "VibrationMotor.fmu", "escaped.so", "'..' component"]);
+    fmu_is_refused(fmu, &["FMU ", "VibrationMotor.fmu", "escaped.so", "'..' component"]);
 }
 
 #[test]
@@ -261,28 +280,22 @@ fn enormous_ssd_is_refused() {
 
 /// The FMU with its modelDescription.xml rewritten by `edit`.
 fn motor_with_md(edit: impl FnOnce(String) -> String) -> Vec<u8> {
-    motor_fmu(|e| {
-        let md = e.iter_mut().find(|(n, _)| n == "modelDescription.xml").unwrap();
-        md.1 = edit(String::from_utf8(md.1.clone()).unwrap()).into_bytes();
-    })
+    motor_fmu(|e| edit_description(e, |_| {}, edit))
 }
 
 #[test]
 fn thousands_of_variables_are_refused() {
-    let c = Case::new();
     let fmu = motor_with_md(|md| {
         let vars: String = (0..60_000)
             .map(|i| format!("<ScalarVariable name=\"junk{i}\" valueReference=\"{}\" causality=\"local\"><Real/></ScalarVariable>\n", 1_000_000 + i))
             .collect();
         md.replacen("<ModelVariables>", &format!("<ModelVariables>\n{vars}"), 1)
     });
-    let e = c.run_ssp(&ssp(fmu, vec![]));
-    has(&e, &["VibrationMotor.fmu", "declares 60", "variables; the limit is 50000"]);
+    fmu_is_refused(fmu, &["VibrationMotor.fmu", "declares 60", "variables; the limit is 50000"]);
 }
 
 #[test]
 fn duplicate_value_references_are_refused() {
-    let c = Case::new();
     let fmu = motor_with_md(|md| {
         // A second Real variable with the value reference of the first Real.
         let vr = md.split("valueReference=\"").nth(1).unwrap().split('"').next().unwrap().to_string();
@@ -296,8 +309,7 @@ fn duplicate_value_references_are_refused() {
         );
         md.replacen("</ModelVariables>", &format!("{var}</ModelVariables>"), 1)
     });
-    let e = c.run_ssp(&ssp(fmu, vec![]));
-    has(&e, &["VibrationMotor.fmu", "\"impostor\" share the Real valueReference"]);
+    fmu_is_refused(fmu, &["VibrationMotor.fmu", "\"impostor\" share the Real valueReference"]);
 }
 
 fn replace_binary(bytes: impl FnOnce(&[u8]) -> Vec<u8>) -> Vec<u8> {
@@ -309,13 +321,11 @@ fn replace_binary(bytes: impl FnOnce(&[u8]) -> Vec<u8>) -> Vec<u8> {
 
 #[test]
 fn missing_binary_is_refused_naming_the_platforms_present() {
-    let c = Case::new();
     let fmu = motor_fmu(|e| {
         e.retain(|(n, _)| !n.starts_with("binaries/"));
         e.push(("binaries/win64/VibrationMotor.dll".into(), b"MZ".to_vec()));
     });
-    let e = c.run_ssp(&ssp(fmu, vec![]));
-    has(&e, &["VibrationMotor.fmu", "binaries/linux64/VibrationMotor.so is missing", "[\"win64\"]"]);
+    fmu_is_refused(fmu, &["VibrationMotor.fmu", "binaries/linux64/VibrationMotor.so is missing", "[\"win64\"]"]);
 }
 
 #[test]
@@ -353,84 +363,61 @@ fn not_a_zip_is_refused() {
 fn motor3_fmu(edit: impl FnOnce(&mut Vec<(String, Vec<u8>)>)) -> Vec<u8> {
     let path = root().join("out/fmus/fmi3/VibrationMotor.fmu");
     assert!(path.is_file(), "{} is missing: run `cargo fmus` first", path.display());
-    let mut e = entries_of(&path);
-    edit(&mut e);
-    zip_bytes(&e)
+    edited_zip(entries_of(&path), edit)
 }
 
 /// The FMI 3.0 FMU with its modelDescription.xml rewritten by `edit`.
 fn motor3_with_md(edit: impl FnOnce(String) -> String) -> Vec<u8> {
     motor3_fmu(|e| {
-        let md = e.iter_mut().find(|(n, _)| n == "modelDescription.xml").unwrap();
-        let text = String::from_utf8(md.1.clone()).unwrap();
-        assert!(text.contains("fmiVersion=\"3.0\""), "not an FMI 3.0 description");
-        md.1 = edit(text).into_bytes();
+        let check = |text: &str| assert!(text.contains("fmiVersion=\"3.0\""), "not an FMI 3.0 description");
+        edit_description(e, check, edit)
     })
 }
 
 #[test]
 fn the_untouched_fmi3_archive_runs() {
     let c = Case::new();
-    std::fs::write(c.path("case.ssp"), ssp(motor3_fmu(|_| {}), vec![])).unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_microrobot"))
-        .args(["run", "--stop", "0.001"])
-        .arg(c.path("case.ssp"))
-        .arg("--out")
-        .arg(c.path("out"))
-        .env("TMPDIR", c.path("tmp"))
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(c.path("out/results.csv").is_file());
-    assert_eq!(std::fs::read_dir(c.path("tmp")).unwrap().count(), 0, "temp folders left behind");
+    c.run_ssp_succeeds(&ssp(motor3_fmu(|_| {}), vec![]), &["--stop".as_ref(), "0.001".as_ref()]);
 }
 
 #[test]
 fn fmi3_variable_of_a_type_the_master_cannot_use_is_refused_naming_it() {
-    let c = Case::new();
     let fmu = motor3_with_md(|md| {
         md.replacen("<ModelVariables>", "<ModelVariables><Float32 name=\"junk\" valueReference=\"999999\"/>", 1)
     });
-    let e = c.run_ssp(&ssp(fmu, vec![]));
-    has(&e, &["VibrationMotor.fmu", "variable \"junk\": type Float32 is not supported"]);
+    fmu_is_refused(fmu, &["VibrationMotor.fmu", "variable \"junk\": type Float32 is not supported"]);
 }
 
 #[test]
 fn fmi3_model_structure_naming_no_variable_is_refused() {
-    let c = Case::new();
     let fmu = motor3_with_md(|md| {
         let at = md.find("<Output valueReference=\"").expect("an Output") + "<Output valueReference=\"".len();
         let end = at + md[at..].find('"').unwrap();
         format!("{}424242{}", &md[..at], &md[end..])
     });
-    let e = c.run_ssp(&ssp(fmu, vec![]));
-    has(&e, &["VibrationMotor.fmu", "ModelStructure Output names valueReference 424242"]);
+    fmu_is_refused(fmu, &["VibrationMotor.fmu", "ModelStructure Output names valueReference 424242"]);
 }
 
 #[test]
 fn fmi3_duplicate_value_references_are_refused() {
-    let c = Case::new();
     let fmu = motor3_with_md(|md| {
         let vr = md.split("<Float64 ").nth(1).unwrap().split("valueReference=\"").nth(1).unwrap();
         let vr = vr.split('"').next().unwrap().to_string();
         let var = format!("<Float64 name=\"impostor\" valueReference=\"{vr}\" causality=\"output\"/>");
         md.replacen("</ModelVariables>", &format!("{var}</ModelVariables>"), 1)
     });
-    let e = c.run_ssp(&ssp(fmu, vec![]));
-    has(&e, &["VibrationMotor.fmu", "\"impostor\" share the Real valueReference"]);
+    fmu_is_refused(fmu, &["VibrationMotor.fmu", "\"impostor\" share the Real valueReference"]);
 }
 
 #[test]
 fn fmi3_fmu_with_only_fmi2_platform_folders_is_refused_naming_the_folder_it_needs() {
-    let c = Case::new();
     let fmu = motor3_fmu(|e| {
         for (n, _) in e.iter_mut() {
             *n = n.replace("binaries/x86_64-linux/", "binaries/linux64/");
         }
         e.retain(|(n, _)| !n.starts_with("binaries/") || n.starts_with("binaries/linux64/"));
     });
-    let e = c.run_ssp(&ssp(fmu, vec![]));
-    has(&e, &["VibrationMotor.fmu", "binaries/x86_64-linux/VibrationMotor.so is missing", "[\"linux64\"]"]);
+    fmu_is_refused(fmu, &["VibrationMotor.fmu", "binaries/x86_64-linux/VibrationMotor.so is missing", "[\"linux64\"]"]);
 }
 
 #[test]
@@ -451,8 +438,6 @@ fn fmi3_description_over_a_library_without_fmi3_functions_is_refused_naming_them
 
 #[test]
 fn an_unknown_fmi_version_is_refused() {
-    let c = Case::new();
     let fmu = motor3_with_md(|md| md.replacen("fmiVersion=\"3.0\"", "fmiVersion=\"4.0\"", 1));
-    let e = c.run_ssp(&ssp(fmu, vec![]));
-    has(&e, &["VibrationMotor.fmu", "fmiVersion \"4.0\"; only FMI 2.0 and 3.0 are supported"]);
+    fmu_is_refused(fmu, &["VibrationMotor.fmu", "fmiVersion \"4.0\"; only FMI 2.0 and 3.0 are supported"]);
 }

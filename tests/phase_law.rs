@@ -8,28 +8,16 @@
 //! checked here are what the phase law achieves, with a margin, and that it beats eq (11)'s
 //! angle by more than a factor 3.
 
+#[path = "common/master.rs"]
+mod common;
+use common::{fmu_dir, root};
 use microrobot::master::{self, RunOptions};
 use microrobot_models::closed_loop::{run_config, ClosedLoopConfig, Summary};
-use std::path::PathBuf;
 
 /// The phase law's figures on scenario (c) (docs/angle-bound.md: 25.0 urad, 4.54 um, -1.64 um).
 const MAX_THETA: f64 = 30e-6;
 const MAX_E_X: f64 = 5.0e-6;
 const E_X_TF: f64 = 2.5e-6;
-
-fn root() -> PathBuf {
-    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// The built FMUs; fails (never skips) when one is missing.
-fn fmu_dir(ids: &[&str]) -> PathBuf {
-    let dir = root().join("out/fmus");
-    for id in ids {
-        let f = dir.join(format!("{id}.fmu"));
-        assert!(f.is_file(), "{} is missing: run `cargo fmus` first to build the FMUs", f.display());
-    }
-    dir
-}
 
 fn check(label: &str, s: &Summary) {
     eprintln!(

@@ -9,7 +9,16 @@ pub fn root() -> PathBuf {
 
 /// The built FMUs; fails (never skips) when one is missing.
 pub fn fmu_dir(ids: &[&str]) -> PathBuf {
-    let dir = root().join("out/fmus");
+    built_fmus("out/fmus", ids)
+}
+
+/// The FMI 3.0 FMUs `cargo fmus` writes to out/fmus/fmi3; fails (never skips) when one is missing.
+pub fn fmi3_dir(ids: &[&str]) -> PathBuf {
+    built_fmus("out/fmus/fmi3", ids)
+}
+
+fn built_fmus(folder: &str, ids: &[&str]) -> PathBuf {
+    let dir = root().join(folder);
     for id in ids {
         let f = dir.join(format!("{id}.fmu"));
         assert!(f.is_file(), "{} is missing: run `cargo fmus` first to build the FMUs", f.display());
