@@ -21,7 +21,7 @@ use std::sync::Arc;
 
 pub use fmi2::REQUIRED_FUNCTIONS;
 pub use fmi3::REQUIRED_FUNCTIONS as REQUIRED_FMI3_FUNCTIONS;
-use messages::{allocate, record, release, take_messages, LogSink};
+use messages::{allocate, c_text, record, release, take_messages, LogSink};
 pub use messages::{fmu_logger, LogReceiver, MessageLog};
 
 /// The FMI version of an FMU, from its modelDescription.xml's `fmiVersion`.
@@ -312,6 +312,21 @@ macro_rules! either {
     };
 }
 
+/// An Integer or Boolean getter or setter: the handle's call of the same name, checked and
+/// named as the FMU's version names it.
+macro_rules! scalar_call {
+    ($name:ident, $values:ty, $fmi2:literal, $fmi3:literal) => {
+        pub fn $name(&mut self, vrs: &[u32], values: $values) -> Result<(), FmuError> {
+            if vrs.is_empty() {
+                return Ok(());
+            }
+            let m = self.mark();
+            let s = either!(self, h => h.$name(vrs, values));
+            self.check(s, self.call_name($fmi2, $fmi3), m)
+        }
+    };
+}
+
 impl Instance {
     /// fmi2Instantiate or fmi3InstantiateCoSimulation, as the FMU's version says.
     pub fn instantiate(library: Arc<Library>, name: &str) -> Result<Instance, Error> {
@@ -393,6 +408,21 @@ impl Instance {
         }
     }
 
+    /// `check` of the call named `call2` in FMI 2, `call3` in FMI 3; on success the instance is
+    /// in `phase`.
+    fn check_then_enter(
+        &mut self,
+        status: i32,
+        mark: usize,
+        phase: Phase,
+        call2: &'static str,
+        call3: &'static str,
+    ) -> Result<(), FmuError> {
+        self.check(status, self.call_name(call2, call3), mark)?;
+        self.phase = phase;
+        Ok(())
+    }
+
     fn error(&self, call: &'static str, status: Option<i32>, messages: Vec<String>) -> FmuError {
         FmuError { instance: self.name.clone(), call, time: self.time, status, messages }
     }
@@ -408,17 +438,13 @@ impl Instance {
     pub fn enter_initialization_mode(&mut self) -> Result<(), FmuError> {
         let m = self.mark();
         let s = either!(self, h => h.enter_initialization_mode());
-        self.check(s, self.call_name("fmi2EnterInitializationMode", "fmi3EnterInitializationMode"), m)?;
-        self.phase = Phase::Initializing;
-        Ok(())
+        self.check_then_enter(s, m, Phase::Initializing, "fmi2EnterInitializationMode", "fmi3EnterInitializationMode")
     }
 
     pub fn exit_initialization_mode(&mut self) -> Result<(), FmuError> {
         let m = self.mark();
         let s = either!(self, h => h.exit_initialization_mode());
-        self.check(s, self.call_name("fmi2ExitInitializationMode", "fmi3ExitInitializationMode"), m)?;
-        self.phase = Phase::Stepping;
-        Ok(())
+        self.check_then_enter(s, m, Phase::Stepping, "fmi2ExitInitializationMode", "fmi3ExitInitializationMode")
     }
 
     /// One communication step. An FMI 3 FMU that asks to end the simulation
@@ -456,6 +482,15 @@ impl Instance {
         Err(self.error("fmi3DoStep", Some(report.status), messages))
     }
 
+    /// `status` of a Real get or set: fmiXOK, or the error naming the call.
+    #[inline(always)]
+    fn real_checked(&mut self, status: i32, call2: &'static str, call3: &'static str) -> Result<(), FmuError> {
+        if status == 0 {
+            return Ok(());
+        }
+        self.real_failed(status, call2, call3)
+    }
+
     /// A Real get or set that returned `status`, not fmiXOK.
     #[cold]
     #[inline(never)]
@@ -470,10 +505,7 @@ impl Instance {
             return Ok(());
         }
         let s = unsafe { (self.hot.fns.set_real)(self.hot.target, vrs.as_ptr(), vrs.len(), values.as_ptr()) } as i32;
-        if s == 0 {
-            return Ok(());
-        }
-        self.real_failed(s, "fmi2SetReal", "fmi3SetFloat64")
+        self.real_checked(s, "fmi2SetReal", "fmi3SetFloat64")
     }
 
     #[inline(always)]
@@ -484,10 +516,7 @@ impl Instance {
         }
         let s =
             unsafe { (self.hot.fns.get_real)(self.hot.target, vrs.as_ptr(), vrs.len(), values.as_mut_ptr()) } as i32;
-        if s == 0 {
-            return Ok(());
-        }
-        self.real_failed(s, "fmi2GetReal", "fmi3GetFloat64")
+        self.real_checked(s, "fmi2GetReal", "fmi3GetFloat64")
     }
 
     /// fmi2GetRealOutputDerivatives: `values[i]` = the `orders[i]`-th time derivative of output
@@ -500,10 +529,8 @@ impl Instance {
             return Ok(());
         };
         let s = unsafe { get(self.hot.target, vrs.as_ptr(), vrs.len(), orders.as_ptr(), values.as_mut_ptr()) } as i32;
-        if s == 0 {
-            return Ok(());
-        }
-        self.check(s, "fmi2GetRealOutputDerivatives", usize::MAX)
+        // Only an FMI 2.0 FMU has these calls.
+        self.real_checked(s, "fmi2GetRealOutputDerivatives", "fmi2GetRealOutputDerivatives")
     }
 
     /// fmi2SetRealInputDerivatives: the `orders[i]`-th time derivative of input `vrs[i]` at the
@@ -516,47 +543,14 @@ impl Instance {
             return Ok(());
         };
         let s = unsafe { set(self.hot.target, vrs.as_ptr(), vrs.len(), orders.as_ptr(), values.as_ptr()) } as i32;
-        if s == 0 {
-            return Ok(());
-        }
-        self.check(s, "fmi2SetRealInputDerivatives", usize::MAX)
+        // Only an FMI 2.0 FMU has these calls.
+        self.real_checked(s, "fmi2SetRealInputDerivatives", "fmi2SetRealInputDerivatives")
     }
 
-    pub fn set_integer(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmuError> {
-        if vrs.is_empty() {
-            return Ok(());
-        }
-        let m = self.mark();
-        let s = either!(self, h => h.set_integer(vrs, values));
-        self.check(s, self.call_name("fmi2SetInteger", "fmi3SetInt32"), m)
-    }
-
-    pub fn get_integer(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError> {
-        if vrs.is_empty() {
-            return Ok(());
-        }
-        let m = self.mark();
-        let s = either!(self, h => h.get_integer(vrs, values));
-        self.check(s, self.call_name("fmi2GetInteger", "fmi3GetInt32"), m)
-    }
-
-    pub fn set_boolean(&mut self, vrs: &[u32], values: &[i32]) -> Result<(), FmuError> {
-        if vrs.is_empty() {
-            return Ok(());
-        }
-        let m = self.mark();
-        let s = either!(self, h => h.set_boolean(vrs, values));
-        self.check(s, self.call_name("fmi2SetBoolean", "fmi3SetBoolean"), m)
-    }
-
-    pub fn get_boolean(&mut self, vrs: &[u32], values: &mut [i32]) -> Result<(), FmuError> {
-        if vrs.is_empty() {
-            return Ok(());
-        }
-        let m = self.mark();
-        let s = either!(self, h => h.get_boolean(vrs, values));
-        self.check(s, self.call_name("fmi2GetBoolean", "fmi3GetBoolean"), m)
-    }
+    scalar_call!(set_integer, &[i32], "fmi2SetInteger", "fmi3SetInt32");
+    scalar_call!(get_integer, &mut [i32], "fmi2GetInteger", "fmi3GetInt32");
+    scalar_call!(set_boolean, &[i32], "fmi2SetBoolean", "fmi3SetBoolean");
+    scalar_call!(get_boolean, &mut [i32], "fmi2GetBoolean", "fmi3GetBoolean");
 
     pub fn set_string(&mut self, vrs: &[u32], values: &[&str]) -> Result<(), FmuError> {
         if vrs.is_empty() {

@@ -5,7 +5,7 @@
 //! through adapters with the fmi2 signatures (see [`HotPath`]), so the step loop has no
 //! version branch.
 
-use super::{record, HotPath, LogSink, StepFunctions, STEP_REPORTED};
+use super::{c_text, record, HotPath, LogSink, StepFunctions, STEP_REPORTED};
 use crate::master::{config, Error};
 use fmi_sys::fmi2 as f2;
 use fmi_sys::fmi3 as f;
@@ -81,33 +81,25 @@ unsafe extern "C" fn do_step_adapter(target: f2::fmi2Component, t: f64, h: f64, 
     s as f2::fmi2Status
 }
 
-/// fmi3GetFloat64 of scalars (nValues = nvr) as an fmi2GetReal on a `Hot3`.
-///
-/// # Safety
-/// `target` is the `Hot3` of a live instance; `vrs` and `values` hold `n` elements.
-unsafe extern "C" fn get_real_adapter(
-    target: f2::fmi2Component,
-    vrs: *const u32,
-    n: usize,
-    values: *mut f64,
-) -> f2::fmi2Status {
-    let hot = unsafe { &*(target as *const Hot3) };
-    (unsafe { (hot.step.get_float64)(hot.instance, vrs, n, values, n) }) as i32 as f2::fmi2Status
+/// fmi3GetFloat64 / fmi3SetFloat64 of scalars (nValues = nvr) as an fmi2GetReal / fmi2SetReal
+/// on a `Hot3`, so that the hot path calls one function pointer for both versions.
+macro_rules! float64_adapter {
+    ($name:ident, $call:ident, $values:ty) => {
+        /// # Safety
+        /// `target` is the `Hot3` of a live instance; `vrs` and `values` hold `n` elements.
+        unsafe extern "C" fn $name(
+            target: f2::fmi2Component,
+            vrs: *const u32,
+            n: usize,
+            values: $values,
+        ) -> f2::fmi2Status {
+            let hot = unsafe { &*(target as *const Hot3) };
+            (unsafe { (hot.step.$call)(hot.instance, vrs, n, values, n) }) as i32 as f2::fmi2Status
+        }
+    };
 }
-
-/// fmi3SetFloat64 of scalars as an fmi2SetReal on a `Hot3`.
-///
-/// # Safety
-/// As [`get_real_adapter`].
-unsafe extern "C" fn set_real_adapter(
-    target: f2::fmi2Component,
-    vrs: *const u32,
-    n: usize,
-    values: *const f64,
-) -> f2::fmi2Status {
-    let hot = unsafe { &*(target as *const Hot3) };
-    (unsafe { (hot.step.set_float64)(hot.instance, vrs, n, values, n) }) as i32 as f2::fmi2Status
-}
+float64_adapter!(get_real_adapter, get_float64, *mut f64);
+float64_adapter!(set_real_adapter, set_float64, *const f64);
 
 impl Api3 {
     /// Loads `path` (already checked to be a shared library of this machine); `fmu` names the
@@ -162,13 +154,7 @@ unsafe extern "C" fn log_message(
     message: f::fmi3String,
 ) {
     let _ = std::panic::catch_unwind(|| {
-        let text = |p: *const c_char| {
-            if p.is_null() {
-                String::new()
-            } else {
-                unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-            }
-        };
+        let text = |p| unsafe { c_text(p) };
         // SAFETY: every instance's instanceEnvironment is its LogSink, alive as long as it is.
         let sink = unsafe { (env as *const LogSink).as_ref() };
         let name = sink.map(|s| s.name.clone()).unwrap_or_default();

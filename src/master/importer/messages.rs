@@ -95,17 +95,23 @@ unsafe extern "C" fn microrobot_record_message(
     message: *const c_char,
 ) {
     let _ = std::panic::catch_unwind(|| {
-        let text = |p: *const c_char| {
-            if p.is_null() {
-                String::new()
-            } else {
-                unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
-            }
-        };
+        let text = |p| unsafe { c_text(p) };
         // SAFETY: every instance's componentEnvironment is its LogSink, alive as long as it is.
         let sink = unsafe { (env as *const LogSink).as_ref() };
         record(sink, &text(instance), status as i32, &text(category), text(message));
     });
+}
+
+/// A message string from an FMU's logger call, empty for null.
+///
+/// # Safety
+/// `p` is null or NUL-terminated.
+pub(super) unsafe fn c_text(p: *const c_char) -> String {
+    if p.is_null() {
+        String::new()
+    } else {
+        unsafe { CStr::from_ptr(p) }.to_string_lossy().into_owned()
+    }
 }
 
 pub(super) fn record(sink: Option<&LogSink>, name: &str, status: i32, category: &str, message: String) {

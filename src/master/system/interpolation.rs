@@ -46,18 +46,23 @@ impl OrderUse {
 pub(super) struct Interpolation {
     pub(super) in_order: Vec<u8>,
     pub(super) in_upstream: Vec<bool>,
-    pub(super) in_der_vrs: Vec<u32>,
-    pub(super) in_der_orders: Vec<i32>,
-    pub(super) in_der_buf: Vec<f64>,
+    pub(super) in_der: Derivatives,
     /// The interpolated inputs' value references, and their values and derivatives at the
     /// step's end (see `Node::set_end_of_step_inputs`).
     pub(super) end_vrs: Vec<u32>,
     pub(super) end_buf: Vec<f64>,
     pub(super) end_der_buf: Vec<f64>,
-    pub(super) out_der_vrs: Vec<u32>,
-    pub(super) out_der_orders: Vec<i32>,
+    pub(super) out_der: Derivatives,
     pub(super) out_der_dst: Vec<usize>,
-    pub(super) out_der_buf: Vec<f64>,
+}
+
+/// The arguments of one fmi2SetRealInputDerivatives or fmi2GetRealOutputDerivatives: value
+/// references, derivative orders and the values.
+#[derive(Default)]
+pub(super) struct Derivatives {
+    pub(super) vrs: Vec<u32>,
+    pub(super) orders: Vec<i32>,
+    pub(super) values: Vec<f64>,
 }
 
 impl Node {
@@ -70,7 +75,7 @@ impl Node {
     /// Any other source is still at t and its Taylor polynomial extrapolates over the step.
     #[inline(always)]
     fn set_interpolated_inputs(&mut self, values: &[f64], ders: &[f64], h: f64, shift: bool) -> Result<(), FmuError> {
-        if self.interp.in_der_vrs.is_empty() {
+        if self.interp.in_der.vrs.is_empty() {
             return self.set_inputs(values);
         }
         let it = &mut self.interp;
@@ -87,15 +92,15 @@ impl Node {
             let (u0, d1_0) =
                 if shift && it.in_upstream[j] { (u - h * (d1 - 0.5 * h * d2), d1 - h * d2) } else { (u, d1) };
             self.in_buf[j] = u0;
-            it.in_der_buf[d] = d1_0;
+            it.in_der.values[d] = d1_0;
             d += 1;
             if k >= 2 {
-                it.in_der_buf[d] = d2;
+                it.in_der.values[d] = d2;
                 d += 1;
             }
         }
         self.instance.set_real(&self.in_vrs, &self.in_buf)?;
-        self.instance.set_input_derivatives(&it.in_der_vrs, &it.in_der_orders, &it.in_der_buf)
+        self.instance.set_input_derivatives(&it.in_der.vrs, &it.in_der.orders, &it.in_der.values)
     }
 
     /// After the step, the interpolated inputs are set again to their polynomial's value and
@@ -116,8 +121,8 @@ impl Node {
             if k == 0 {
                 continue;
             }
-            let d1 = it.in_der_buf[d];
-            let d2 = if k >= 2 { it.in_der_buf[d + 1] } else { 0.0 };
+            let d1 = it.in_der.values[d];
+            let d2 = if k >= 2 { it.in_der.values[d + 1] } else { 0.0 };
             it.end_buf[p] = self.in_buf[j] + h * (d1 + 0.5 * h * d2);
             it.end_der_buf[d] = d1 + h * d2;
             if k >= 2 {
@@ -127,7 +132,7 @@ impl Node {
             d += k as usize;
         }
         self.instance.set_real(&it.end_vrs, &it.end_buf)?;
-        self.instance.set_input_derivatives(&it.in_der_vrs, &it.in_der_orders, &it.end_der_buf)
+        self.instance.set_input_derivatives(&it.in_der.vrs, &it.in_der.orders, &it.end_der_buf)
     }
 
     /// `get_outputs`, then one fmi2GetRealOutputDerivatives with the derivatives its consumers
@@ -136,11 +141,11 @@ impl Node {
     pub(super) fn get_outputs_and_derivatives(&mut self, values: &mut [f64], ders: &mut [f64]) -> Result<(), FmuError> {
         self.get_outputs(values)?;
         let it = &mut self.interp;
-        if it.out_der_vrs.is_empty() {
+        if it.out_der.vrs.is_empty() {
             return Ok(());
         }
-        self.instance.get_output_derivatives(&it.out_der_vrs, &it.out_der_orders, &mut it.out_der_buf)?;
-        for (&dst, &v) in it.out_der_dst.iter().zip(&it.out_der_buf) {
+        self.instance.get_output_derivatives(&it.out_der.vrs, &it.out_der.orders, &mut it.out_der.values)?;
+        for (&dst, &v) in it.out_der_dst.iter().zip(&it.out_der.values) {
             ders[dst] = v;
         }
         Ok(())
@@ -214,16 +219,16 @@ impl System {
                 it.in_upstream.push(position[from] < position[i]);
                 let vr = node.in_vrs[it.in_order.len() - 1];
                 for o in 1..=k {
-                    it.in_der_vrs.push(vr);
-                    it.in_der_orders.push(o as i32);
+                    it.in_der.vrs.push(vr);
+                    it.in_der.orders.push(o as i32);
                 }
                 if k > 0 {
                     it.end_vrs.push(vr);
                 }
                 wanted[src] = wanted[src].max(k);
             }
-            it.in_der_buf = vec![0.0; it.in_der_vrs.len()];
-            it.end_der_buf = vec![0.0; it.in_der_vrs.len()];
+            it.in_der.values = vec![0.0; it.in_der.vrs.len()];
+            it.end_der_buf = vec![0.0; it.in_der.vrs.len()];
             it.end_buf = vec![0.0; it.end_vrs.len()];
             node.interp = it;
         }
@@ -232,12 +237,12 @@ impl System {
             for (k, &vr) in node.out_vrs.iter().enumerate() {
                 let slot = node.out_start + k;
                 for o in 1..=wanted[slot] {
-                    it.out_der_vrs.push(vr);
-                    it.out_der_orders.push(o as i32);
+                    it.out_der.vrs.push(vr);
+                    it.out_der.orders.push(o as i32);
                     it.out_der_dst.push(2 * slot + o as usize - 1);
                 }
             }
-            it.out_der_buf = vec![0.0; it.out_der_vrs.len()];
+            it.out_der.values = vec![0.0; it.out_der.vrs.len()];
         }
         self.interpolation = order;
         Ok(())

@@ -127,6 +127,26 @@ fn check_connectors(spec: &SystemSpec, packages: &[Arc<FmuPackage>]) -> Result<(
     Ok(())
 }
 
+/// The `end` ("start" or "end") of the connection `text`, `component.variable`, has causality
+/// `wanted`.
+fn connection_end_is(
+    text: &str,
+    end: &str,
+    component: &str,
+    variable: &fmi_model_description::ScalarVariable,
+    wanted: Causality,
+) -> Result<(), Error> {
+    if variable.causality() == wanted {
+        return Ok(());
+    }
+    let what = if wanted == Causality::Output { "an output" } else { "an input" };
+    config(format!(
+        "{text}: the {end} {component}.{} is not {what} (causality {})",
+        variable.name,
+        variable.causality()
+    ))
+}
+
 /// Each connection runs from an output to an input of the same type (Real), each input has at
 /// most one. Returns each component's connected outputs (name, value reference), in order.
 fn check_connections(spec: &SystemSpec, packages: &[Arc<FmuPackage>]) -> Result<Vec<Vec<(String, u32)>>, Error> {
@@ -136,22 +156,8 @@ fn check_connections(spec: &SystemSpec, packages: &[Arc<FmuPackage>]) -> Result<
         let (sc, sv) = (&spec.components[k.start.0], packages[k.start.0].variable(&k.start.1).unwrap().1);
         let (ec, ev) = (&spec.components[k.end.0], packages[k.end.0].variable(&k.end.1).unwrap().1);
         let text = format!("connection {}.{} -> {}.{}", sc.name, k.start.1, ec.name, k.end.1);
-        if sv.causality() != Causality::Output {
-            return config(format!(
-                "{text}: the start {}.{} is not an output (causality {})",
-                sc.name,
-                sv.name,
-                sv.causality()
-            ));
-        }
-        if ev.causality() != Causality::Input {
-            return config(format!(
-                "{text}: the end {}.{} is not an input (causality {})",
-                ec.name,
-                ev.name,
-                ev.causality()
-            ));
-        }
+        connection_end_is(&text, "start", &sc.name, sv, Causality::Output)?;
+        connection_end_is(&text, "end", &ec.name, ev, Causality::Input)?;
         if sv.base_type() != ev.base_type() {
             return config(format!(
                 "type mismatch in {text}: {} is {} but {} is {}",
