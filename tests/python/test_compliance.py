@@ -26,18 +26,24 @@ def _fmutool():
     return [found]
 
 
-def test_fmutool_check(any_fmu):
-    proc = subprocess.run(_fmutool() + ["-input", str(any_fmu), "-check"],
+def fmutool_check(fmu, version, semantic_verdict):
+    """`fmutool -check` on `fmu` passes: compliant with FMI `version` ("2.0", "3.0"), its
+    `semantic_verdict` line, and no finding above INFO."""
+    proc = subprocess.run(_fmutool() + ["-input", str(fmu), "-check"],
                           capture_output=True, text=True, timeout=120,
                           env=dict(os.environ, PYTHONIOENCODING="utf-8"))
     out = proc.stdout + proc.stderr
     assert proc.returncode == 0, out
-    assert "seems to be compliant with FMI-2.0" in out, out
-    assert "No semantic error" in out, out
+    assert f"seems to be compliant with FMI-{version}" in out, out
+    assert semantic_verdict in out, out
     # fmutool prefixes each line with its level ("INFO     | ..."); anything
     # else than INFO is a finding.
     levels = {line.split("|", 1)[0].strip() for line in out.splitlines() if "|" in line}
     assert levels <= {"INFO"}, out
+
+
+def test_fmutool_check(any_fmu):
+    fmutool_check(any_fmu, "2.0", "No semantic error")
 
 
 def test_default_experiment(any_fmu):
