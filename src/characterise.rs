@@ -125,17 +125,21 @@ fn write_atomic(dir: &Path, name: &str, bytes: &[u8]) -> Result<(), String> {
     crate::atomic::write(&dest, bytes).map(|_| ()).map_err(|e| format!("cannot write {}: {e}", dest.display()))
 }
 
-fn creep_map_csv(rows: &[CreepRow]) -> String {
-    let mut out = String::from(
-        "omega_rad_per_s,v_x_positive_spin_m_per_s,v_x_negative_spin_m_per_s,lifted_positive,lifted_negative\n",
-    );
+/// `head` (its lines end in a newline), then one line a row as `line` writes it.
+fn table_text<T>(head: &str, rows: &[T], line: impl Fn(&T) -> String) -> String {
+    let mut out = String::from(head);
     for r in rows {
-        out.push_str(&format!(
-            "{},{:.6e},{:.6e},{},{}\n",
-            r.omega, r.positive.v_x, r.negative.v_x, r.positive.lifted, r.negative.lifted
-        ));
+        out.push_str(&line(r));
+        out.push('\n');
     }
     out
+}
+
+fn creep_map_csv(rows: &[CreepRow]) -> String {
+    let head = "omega_rad_per_s,v_x_positive_spin_m_per_s,v_x_negative_spin_m_per_s,lifted_positive,lifted_negative\n";
+    table_text(head, rows, |r| {
+        format!("{},{:.6e},{:.6e},{},{}", r.omega, r.positive.v_x, r.negative.v_x, r.positive.lifted, r.negative.lifted)
+    })
 }
 
 fn fmt_speed(w: f64) -> String {
@@ -147,40 +151,22 @@ fn fmt_speed(w: f64) -> String {
 }
 
 fn speed_range_csv(table: &[SpeedRange]) -> String {
-    let mut out = String::from(
-        "mass_kg,omega_for_0_5_mm_per_s_rad_per_s,omega_for_1_5_mm_per_s_rad_per_s,hop_onset_rad_per_s,whole_robot_lift_off_rad_per_s\n",
-    );
-    for r in table {
-        out.push_str(&format!(
-            "{},{},{},{},{:.1}\n",
-            r.mass,
-            fmt_speed(r.omega_0_5),
-            fmt_speed(r.omega_1_5),
-            fmt_speed(r.hop_onset),
-            r.lift_off
-        ));
-    }
-    out
+    let head = "mass_kg,omega_for_0_5_mm_per_s_rad_per_s,omega_for_1_5_mm_per_s_rad_per_s,hop_onset_rad_per_s,whole_robot_lift_off_rad_per_s\n";
+    table_text(head, table, |r| {
+        let speeds = [r.omega_0_5, r.omega_1_5, r.hop_onset].map(fmt_speed);
+        format!("{},{},{},{},{:.1}", r.mass, speeds[0], speeds[1], speeds[2], r.lift_off)
+    })
 }
 
 /// The table as printed by `write_all`.
 pub fn speed_range_text(table: &[SpeedRange]) -> String {
-    let mut out = String::from(
-        "speed range (translation phase, positive spin, grid 700..2000 step 10 rad/s; '-' = not reached)\n\
-         M [kg]   w(0.5 mm/s)  w(1.5 mm/s)  hop onset  whole lift-off [rad/s]\n",
-    );
+    let head = "speed range (translation phase, positive spin, grid 700..2000 step 10 rad/s; '-' = not reached)\n\
+                M [kg]   w(0.5 mm/s)  w(1.5 mm/s)  hop onset  whole lift-off [rad/s]\n";
     let f = |w: f64| if w.is_nan() { "-".to_string() } else { format!("{w:.0}") };
-    for r in table {
-        out.push_str(&format!(
-            "{:<8} {:>11}  {:>11}  {:>9}  {:>9.0}\n",
-            r.mass,
-            f(r.omega_0_5),
-            f(r.omega_1_5),
-            f(r.hop_onset),
-            r.lift_off
-        ));
-    }
-    out
+    table_text(head, table, |r| {
+        let speeds = [r.omega_0_5, r.omega_1_5, r.hop_onset].map(f);
+        format!("{:<8} {:>11}  {:>11}  {:>9}  {:>9.0}", r.mass, speeds[0], speeds[1], speeds[2], r.lift_off)
+    })
 }
 
 /// Size of the PNG, pixels.
@@ -287,6 +273,24 @@ mod tests {
                 CreepRow { omega: w, positive: stats(w, -v), negative: stats(w, v) }
             })
             .collect()
+    }
+
+    #[test]
+    fn tables_write_one_line_a_row_with_unreached_speeds_blank_or_dashed() {
+        let row =
+            SpeedRange { mass: 0.5, omega_0_5: f64::NAN, omega_1_5: 1200.0, hop_onset: 1300.0, lift_off: 1234.56 };
+        let csv = speed_range_csv(&[row, row]);
+        let lines: Vec<&str> = csv.lines().collect();
+        assert_eq!(lines.len(), 3, "{csv}");
+        assert!(lines[0].starts_with("mass_kg,omega_for_0_5"), "{csv}");
+        assert_eq!(lines[1..], ["0.5,,1200,1300,1234.6"; 2], "{csv}");
+        assert!(csv.ends_with('\n'));
+        let text = speed_range_text(&[row]);
+        assert_eq!(text.lines().count(), 3, "{text}");
+        assert_eq!(text.lines().last().unwrap(), "0.5                -         1200       1300       1235", "{text}");
+        let creep = creep_map_csv(&synthetic()[..2]);
+        assert_eq!(creep.lines().count(), 3, "{creep}");
+        assert!(creep.lines().nth(1).unwrap().starts_with(&format!("{},", creep_map_omegas()[0])), "{creep}");
     }
 
     #[test]

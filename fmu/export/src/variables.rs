@@ -98,15 +98,24 @@ pub trait VarValue: sealed::Sealed {
     fn start_text(&self) -> String;
 }
 
-impl VarValue for f64 {
-    const TYPE: VarType = VarType::Real;
-    fn get_real(&self) -> Option<f64> {
-        Some(*self)
-    }
-    fn set_real(&mut self, v: f64) -> bool {
-        *self = v;
-        true
-    }
+/// A `Copy` scalar: its getter and setter read and write the value itself.
+macro_rules! copy_var_value {
+    ($t:ty, $var_type:ident, $get:ident, $set:ident, { $($rest:item)* }) => {
+        impl VarValue for $t {
+            const TYPE: VarType = VarType::$var_type;
+            fn $get(&self) -> Option<$t> {
+                Some(*self)
+            }
+            fn $set(&mut self, v: $t) -> bool {
+                *self = v;
+                true
+            }
+            $($rest)*
+        }
+    };
+}
+
+copy_var_value!(f64, Real, get_real, set_real, {
     fn is_finite(&self) -> bool {
         f64::is_finite(*self)
     }
@@ -114,35 +123,17 @@ impl VarValue for f64 {
         // Rust's shortest round-trip formatting, never locale-dependent.
         format!("{self:?}")
     }
-}
-
-impl VarValue for i32 {
-    const TYPE: VarType = VarType::Integer;
-    fn get_integer(&self) -> Option<i32> {
-        Some(*self)
-    }
-    fn set_integer(&mut self, v: i32) -> bool {
-        *self = v;
-        true
-    }
+});
+copy_var_value!(i32, Integer, get_integer, set_integer, {
     fn start_text(&self) -> String {
         self.to_string()
     }
-}
-
-impl VarValue for bool {
-    const TYPE: VarType = VarType::Boolean;
-    fn get_boolean(&self) -> Option<bool> {
-        Some(*self)
-    }
-    fn set_boolean(&mut self, v: bool) -> bool {
-        *self = v;
-        true
-    }
+});
+copy_var_value!(bool, Boolean, get_boolean, set_boolean, {
     fn start_text(&self) -> String {
         self.to_string()
     }
-}
+});
 
 impl VarValue for String {
     const TYPE: VarType = VarType::String;
@@ -233,12 +224,17 @@ pub const fn concat_decls<const N: usize>(params: &[ParamDecl], own: &[VariableD
         out[i] = VariableDecl::from_param(&params[i], i);
         i += 1;
     }
+    copy_from(&mut out, i, own);
+    out
+}
+
+/// `out[at..]` = `own`: the struct's own entries after its parameters'.
+const fn copy_from<T: Copy, const N: usize>(out: &mut [T; N], at: usize, own: &[T]) {
     let mut j = 0;
     while j < own.len() {
-        out[i + j] = own[j];
+        out[at + j] = own[j];
         j += 1;
     }
-    out
 }
 
 /// The Real offsets of a variables struct: its parameters' (each `base` + the field's offset in
@@ -259,11 +255,7 @@ pub const fn concat_offsets<const N: usize>(
         }
         i += 1;
     }
-    let mut j = 0;
-    while j < own.len() {
-        out[i + j] = own[j];
-        j += 1;
-    }
+    copy_from(&mut out, i, own);
     out
 }
 
@@ -446,30 +438,9 @@ macro_rules! fmu_variables {
                 $( if vr < $ty::PARAM_COUNT { return $crate::Params::set(&mut self.$pf, vr as usize, v); } )?
                 match vr { $( Self::$name => $crate::VarValue::set_real(&mut self.$name, v), )* _ => false }
             }
-            #[inline]
-            fn get_integer(&self, vr: u32) -> Option<i32> {
-                match vr { $( Self::$name => $crate::VarValue::get_integer(&self.$name), )* _ => None }
-            }
-            #[inline]
-            fn set_integer(&mut self, vr: u32, v: i32) -> bool {
-                match vr { $( Self::$name => $crate::VarValue::set_integer(&mut self.$name, v), )* _ => false }
-            }
-            #[inline]
-            fn get_boolean(&self, vr: u32) -> Option<bool> {
-                match vr { $( Self::$name => $crate::VarValue::get_boolean(&self.$name), )* _ => None }
-            }
-            #[inline]
-            fn set_boolean(&mut self, vr: u32, v: bool) -> bool {
-                match vr { $( Self::$name => $crate::VarValue::set_boolean(&mut self.$name, v), )* _ => false }
-            }
-            #[inline]
-            fn get_string(&self, vr: u32) -> Option<&str> {
-                match vr { $( Self::$name => $crate::VarValue::get_string(&self.$name), )* _ => None }
-            }
-            #[inline]
-            fn set_string(&mut self, vr: u32, v: &str) -> bool {
-                match vr { $( Self::$name => $crate::VarValue::set_string(&mut self.$name, v), )* _ => false }
-            }
+            $crate::__typed_access!(get_integer, set_integer, i32, $($name),*);
+            $crate::__typed_access!(get_boolean, set_boolean, bool, $($name),*);
+            $crate::__typed_access!(get_string, set_string, &str, $($name),*);
             #[inline]
             fn first_non_finite(&self, causality: $crate::Causality) -> Option<&'static str> {
                 $( if causality == $crate::Causality::Parameter {
@@ -483,6 +454,23 @@ macro_rules! fmu_variables {
                 } )*
                 None
             }
+        }
+    };
+}
+
+/// The getter and setter of one non-Real type by value reference, for `fmu_variables!`: each
+/// field answers through its `VarValue` (None / false when it is of another type).
+#[doc(hidden)]
+#[macro_export]
+macro_rules! __typed_access {
+    ($get:ident, $set:ident, $t:ty, $($name:ident),*) => {
+        #[inline]
+        fn $get(&self, vr: u32) -> Option<$t> {
+            match vr { $( Self::$name => $crate::VarValue::$get(&self.$name), )* _ => None }
+        }
+        #[inline]
+        fn $set(&mut self, vr: u32, v: $t) -> bool {
+            match vr { $( Self::$name => $crate::VarValue::$set(&mut self.$name, v), )* _ => false }
         }
     };
 }

@@ -101,15 +101,22 @@ unsafe extern "C" fn logger(
     LOG.lock().unwrap().push((status as u32, message));
 }
 
-#[cfg(miri)]
+/// The host's callbacks: only a logger, which records what it is given in `LOG`.
 fn callbacks() -> fmi2CallbackFunctions {
     fmi2CallbackFunctions {
-        logger: Some(logger),
+        logger: Some(host_logger()),
         allocateMemory: None,
         freeMemory: None,
         stepFinished: None,
         componentEnvironment: std::ptr::null_mut(),
     }
+}
+
+type Logger = unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
+
+#[cfg(miri)]
+fn host_logger() -> Logger {
+    logger
 }
 
 #[cfg(not(miri))]
@@ -129,18 +136,10 @@ unsafe extern "C" fn logger6(
 }
 
 #[cfg(not(miri))]
-fn callbacks() -> fmi2CallbackFunctions {
+fn host_logger() -> Logger {
     type Six = unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String, *const c_char);
-    type Var = unsafe extern "C" fn(*mut c_void, fmi2String, fmi2Status, fmi2String, fmi2String, ...);
     // SAFETY: see the module comment: our FMUs pass exactly one vararg, read as the sixth argument.
-    let logger = unsafe { std::mem::transmute::<Six, Var>(logger6) };
-    fmi2CallbackFunctions {
-        logger: Some(logger),
-        allocateMemory: None,
-        freeMemory: None,
-        stepFinished: None,
-        componentEnvironment: std::ptr::null_mut(),
-    }
+    unsafe { std::mem::transmute::<Six, Logger>(logger6) }
 }
 
 const OK: fmi2Status = 0;
