@@ -33,10 +33,11 @@ on stdout the wall time and points per second. Dask's progress bar is drawn on t
 from __future__ import annotations
 
 import argparse
-import csv
 import os
 import time
 from pathlib import Path
+
+from sweep_dask import dask_client, write_csv
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_GAINS = [5e4, 1e5, 2e5, 4e5]
@@ -130,7 +131,7 @@ def heat_maps(rows: list[dict], gains: list[float], masses: list[float], png: Pa
 
 def main(argv=None) -> list[dict]:
     args = parse_args(argv)
-    from distributed import Client, LocalCluster, progress
+    from distributed import progress
 
     if __name__ != "__main__":
         # imported (e.g. by the tests): ship simulate_point by value, so that the workers
@@ -140,15 +141,9 @@ def main(argv=None) -> list[dict]:
         cloudpickle.register_pickle_by_value(sys.modules[__name__])
 
     points = [(g, m) for m in args.masses for g in args.gains]
-    cluster = None
-    if args.scheduler:
-        client = Client(args.scheduler)
-    else:
-        n = args.workers or min(len(points), os.cpu_count() or 1)
-        cluster = LocalCluster(n_workers=n, threads_per_worker=args.threads, processes=True,
-                               dashboard_address=None)
-        client = Client(cluster)
-    try:
+    n = args.workers or min(len(points), os.cpu_count() or 1)
+    with dask_client(args.scheduler, n_workers=n, threads_per_worker=args.threads,
+                     processes=True) as client:
         client.run(warm_up)
         n_workers = len(client.scheduler_info()["workers"])
         t0 = time.perf_counter()
@@ -158,18 +153,9 @@ def main(argv=None) -> list[dict]:
             progress(futures)
         rows = client.gather(futures)
         wall = time.perf_counter() - t0
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
 
     rows.sort(key=lambda r: (r["M_kg"], r["k_theta"]))
-    args.csv.parent.mkdir(parents=True, exist_ok=True)
-    with open(args.csv, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (repr(r[k]) if isinstance(r[k], float) else r[k]) for k in COLUMNS})
+    write_csv(args.csv, rows, COLUMNS)
     title = f"scenario (c) fig10_closed_loop: {len(points)} runs of the Rust master on {n_workers} Dask worker(s)"
     heat_maps(rows, args.gains, args.masses, args.png, title)
     print()

@@ -50,7 +50,6 @@ hops part of the time (hop_fraction); lighter platforms hop more.
 from __future__ import annotations
 
 import argparse
-import csv
 import hashlib
 import math
 import os
@@ -60,6 +59,8 @@ import threading
 import time
 import zipfile
 from pathlib import Path
+
+from sweep_dask import dask_client, write_csv
 
 REPO = Path(__file__).resolve().parents[1]
 DEFAULT_MASSES = [0.06, 0.09, 0.12, 0.15, 0.18, 0.21, 0.24]
@@ -244,7 +245,6 @@ def format_table(rows: list[dict]) -> str:
 
 def main(argv=None) -> list[dict]:
     args = parse_args(argv)
-    from distributed import Client, LocalCluster
 
     if __name__ != "__main__":
         # imported (e.g. by the tests): ship this module's functions by value
@@ -255,15 +255,9 @@ def main(argv=None) -> list[dict]:
     bundle, digest = load_bundle(args.fmus)
     points = [(m, v) for v in args.voltages for m in args.masses]
 
-    cluster = None
-    if args.scheduler:
-        client = Client(args.scheduler)
-    else:
-        n_workers = args.workers or min(len(points), os.cpu_count() or 1)
-        cluster = LocalCluster(n_workers=n_workers, threads_per_worker=args.threads,
-                               processes=args.processes, dashboard_address=None)
-        client = Client(cluster)
-    try:
+    n_workers = args.workers or min(len(points), os.cpu_count() or 1)
+    with dask_client(args.scheduler, n_workers=n_workers, threads_per_worker=args.threads,
+                     processes=args.processes) as client:
         t0 = time.perf_counter()
         bundle_f = client.scatter(bundle, broadcast=True)
         futures = [client.submit(simulate_point, bundle_f, digest, m, v, args.duration,
@@ -271,18 +265,9 @@ def main(argv=None) -> list[dict]:
                    for m, v in points]
         rows = client.gather(futures)
         wall = time.perf_counter() - t0
-    finally:
-        client.close()
-        if cluster is not None:
-            cluster.close()
 
     rows.sort(key=lambda r: (r["V_d_V"], r["M_kg"]))
-    args.csv.parent.mkdir(parents=True, exist_ok=True)
-    with open(args.csv, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=COLUMNS)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: (repr(r[k]) if isinstance(r[k], float) else r[k]) for k in COLUMNS})
+    write_csv(args.csv, rows, COLUMNS)
     print(format_table(rows))
     print(f"{len(rows)} points in {wall:.1f} s wall; CSV: {args.csv}")
     return rows
