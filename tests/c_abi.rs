@@ -63,6 +63,13 @@ fn motor() -> Fmu {
     Fmu::load("VibrationMotor")
 }
 
+/// An instance of `fmu` named `name`, through initialization into Step Mode.
+fn initialized<'a>(fmu: &'a Fmu, name: &str) -> Instance<'a> {
+    let mut inst = Instance::new(fmu, name);
+    inst.init();
+    inst
+}
+
 type Call = fn(&mut Instance) -> fmi2Status;
 
 fn illegal_calls() -> Vec<(State, &'static str, Call)> {
@@ -421,8 +428,7 @@ fn fmu_state_round_trip_continues_bit_identically() {
         assert!(fmu.cap(|c| c.can_get_and_set_fmu_state), "{}: canGetAndSetFMUstate", fmu.id);
         assert!(fmu.cap(|c| c.can_serialize_fmu_state), "{}: canSerializeFMUstate", fmu.id);
         let h = fmu.step_size();
-        let mut a = Instance::new(&fmu, "A");
-        a.init();
+        let mut a = initialized(&fmu, "A");
         run_steps(&mut a, 0, 100, h, 0.0);
         let mut saved = null_mut();
         assert_eq!(a.get_fmu_state(&mut saved), OK);
@@ -455,8 +461,7 @@ fn fmu_state_round_trip_continues_bit_identically() {
 fn get_fmu_state_with_existing_state_reuses_it() {
     for fmu in Fmu::all() {
         let h = fmu.step_size();
-        let mut a = Instance::new(&fmu, "reuse");
-        a.init();
+        let mut a = initialized(&fmu, "reuse");
         let mut s = null_mut();
         assert_eq!(a.get_fmu_state(&mut s), OK);
         let first = s;
@@ -480,8 +485,7 @@ fn get_fmu_state_with_existing_state_reuses_it() {
         refused(&a, &before, "FreeFMUstate(garbage)", a.free_fmu_state(&mut garbage));
         assert_eq!(foreign[0], 0, "the FMU wrote into memory it did not own");
         // Another instance's state is not ours either.
-        let mut b = Instance::new(&fmu, "other");
-        b.init();
+        let b = initialized(&fmu, "other");
         let before_b = b.snapshot_bytes();
         refused(&b, &before_b, "SetFMUstate(another instance's)", b.set_fmu_state(s));
         let mut s2 = s;
@@ -611,11 +615,9 @@ fn two_motor_instances_d_and_e_are_independent() {
 fn instances_of_every_fmu_are_independent() {
     for fmu in Fmu::all() {
         let h = fmu.step_size();
-        let mut alone1 = Instance::new(&fmu, "a1");
-        alone1.init();
+        let mut alone1 = initialized(&fmu, "a1");
         let r1 = run_steps(&mut alone1, 0, 100, h, 0.0);
-        let mut alone2 = Instance::new(&fmu, "a2");
-        alone2.init();
+        let mut alone2 = initialized(&fmu, "a2");
         let r2 = run_steps(&mut alone2, 0, 100, h, 2.0);
         let mut x = Instance::new(&fmu, "x");
         let mut y = Instance::new(&fmu, "y");
@@ -714,8 +716,7 @@ fn debug_logging_categories() {
 #[test]
 fn status_queries_answer() {
     for fmu in Fmu::all() {
-        let mut inst = Instance::new(&fmu, "status");
-        inst.init();
+        let mut inst = initialized(&fmu, "status");
         let h = fmu.step_size();
         for _ in 0..7 {
             inst.step(h);
@@ -737,8 +738,7 @@ fn status_queries_answer() {
 #[test]
 fn do_step_arguments_are_checked() {
     for fmu in Fmu::all() {
-        let mut inst = Instance::new(&fmu, "steps");
-        inst.init();
+        let mut inst = initialized(&fmu, "steps");
         let h = fmu.step_size();
         inst.step(h);
         let t = inst.t;
@@ -802,8 +802,7 @@ fn do_step_arguments_are_checked() {
 fn variable_step_sizes_work() {
     for fmu in Fmu::all() {
         let base = fmu.step_size();
-        let mut inst = Instance::new(&fmu, "var");
-        inst.init();
+        let mut inst = initialized(&fmu, "var");
         let outs = fmu.output_vrs();
         let mut t = 0.0;
         for k in 0..300 {
@@ -995,8 +994,7 @@ fn output_derivatives_match_finite_differences() {
     for fmu in Fmu::all() {
         let max = max_output_derivative_order(&fmu);
         let outs = fmu.output_vrs();
-        let mut inst = Instance::new(&fmu, "deriv");
-        inst.init();
+        let inst = initialized(&fmu, "deriv");
         if max == 0 {
             assert_eq!(output_derivatives(&inst, &outs[..1], 1).0, ERROR, "{}", fmu.id);
             assert!(inst.messages().contains("not supported"), "{}", fmu.id);
@@ -1007,8 +1005,7 @@ fn output_derivatives_match_finite_differences() {
         let mut given = 0;
         for frac in [0.1, 0.45, 0.8, 0.95] {
             let t = frac * stop;
-            let mut inst = Instance::new(&fmu, "deriv");
-            inst.init();
+            let mut inst = initialized(&fmu, "deriv");
             let h = fmu.step_size();
             while inst.t + h < t - delta - 1e-12 {
                 inst.step(h);
