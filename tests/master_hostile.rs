@@ -212,7 +212,7 @@ fn bomb_zip() -> &'static [u8] {
         z.write_all(two_motor_ssd().as_bytes()).unwrap();
         let o = SimpleFileOptions::default()
             .compression_method(zip::CompressionMethod::Deflated)
-            .compression_level(Some(1));
+            .compression_level(Some(9));
         z.start_file("resources/bomb.bin", o).unwrap();
         let zeros = vec![0u8; 1 << 20];
         for _ in 0..300 {

@@ -905,7 +905,8 @@ impl Api for Fmu {
     fn refused_instantiation_is_null(&self) -> bool {
         let cb = callbacks(std::ptr::null());
         let c = unsafe {
-            self.lib.fmi2Instantiate(c"x".as_ptr(), MODEL_EXCHANGE, self.guid.as_ptr(), std::ptr::null(), &*cb, 0, 0)
+            // A wrong GUID (not the interface kind: some FMUs offer Model Exchange too).
+            self.lib.fmi2Instantiate(c"x".as_ptr(), CO_SIMULATION, c"{not the GUID}".as_ptr(), std::ptr::null(), &*cb, 0, 0)
         };
         c.is_null()
     }

@@ -46,6 +46,11 @@ pub(crate) fn unregister(p: usize) -> bool {
     match live.binary_search(&p) {
         Ok(at) => {
             live.remove(at);
+            if live.is_empty() {
+                // No heap left behind once every instance is freed: a host may unload the
+                // library then, and the list's buffer would be lost with it.
+                *live = Vec::new();
+            }
             true
         }
         Err(_) => false,
