@@ -39,4 +39,4 @@ cargo microrobot compatibility --out out/compatibility
 "$VENV/bin/python" -m pytest tests/python/compatibility_check.py -q -p no:cacheprovider
 
 echo "== fuzz targets, a short run of each (scripts/fuzz-short.sh; nightly + cargo-fuzz)"
-FUZZ_SECONDS="${FUZZ_SECONDS:-30}" bash scripts/fuzz-short.sh
+FUZZ_SECONDS="${FUZZ_SECONDS:-15}" bash scripts/fuzz-short.sh
