@@ -906,7 +906,15 @@ impl Api for Fmu {
         let cb = callbacks(std::ptr::null());
         let c = unsafe {
             // A wrong GUID (not the interface kind: some FMUs offer Model Exchange too).
-            self.lib.fmi2Instantiate(c"x".as_ptr(), CO_SIMULATION, c"{not the GUID}".as_ptr(), std::ptr::null(), &*cb, 0, 0)
+            self.lib.fmi2Instantiate(
+                c"x".as_ptr(),
+                CO_SIMULATION,
+                c"{not the GUID}".as_ptr(),
+                std::ptr::null(),
+                &*cb,
+                0,
+                0,
+            )
         };
         c.is_null()
     }
