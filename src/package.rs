@@ -246,10 +246,17 @@ fn darwin_toolchain(target: &str) -> Result<Vec<(String, String)>, String> {
         .ok()
         .and_then(|d| d.flatten().map(|e| e.path().join("site-packages/ziglang")).find(|p| p.join("zig").is_file()))
         .ok_or_else(|| format!("no zig in {} (pip install ziglang there)", site.display()))?;
+    // zig's copy of clang's own headers (stddef.h; libclang does not find its resource folder for
+    // a darwin target on every machine), then zig's macOS libc headers.
+    let builtins = zig_dir.join("lib/include");
     let headers = zig_dir.join("lib/libc/include/any-darwin-any");
+    let args = format!("-isystem {} -isystem {}", builtins.display(), headers.display());
+    // bindgen reads the target's own spelling first; cargo-zigbuild appends its zig cc options
+    // to each spelling, so both carry ours.
     Ok(vec![
         ("CARGO_ZIGBUILD_ZIG_PATH".into(), zig_dir.join("zig").display().to_string()),
-        (format!("BINDGEN_EXTRA_CLANG_ARGS_{}", target.replace('-', "_")), format!("-isystem {}", headers.display())),
+        (format!("BINDGEN_EXTRA_CLANG_ARGS_{target}"), args.clone()),
+        (format!("BINDGEN_EXTRA_CLANG_ARGS_{}", target.replace('-', "_")), args),
     ])
 }
 
