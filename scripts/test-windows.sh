@@ -43,8 +43,8 @@ for dll in "$dlls"/*.dll; do
     exports=$(x86_64-w64-mingw32-objdump -p "$dll" | grep -c '^\s*\[ *[0-9]*\] fmi2' || true)
     bad=$(echo "$imports" | grep -Ev "$system" || true)
     [ -z "$bad" ] || { echo "test-windows: $dll imports non-system DLLs: $bad" >&2; exit 1; }
-    [ "$exports" -eq 34 ] || { echo "test-windows: $dll exports $exports fmi2 functions, not 34" >&2; exit 1; }
-    printf '   %-24s %8d bytes, 34 fmi2 exports, imports %s\n' "$(basename "$dll")" "$(stat -c %s "$dll")" "$(echo $imports)"
+    [ "$exports" -eq 44 ] || { echo "test-windows: $dll exports $exports fmi2 functions, not 44 (34 common and Co-Simulation, 10 Model Exchange)" >&2; exit 1; }
+    printf '   %-24s %8d bytes, 44 fmi2 exports, imports %s\n' "$(basename "$dll")" "$(stat -c %s "$dll")" "$(echo $imports)"
 done
 
 echo "-- the FMI 3.0 files hold the same DLLs (binaries/x86_64-windows), with the 75 fmi3 exports"
