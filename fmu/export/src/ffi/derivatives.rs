@@ -295,7 +295,7 @@ pub unsafe fn get_directional_derivative_in<M: FmuModel>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::instance::{register, unregister, Snapshot, COOKIE};
+    use super::super::instance::{Snapshot, COOKIE};
     use super::super::logging::Logger;
     use super::super::states::{Interface, Machine};
     use super::super::types::ERROR;
@@ -391,12 +391,6 @@ mod tests {
         }
     }
 
-    impl Drop for Registered {
-        fn drop(&mut self) {
-            unregister(&*self.0 as *const Instance<Ramp> as usize);
-        }
-    }
-
     fn instance(machine: Machine) -> Registered {
         let mut live = Snapshot::start(Ramp::new(&InstanceContext::default()));
         live.machine = machine;
@@ -415,7 +409,6 @@ mod tests {
             feedthrough_inputs: vec![RampVars::u],
             state_refs: Vec::new(),
         });
-        register(&*inst as *const Instance<Ramp> as usize);
         Registered(inst)
     }
 

@@ -2,8 +2,8 @@
 //! ours for this model, the call is allowed in the instance's state (the table in `states`),
 //! pointers from C are turned into slices and strings, and the body runs under `catch_unwind`.
 //!
-//! A handle is looked up in the registry of live instances before it is read: a freed or
-//! foreign pointer is refused without touching the memory it points to.
+//! A handle is taken on its cookie and model type (no registry of live instances: a host may
+//! call an instance through another copy of the library, see `instance`).
 
 use super::logging::{Cat, Logger};
 use super::states::{Api, Interface, Machine, States};
@@ -14,48 +14,9 @@ use std::any::TypeId;
 use std::collections::HashSet;
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::RwLock;
 
 /// Marks memory that is one of our live instances (cleared on free).
 pub(crate) const COOKIE: u64 = 0x6d69_6372_6f62_6f74; // "microbot"
-
-/// The addresses of the live instances of this library, sorted. Read (shared lock, binary
-/// search) by every call before the handle is dereferenced; written by instantiate and free.
-static LIVE: RwLock<Vec<usize>> = RwLock::new(Vec::new());
-
-/// Whether `p` is a live instance made by this library. A poisoned lock (a panic while it was
-/// held, which no code path under it can do) still holds a sorted list.
-#[inline(always)]
-fn is_live(p: usize) -> bool {
-    let live = LIVE.read().unwrap_or_else(|e| e.into_inner());
-    live.binary_search(&p).is_ok()
-}
-
-/// Adds a new instance to the registry.
-pub(crate) fn register(p: usize) {
-    let mut live = LIVE.write().unwrap_or_else(|e| e.into_inner());
-    if let Err(at) = live.binary_search(&p) {
-        live.insert(at, p);
-    }
-}
-
-/// Removes an instance from the registry: from now on its handle is refused. Returns whether
-/// it was there (only then may the caller free it).
-pub(crate) fn unregister(p: usize) -> bool {
-    let mut live = LIVE.write().unwrap_or_else(|e| e.into_inner());
-    match live.binary_search(&p) {
-        Ok(at) => {
-            live.remove(at);
-            if live.is_empty() {
-                // No heap left behind once every instance is freed: a host may unload the
-                // library then, and the list's buffer would be lost with it.
-                *live = Vec::new();
-            }
-            true
-        }
-        Err(_) => false,
-    }
-}
 
 /// Everything that makes up an instance's FMU state besides the host's callbacks.
 #[derive(Clone, Serialize, Deserialize)]
@@ -185,16 +146,18 @@ impl<M: FmuModel> Instance<M> {
     }
 }
 
-/// The instance behind `c`, if `c` is one of ours for this model: a live instance of this
-/// library (the registry says so before the memory is read), made for this model type.
+/// The instance behind `c`, if `c` is one of ours for this model: its cookie and model type.
 #[inline(always)]
 pub(crate) unsafe fn instance<'a, M: FmuModel>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
     let p = c as *mut Instance<M>;
-    if p.is_null() || !is_live(p as usize) {
+    if p.is_null() {
         return None;
     }
-    // SAFETY: a registered address is a live `Instance<_>` of this library; `cookie` and
-    // `model_type` lead every `Instance<M>` (repr(C)), whatever M.
+    // Not the registry: ecos loads one copy of the library per instance and calls each instance
+    // through another copy's functions, so a live handle may be unknown to this copy's registry.
+    // The handle is taken on its cookie (cleared on free); that this read may touch freed memory
+    // is the case docs/hostile-input.md leaves open.
+    // SAFETY: `cookie` and `model_type` lead every `Instance<M>` (repr(C)), whatever M.
     let inst = unsafe { &mut *p };
     (inst.cookie == COOKIE && inst.model_type == TypeId::of::<M>()).then_some(inst)
 }

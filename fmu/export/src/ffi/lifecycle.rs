@@ -4,9 +4,7 @@
 //! bodies that take a `Call` are FMI 3.0's too (`ffi3`).
 
 use super::fmu_state;
-use super::instance::{
-    c_str, instance, register, slice, unregister, with_instance, wrong_api, Instance, Snapshot, COOKIE,
-};
+use super::instance::{c_str, instance, slice, with_instance, wrong_api, Instance, Snapshot, COOKIE};
 use super::logging::{install_panic_hook, Cat, Logger, Sink};
 use super::model_exchange::state_references;
 use super::resource_uri::resource_dir;
@@ -141,7 +139,6 @@ pub(crate) unsafe fn create<M: FmuModel>(
         inst.log(WARNING, Cat::Warning, w);
     }
     let handle = Box::into_raw(inst);
-    register(handle as usize);
     handle as fmi2Component
 }
 
@@ -157,9 +154,6 @@ pub unsafe fn free_instance_in<M: FmuModel>(call: Call, c: fmi2Component) {
             return;
         }
         inst.trace(call.name);
-        if !unregister(inst as *mut Instance<M> as usize) {
-            return;
-        }
         inst.cookie = 0;
         fmu_state::free_all(inst);
         drop(unsafe { Box::from_raw(inst as *mut Instance<M>) });
