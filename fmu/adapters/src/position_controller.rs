@@ -2,10 +2,12 @@
 //! feed-forward speed read from the plant's open-loop map in the FMU's `resources/` folder.
 
 use crate::InputDerivatives;
-use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
-use microrobot_models::position_controller::MotorAngles;
+use fmi_export::{
+    fmu_variables, ContinuousState, DefaultExperiment, EventUpdate, FmuModel, InstanceContext, Messages, ModelInfo,
+};
 use microrobot_models::position_controller::{
-    FeedforwardTable, PositionController, PositionControllerInputs, PositionControllerJets, PositionControllerParams,
+    FeedforwardTable, MotorAngles, PositionController, PositionControllerInputs, PositionControllerJets,
+    PositionControllerModes, PositionControllerParams, POSITION_INDICATORS,
 };
 use microrobot_models::taylor::Jet;
 use serde::{Deserialize, Serialize};
@@ -32,6 +34,24 @@ fmu_variables! {
         output e_x: f64 = 0.0, "m" in "um", "e_x = x_des - (x cos(theta) + y sin(theta)): error along the body x axis", depends(x, y, theta, x_des);
         output e_theta: f64 = 0.0, "rad" in "urad", "e_theta = theta_des - theta", depends(theta, theta_des);
         output omega_ff: f64 = 0.0, "rad/s" in "rpm", "Feed-forward speed magnitude for v_des from the map", depends(v_des);
+        // units.rs has no m.s or rad.s yet: the integrals' units are in their descriptions.
+        local integral_e_x: f64 = 0.0, "m", "Integral of e_x dt (unit m s), eq (11)'s optional PI state";
+        local integral_e_theta: f64 = 0.0, "rad", "Phase law: integral of e_theta dt (unit rad s); 0 under eq (11)";
+        local e_x_filtered: f64 = 0.0, "m", "Phase law: e_x through the low-pass of time constant filter_tau; 0 without it";
+        local e_theta_filtered: f64 = 0.0, "rad", "Phase law: e_theta through the low-pass of time constant filter_tau; 0 without it";
+        local der_integral_e_x: f64 = 0.0, "m", "Model Exchange: d integral_e_x/dt (unit m), e_x or 0 while conditional integration holds it";
+        local der_integral_e_theta: f64 = 0.0, "rad", "Model Exchange: d integral_e_theta/dt (unit rad), e_theta or 0 while it is held";
+        local der_e_x_filtered: f64 = 0.0, "m/s", "Model Exchange: d e_x_filtered/dt = (e_x - e_x_filtered)/filter_tau";
+        local der_e_theta_filtered: f64 = 0.0, "rad/s", "Model Exchange: d e_theta_filtered/dt = (e_theta - e_theta_filtered)/filter_tau";
+        local theta_gain_indicator: f64 = 0.0, "rad", "Model Exchange event indicator: e_theta, where eq (11)'s theta gains switch (1 while the _pos and _neg gains are equal)";
+        local upper_limit_indicator: f64 = 0.0, "rad/s", "Model Exchange event indicator: the larger speed magnitude minus omega_max (0.1 rad/s less while it holds the integral)";
+        local lower_limit_indicator: f64 = 0.0, "rad/s", "Model Exchange event indicator: the smaller speed magnitude minus omega_min (0.1 rad/s more while it holds the integral)";
+        local e_x_indicator: f64 = 0.0, "m", "Model Exchange event indicator: e_x while a speed limit is active (conditional integration), else 1";
+        local lock_indicator: f64 = 0.0, "rad", "Model Exchange event indicator, phase law: |phase error| - lock_tol, else 1";
+        local hold_indicator: f64 = 0.0, "rad/s", "Model Exchange event indicator, phase law: the common speed w_c minus omega_hold, else 1";
+        local wrap_indicator: f64 = 0.0, "rad", "Model Exchange event indicator, phase law: pi + 0.1 rad - |phase error| (the error's branch), else 1";
+        local phase_offset_indicator: f64 = 0.0, "rad", "Model Exchange event indicator, phase law: |phase offset| - psi_max, else 1";
+        local e_theta_indicator: f64 = 0.0, "rad", "Model Exchange event indicator, phase law: e_theta while the phase offset is at its limit, else 1";
     }
 }
 
@@ -44,6 +64,9 @@ pub struct PositionControllerFmu {
     /// This instance's resources folder: not part of a (portable) FMU state.
     #[serde(skip)]
     pub resource_dir: Option<PathBuf>,
+    /// Model Exchange: the modes held between events (None: Co-Simulation decides them live).
+    #[serde(default)]
+    pub modes: Option<PositionControllerModes>,
 }
 
 impl PositionControllerFmu {
@@ -116,6 +139,7 @@ impl FmuModel for PositionControllerFmu {
             controller: None,
             input_derivatives: InputDerivatives::default(),
             resource_dir: context.resource_dir.clone(),
+            modes: None,
         }
     }
 
@@ -140,13 +164,32 @@ impl FmuModel for PositionControllerFmu {
 
     fn calculate_outputs(&mut self) {
         let Some(controller) = &self.controller else { return };
-        let out = controller.output_with_angles(&self.inputs(), &self.angles());
+        let (inputs, angles) = (self.inputs(), self.angles());
+        let out = controller.output_in_modes(&inputs, &angles, self.modes.as_ref());
+        // Co-Simulation's modes at this point where Model Exchange holds none.
+        let modes = self.modes.unwrap_or_else(|| controller.modes_after_event(&inputs, &angles, None));
+        let rates = controller.state_rates(&inputs, &angles, &modes);
+        let indicators = controller.switching_functions(&inputs, &angles, &modes);
+        let states = controller.continuous_states();
         let v = &mut self.vars;
         v.omega_ref_d = out.omega_ref_d;
         v.omega_ref_e = out.omega_ref_e;
         v.e_x = out.e_x;
         v.e_theta = out.e_theta;
         v.omega_ff = out.omega_ff;
+        [v.integral_e_x, v.integral_e_theta, v.e_x_filtered, v.e_theta_filtered] = states;
+        [v.der_integral_e_x, v.der_integral_e_theta, v.der_e_x_filtered, v.der_e_theta_filtered] = rates;
+        [
+            v.theta_gain_indicator,
+            v.upper_limit_indicator,
+            v.lower_limit_indicator,
+            v.e_x_indicator,
+            v.lock_indicator,
+            v.hold_indicator,
+            v.wrap_indicator,
+            v.phase_offset_indicator,
+            v.e_theta_indicator,
+        ] = indicators;
     }
 
     fn do_step(&mut self, _time: f64, h: f64, _messages: &mut Messages) -> Result<(), String> {
@@ -164,6 +207,42 @@ impl FmuModel for PositionControllerFmu {
         }
         self.calculate_outputs();
         Ok(())
+    }
+
+    const MODEL_EXCHANGE: bool = true;
+
+    /// Eq (11)'s e_x integral and the phase law's e_theta integral and low-pass.
+    const CONTINUOUS_STATES: &'static [ContinuousState] = &[
+        ContinuousState { state: "integral_e_x", derivative: "der_integral_e_x", nominal: 1e-6 },
+        ContinuousState { state: "integral_e_theta", derivative: "der_integral_e_theta", nominal: 1e-6 },
+        ContinuousState { state: "e_x_filtered", derivative: "der_e_x_filtered", nominal: 1e-6 },
+        ContinuousState { state: "e_theta_filtered", derivative: "der_e_theta_filtered", nominal: 1e-4 },
+    ];
+
+    /// The law's switches (`PositionController::switching_functions`).
+    const EVENT_INDICATORS: &'static [&'static str] = &POSITION_INDICATORS;
+
+    fn start_model_exchange(&mut self) {
+        self.modes = None;
+        self.modes = self.controller.as_ref().map(|c| c.modes_after_event(&self.inputs(), &self.angles(), None));
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        if let (Some(controller), Ok(x)) = (self.controller.as_mut(), <&[f64; 4]>::try_from(x)) {
+            controller.set_continuous_states(x);
+        }
+    }
+
+    fn update_discrete_states(&mut self, _time: f64, messages: &mut Messages) -> Result<EventUpdate, String> {
+        let controller = self.controller.as_ref().ok_or("the controller was not initialized")?;
+        let before = self.modes;
+        let after = controller.modes_after_event(&self.inputs(), &self.angles(), before);
+        let flags = |m: &PositionControllerModes| (m.theta_positive, m.frozen_x, m.holding, m.turns, m.frozen_theta);
+        if before.as_ref().map(flags) != Some(flags(&after)) {
+            messages.event(format!("position controller: modes {before:?} -> {after:?}"));
+        }
+        self.modes = Some(after);
+        Ok(EventUpdate::default())
     }
 
     const MAX_OUTPUT_DERIVATIVE_ORDER: u32 = 2;

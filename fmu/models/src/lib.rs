@@ -16,6 +16,7 @@ pub mod platform;
 pub mod position_controller;
 pub mod position_laws;
 pub mod speed_controller;
+pub mod switching;
 pub mod taylor;
 pub mod trajectory;
 

@@ -40,7 +40,8 @@
 //! e_theta would push it.
 
 use crate::position_controller::{
-    MotorAngles, PositionController, PositionControllerInputs, PositionControllerJets, PositionControllerOutputs,
+    MotorAngles, PositionController, PositionControllerInputs, PositionControllerJets, PositionControllerModes,
+    PositionControllerOutputs,
 };
 use crate::taylor::Jet;
 use std::f64::consts::{PI, TAU};
@@ -58,20 +59,33 @@ pub fn wrap(x: f64) -> f64 {
     }
 }
 
-/// Unclamped quantities shared by `output` and `advance`.
-struct Phase {
-    e_x: f64,
-    e_theta: f64,
-    omega_ff: f64,
-    mag_d: f64,
-    mag_e: f64,
+/// Unclamped quantities shared by `output`, `advance` and Model Exchange.
+pub(crate) struct Phase {
+    pub(crate) e_x: f64,
+    pub(crate) e_theta: f64,
+    pub(crate) omega_ff: f64,
+    pub(crate) mag_d: f64,
+    pub(crate) mag_e: f64,
     /// The unclamped phase offset k_theta_psi e_theta + k_itheta_psi int(e_theta).
-    offset: f64,
+    pub(crate) offset: f64,
     /// w_c is capped at omega_hold (the phase has not locked).
-    holding: bool,
+    pub(crate) holding: bool,
+    /// w_c before the cap.
+    pub(crate) w_c: f64,
+    /// psi_ref - psi, not wrapped.
+    pub(crate) gap: f64,
+    /// The phase error: `gap` wrapped, or on the branch Model Exchange holds.
+    pub(crate) error: f64,
 }
 
-fn law(c: &PositionController, i: &PositionControllerInputs, a: &MotorAngles) -> Phase {
+/// The law's quantities; in the modes Model Exchange holds between events (`modes`: the cap and
+/// the branch of the phase error), else decided from the inputs as Co-Simulation does.
+pub(crate) fn law(
+    c: &PositionController,
+    i: &PositionControllerInputs,
+    a: &MotorAngles,
+    modes: Option<&PositionControllerModes>,
+) -> Phase {
     let p = &c.params;
     let g = p;
     let (sin_theta, cos_theta) = i.theta.sin_cos();
@@ -86,8 +100,12 @@ fn law(c: &PositionController, i: &PositionControllerInputs, a: &MotorAngles) ->
     let offset = g.k_theta_psi * p_theta + g.k_itheta_psi * st.integral_e_theta;
     let schedule = (g.psi_slope * (w_c - g.omega_psi_0)).clamp(-0.1, 0.1);
     let psi_ref = g.psi_0 + schedule + offset.clamp(-g.psi_max, g.psi_max);
-    let error = wrap(psi_ref - (a.theta_d + a.theta_e));
-    let holding = error.abs() > g.lock_tol && w_c > g.omega_hold;
+    let gap = psi_ref - (a.theta_d + a.theta_e);
+    let (error, holding) = match modes {
+        Some(m) => (gap - TAU * m.turns, m.holding),
+        None => (wrap(gap), wrap(gap).abs() > g.lock_tol && w_c > g.omega_hold),
+    };
+    let uncapped = w_c;
     let w_c = if holding { g.omega_hold } else { w_c };
     let delta = (g.k_psi * error).clamp(-g.delta_max, g.delta_max);
     // w_ref_i = s_i w_c + Delta/2, so |w_i| = w_c + s_i Delta/2.
@@ -99,13 +117,21 @@ fn law(c: &PositionController, i: &PositionControllerInputs, a: &MotorAngles) ->
         mag_e: w_c + 0.5 * p.spin_sign_e * delta,
         offset,
         holding,
+        w_c: uncapped,
+        gap,
+        error,
     }
 }
 
 /// Speed references of the phase law (beyond the paper). No state change.
-pub fn output(c: &PositionController, i: &PositionControllerInputs, a: &MotorAngles) -> PositionControllerOutputs {
+pub fn output(
+    c: &PositionController,
+    i: &PositionControllerInputs,
+    a: &MotorAngles,
+    modes: Option<&PositionControllerModes>,
+) -> PositionControllerOutputs {
     let p = &c.params;
-    let l = law(c, i, a);
+    let l = law(c, i, a, modes);
     PositionControllerOutputs {
         omega_ref_d: p.spin_sign_d * l.mag_d.clamp(p.omega_min, p.omega_max),
         omega_ref_e: p.spin_sign_e * l.mag_e.clamp(p.omega_min, p.omega_max),
@@ -116,7 +142,7 @@ pub fn output(c: &PositionController, i: &PositionControllerInputs, a: &MotorAng
 }
 
 /// Which integrals run over the step (conditional integration, module doc): (e_x, e_theta).
-fn integrating(c: &PositionController, l: &Phase) -> (bool, bool) {
+pub(crate) fn integrating(c: &PositionController, l: &Phase) -> (bool, bool) {
     let p = &c.params;
     let above = l.mag_d > p.omega_max || l.mag_e > p.omega_max;
     let below = l.mag_d < p.omega_min || l.mag_e < p.omega_min;
@@ -130,7 +156,7 @@ fn integrating(c: &PositionController, l: &Phase) -> (bool, bool) {
 /// Integrates e_x and e_theta over [t, t+h] with the inputs held, with conditional
 /// integration (module doc).
 pub fn advance(c: &mut PositionController, i: &PositionControllerInputs, a: &MotorAngles, h: f64) {
-    let l = law(c, i, a);
+    let l = law(c, i, a, None);
     let (run_x, run_theta) = integrating(c, &l);
     if run_x {
         c.state.integral_e_x += l.e_x * h;
@@ -152,7 +178,7 @@ pub fn advance(c: &mut PositionController, i: &PositionControllerInputs, a: &Mot
 /// the integrals gain the exact integrals of the error polynomials, and the low-pass the exact
 /// response to them (conditional integration decided at the start, as for held inputs).
 pub fn advance_polynomial(c: &mut PositionController, i: &PositionControllerJets, a: &MotorAngles, h: f64) {
-    let l = law(c, &i.values(), a);
+    let l = law(c, &i.values(), a, None);
     let (run_x, run_theta) = integrating(c, &l);
     let (e_x, e_theta) = i.errors();
     if run_x {

@@ -408,13 +408,13 @@ pub struct PositionController {
     pub state: PositionControllerState,
 }
 
-/// Unclamped magnitudes and errors, shared by `output` and `advance`.
-struct Law {
-    e_x: f64,
-    e_theta: f64,
-    omega_ff: f64,
-    mag_d: f64,
-    mag_e: f64,
+/// Unclamped magnitudes and errors, shared by `output`, `advance` and Model Exchange.
+pub(crate) struct Law {
+    pub(crate) e_x: f64,
+    pub(crate) e_theta: f64,
+    pub(crate) omega_ff: f64,
+    pub(crate) mag_d: f64,
+    pub(crate) mag_e: f64,
 }
 
 impl PositionController {
@@ -424,13 +424,15 @@ impl PositionController {
         Ok(Self { params, table, state: PositionControllerState::default() })
     }
 
-    fn law(&self, i: &PositionControllerInputs) -> Law {
+    /// Eq (11) before the limits. The theta gains are those of e_theta's sign (e_theta >= 0 uses
+    /// the `_pos` gains), or of the branch Model Exchange holds between events (`modes`).
+    pub(crate) fn law(&self, i: &PositionControllerInputs, modes: Option<&PositionControllerModes>) -> Law {
         let p = &self.params;
         let (sin_theta, cos_theta) = i.theta.sin_cos();
         let e_x = i.x_des - (i.x * cos_theta + i.y * sin_theta);
         let e_theta = i.theta_des - i.theta;
-        let (k_d, k_e) =
-            if e_theta >= 0.0 { (p.k_theta_d_pos, p.k_theta_e_pos) } else { (p.k_theta_d_neg, p.k_theta_e_neg) };
+        let positive = modes.map_or(e_theta >= 0.0, |m| m.theta_positive);
+        let (k_d, k_e) = if positive { (p.k_theta_d_pos, p.k_theta_e_pos) } else { (p.k_theta_d_neg, p.k_theta_e_neg) };
         let omega_ff = self.table.omega_for_velocity(i.v_des);
         let common = omega_ff + p.k_x * e_x + p.k_ix * self.state.integral_e_x;
         Law {
@@ -442,11 +444,16 @@ impl PositionController {
         }
     }
 
-    /// Eq (11)'s speed references from the held inputs and the current integral. No state
+    /// Eq (11)'s speed references from the held inputs and the current integral, in the modes
+    /// Model Exchange holds (None: decided from the inputs, as Co-Simulation does). No state
     /// change. (`output` picks the law.)
-    pub fn eq11_output(&self, inputs: &PositionControllerInputs) -> PositionControllerOutputs {
+    pub fn eq11_output(
+        &self,
+        inputs: &PositionControllerInputs,
+        modes: Option<&PositionControllerModes>,
+    ) -> PositionControllerOutputs {
         let p = &self.params;
-        let l = self.law(inputs);
+        let l = self.law(inputs, modes);
         // omega_min <= omega_max is validated, but not in a state from fmi2DeSerializeFMUstate,
         // and clamp panics on min > max or NaN: such limits make the references NaN, which the
         // export layer refuses (fuzzing finding).
@@ -492,7 +499,7 @@ impl PositionController {
     pub fn integral_jet(&self, i: &PositionControllerJets) -> Jet {
         let integral = self.state.integral_e_x;
         let p = &self.params;
-        if p.law == LAW_PHASE || p.k_ix == 0.0 || self.winding_up(&self.law(&i.values())) {
+        if p.law == LAW_PHASE || p.k_ix == 0.0 || self.winding_up(&self.law(&i.values(), None)) {
             return Jet::constant(integral);
         }
         let (e_x, _) = i.errors();
@@ -500,7 +507,7 @@ impl PositionController {
     }
 
     /// Eq (11)'s conditional integration: a speed limit is active in the direction e_x pushes.
-    fn winding_up(&self, l: &Law) -> bool {
+    pub(crate) fn winding_up(&self, l: &Law) -> bool {
         let p = &self.params;
         let above = l.mag_d > p.omega_max || l.mag_e > p.omega_max;
         let below = l.mag_d < p.omega_min || l.mag_e < p.omega_min;
@@ -511,7 +518,7 @@ impl PositionController {
     /// start): the integral gains the exact integral of the error polynomial (conditional
     /// integration decided at the start, as for held inputs).
     pub fn eq11_advance_polynomial(&mut self, inputs: &PositionControllerJets, h: f64) {
-        if self.params.k_ix != 0.0 && !self.winding_up(&self.law(&inputs.values())) {
+        if self.params.k_ix != 0.0 && !self.winding_up(&self.law(&inputs.values(), None)) {
             self.state.integral_e_x += inputs.errors().0.integral(h);
         }
     }
@@ -524,7 +531,7 @@ impl PositionController {
         if p.k_ix == 0.0 {
             return;
         }
-        let l = self.law(inputs);
+        let l = self.law(inputs, None);
         if !self.winding_up(&l) {
             self.state.integral_e_x += l.e_x * h;
         }
@@ -561,6 +568,9 @@ impl PositionControllerJets {
         (self.x_des - (self.x * cos_theta + self.y * sin_theta), self.theta_des - self.theta)
     }
 }
+
+mod model_exchange;
+pub use model_exchange::{PositionControllerModes, POSITION_INDICATORS};
 
 #[cfg(test)]
 mod tests;

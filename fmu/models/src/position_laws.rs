@@ -5,8 +5,8 @@
 
 use crate::phase_control;
 use crate::position_controller::{
-    MotorAngles, PositionController, PositionControllerInputs, PositionControllerJets, PositionControllerOutputs,
-    LAW_PHASE,
+    MotorAngles, PositionController, PositionControllerInputs, PositionControllerJets, PositionControllerModes,
+    PositionControllerOutputs, LAW_PHASE,
 };
 
 impl PositionController {
@@ -21,10 +21,21 @@ impl PositionController {
         inputs: &PositionControllerInputs,
         angles: &MotorAngles,
     ) -> PositionControllerOutputs {
+        self.output_in_modes(inputs, angles, None)
+    }
+
+    /// `output_with_angles` in the modes Model Exchange holds between events (None: decided
+    /// from the inputs, as Co-Simulation does).
+    pub fn output_in_modes(
+        &self,
+        inputs: &PositionControllerInputs,
+        angles: &MotorAngles,
+        modes: Option<&PositionControllerModes>,
+    ) -> PositionControllerOutputs {
         if self.params.law == LAW_PHASE {
-            phase_control::output(self, inputs, angles)
+            phase_control::output(self, inputs, angles, modes)
         } else {
-            self.eq11_output(inputs)
+            self.eq11_output(inputs, modes)
         }
     }
 

@@ -16,6 +16,8 @@
 //! `advance` integrates the integral over one communication step.
 
 use crate::motor::MotorParams;
+// sign(0) = 0: eq (10)'s Coulomb compensation is off for a rotor at rest.
+use crate::switching::{sign, sign_after_event};
 use crate::taylor::Jet;
 use model_params::{model_params, Params};
 use serde::{Deserialize, Serialize};
@@ -76,17 +78,6 @@ impl SpeedControllerParams {
             + r * self.eccentric_mass * self.gravity * self.eccentricity * sin_theta
             + self.coulomb_friction * r * sign(omega))
             / k_t
-    }
-}
-
-/// sign(x) with sign(0) = 0 (eq 10's Coulomb compensation is off for a rotor at rest).
-fn sign(x: f64) -> f64 {
-    if x > 0.0 {
-        1.0
-    } else if x < 0.0 {
-        -1.0
-    } else {
-        0.0
     }
 }
 
@@ -219,8 +210,7 @@ impl SpeedController {
         let z = self.switching_functions(inputs, frozen_before);
         let mut s = [0.0; 5];
         for (i, (si, zi)) in s.iter_mut().zip(z).enumerate() {
-            let previous = before.map_or(0.0, |m| m.signs[i]);
-            *si = if zi.abs() > SWITCH_MARGIN || previous == 0.0 { sign(zi) } else { -previous };
+            *si = sign_after_event(zi, before.map_or(0.0, |m| m.signs[i]), SWITCH_MARGIN);
         }
         let saturated = s[0] > 0.0 || s[1] < 0.0;
         let frozen = if frozen_before {
