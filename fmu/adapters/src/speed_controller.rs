@@ -28,7 +28,7 @@ fmu_variables! {
         local der_integral: f64 = 0.0, "rad/s", "Model Exchange: d integral/dt, the speed error or 0 while conditional integration holds it";
         local upper_limit_indicator: f64 = 0.0, "V", "Model Exchange event indicator: V_unsaturated - V_max";
         local lower_limit_indicator: f64 = 0.0, "V", "Model Exchange event indicator: V_unsaturated + V_max";
-        local error_indicator: f64 = 0.0, "rad/s", "Model Exchange event indicator: omega_ref - omega";
+        local error_indicator: f64 = 0.0, "rad/s", "Model Exchange event indicator: omega_ref - omega while saturated or while the integral is held (conditional integration); 1 otherwise, where its sign changes no mode";
         local direction_indicator: f64 = 0.0, "rad/s", "Model Exchange event indicator: omega (the Coulomb compensation's sign)";
         local release_indicator: f64 = 0.0, "V", "Model Exchange event indicator: while the integral is held, |V_unsaturated| - (V_max - 1 mV); 1 while it integrates";
     }
@@ -121,7 +121,7 @@ impl FmuModel for SpeedControllerFmu {
             v.error_indicator,
             v.direction_indicator,
             v.release_indicator,
-        ] = self.controller.switching_functions(&inputs, modes.frozen);
+        ] = self.controller.switching_functions(&inputs, modes.frozen, modes.saturated);
     }
 
     fn do_step(&mut self, _time: f64, h: f64, _messages: &mut Messages) -> Result<(), String> {

@@ -180,15 +180,19 @@ impl SpeedController {
 
     /// Model Exchange's switching functions, each crossing zero where eq (10)'s law switches:
     /// V_s before saturation minus V_max and plus V_max (saturation, and with it conditional
-    /// integration), the speed error (conditional integration ends when it reverses), omega
-    /// (the Coulomb term c R sign(omega)/k_T jumps), and while the integral is `frozen` the
-    /// release of conditional integration, |V_s before saturation| - (V_max - `RELEASE_BAND`)
-    /// (1 while integrating).
-    pub fn switching_functions(&self, inputs: &SpeedControllerInputs, frozen: bool) -> [f64; 5] {
+    /// integration), the speed error (conditional integration starts or ends where it reverses),
+    /// omega (the Coulomb term c R sign(omega)/k_T jumps), and while the integral is `frozen`
+    /// the release of conditional integration, |V_s before saturation| - (V_max -
+    /// `RELEASE_BAND`) (1 while integrating). The error's sign only matters while the output is
+    /// `saturated` or the integral `frozen`; otherwise that function is held at 1: a loop that
+    /// holds its speed has an error of ~1e-11 rad/s around 0, whose every sign change would be
+    /// an event that changes nothing (an event storm under a variable-step solver).
+    pub fn switching_functions(&self, inputs: &SpeedControllerInputs, frozen: bool, saturated: bool) -> [f64; 5] {
         let raw = self.unsaturated(inputs, inputs.theta.sin());
         let v_max = self.params.v_max;
         let release = if frozen { raw.abs() - (v_max - RELEASE_BAND) } else { 1.0 };
-        [raw - v_max, raw + v_max, inputs.omega_ref - inputs.omega, inputs.omega, release]
+        let error = if frozen || saturated { inputs.omega_ref - inputs.omega } else { 1.0 };
+        [raw - v_max, raw + v_max, error, inputs.omega, release]
     }
 
     /// Model Exchange's event update: the modes after an event at the current inputs and
@@ -198,19 +202,22 @@ impl SpeedController {
     /// |V_s before saturation| is within `RELEASE_BAND` of V_max. The band is what makes the
     /// mode well defined: without it the integral would slide along |V| = V_max by switching at
     /// every instant (Co-Simulation does that once per step), which a variable-step solver
-    /// cannot follow (docs/assumptions.md). The importer's solver locates a crossing only to
-    /// within its tolerance, so a switching function within `SWITCH_MARGIN` of 0 that had a
-    /// sign after the last event counts as crossed.
+    /// cannot follow (docs/assumptions.md). A switching function within `SWITCH_MARGIN` of 0
+    /// counts as crossed (`sign_after_event`); the error's sign is read live where its function
+    /// was held at 1.
     pub fn modes_after_event(
         &self,
         inputs: &SpeedControllerInputs,
         before: Option<SpeedControllerModes>,
     ) -> SpeedControllerModes {
-        let frozen_before = before.is_some_and(|m| m.frozen);
-        let z = self.switching_functions(inputs, frozen_before);
+        let (frozen_before, saturated_before) = before.map_or((false, false), |m| (m.frozen, m.saturated));
+        let z = self.switching_functions(inputs, frozen_before, saturated_before);
         let mut s = [0.0; 5];
         for (i, (si, zi)) in s.iter_mut().zip(z).enumerate() {
             *si = sign_after_event(zi, before.map_or(0.0, |m| m.signs[i]), SWITCH_MARGIN);
+        }
+        if !(frozen_before || saturated_before) {
+            s[2] = sign(inputs.omega_ref - inputs.omega);
         }
         let saturated = s[0] > 0.0 || s[1] < 0.0;
         let frozen = if frozen_before {
@@ -219,7 +226,7 @@ impl SpeedController {
         } else {
             (s[0] > 0.0 && s[2] > 0.0) || (s[1] < 0.0 && s[2] < 0.0)
         };
-        let signs = self.switching_functions(inputs, frozen).map(sign);
+        let signs = self.switching_functions(inputs, frozen, saturated).map(sign);
         SpeedControllerModes { frozen, saturated, signs }
     }
 
@@ -529,6 +536,30 @@ mod tests {
             }
         }
         assert!(frozen > 100 && near_limit > 100, "{frozen} {near_limit}");
+    }
+
+    #[test]
+    fn the_error_indicator_is_held_at_1_where_its_sign_changes_no_mode() {
+        let ctrl = SpeedController::new(SpeedControllerParams::default()).unwrap();
+        // A loop holding 1000 rad/s: the error flickers around 0 by 1e-11 rad/s.
+        let modes =
+            ctrl.modes_after_event(&SpeedControllerInputs { omega_ref: 1000.0, omega: 1000.0, theta: 0.2 }, None);
+        assert!(!modes.saturated && !modes.frozen);
+        for e in [1e-11, -1e-11, 0.0] {
+            let held = SpeedControllerInputs { omega_ref: 1000.0 + e, omega: 1000.0, theta: 0.2 };
+            let z = ctrl.switching_functions(&held, modes.frozen, modes.saturated);
+            assert_eq!(z[2], 1.0, "{e}");
+            assert!(z.iter().all(|z| z.abs() > 1e-3), "{z:?}");
+            assert_eq!(ctrl.modes_after_event(&held, Some(modes)), modes);
+        }
+        // Saturated (4000 rad/s asked at 3400): the error's sign decides conditional integration.
+        let out_of_reach = SpeedControllerInputs { omega_ref: 4000.0, omega: 3400.0, theta: 0.0 };
+        let saturated = ctrl.modes_after_event(&out_of_reach, None);
+        assert!(saturated.saturated && saturated.frozen);
+        assert_eq!(ctrl.switching_functions(&out_of_reach, true, true)[2], 600.0);
+        // Entering saturation from the held-at-1 state reads the error live.
+        let entering = ctrl.modes_after_event(&out_of_reach, Some(modes));
+        assert!(entering.saturated && entering.frozen, "{entering:?}");
     }
 
     #[test]

@@ -265,3 +265,139 @@ impl PositionController {
         modes
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::phase_control::BUNDLED_PHASE_FEEDFORWARD_CSV;
+    use crate::position_controller::{FeedforwardTable, PositionControllerParams, BUNDLED_FEEDFORWARD_CSV};
+
+    fn controller(params: PositionControllerParams) -> PositionController {
+        let csv = if params.law == LAW_PHASE { BUNDLED_PHASE_FEEDFORWARD_CSV } else { BUNDLED_FEEDFORWARD_CSV };
+        PositionController::new(params, FeedforwardTable::parse(csv).unwrap()).unwrap()
+    }
+
+    fn at(x: f64, theta: f64) -> PositionControllerInputs {
+        PositionControllerInputs { x, theta, x_des: 5e-6, v_des: 1e-4, ..Default::default() }
+    }
+
+    const AT_REST: MotorAngles = MotorAngles { theta_d: 0.0, theta_e: 0.0 };
+
+    #[test]
+    fn rates_are_what_the_co_simulation_step_integrates() {
+        for law in [0.0, LAW_PHASE] {
+            let params = PositionControllerParams { law, filter_tau: 0.01, ..Default::default() };
+            let c = controller(params);
+            let (i, a) = (at(2e-6, -3e-5), MotorAngles { theta_d: -1.0, theta_e: 1.6 });
+            let modes = c.modes_after_event(&i, &a, None);
+            let rates = c.state_rates(&i, &a, &modes);
+            let h = 1e-7;
+            let mut stepped = c.clone();
+            stepped.advance_with_angles(&i, &a, h);
+            let (x0, x1) = (c.continuous_states(), stepped.continuous_states());
+            // The integrals exactly; the exact low-pass step to first order, h/(2 tau) = 5e-6.
+            for k in 0..4 {
+                let slope = (x1[k] - x0[k]) / h;
+                assert!(
+                    (slope - rates[k]).abs() <= 1e-5 * rates[k].abs() + 1e-12,
+                    "law {law}, state {k}: {slope} vs {}",
+                    rates[k]
+                );
+            }
+            // Both integrals run (the phase law locked: the angles are near psi_ref) under the
+            // phase law; only int(e_x) under eq (11).
+            assert!((rates[0] - 3e-6).abs() < 1e-14, "law {law}: {rates:?}");
+            assert_eq!(rates[1] != 0.0, law == LAW_PHASE, "law {law}: {rates:?}");
+        }
+    }
+
+    #[test]
+    fn theta_gains_switch_only_at_an_event() {
+        let params = PositionControllerParams { k_theta_d_neg: 5e5, k_theta_e_neg: -1e5, ..Default::default() };
+        let c = controller(params);
+        let positive = c.modes_after_event(&at(0.0, -1e-5), &AT_REST, None);
+        assert!(positive.theta_positive);
+        // e_theta = -1e-5 is past the switch, but the held branch stays until the event.
+        let past = at(0.0, 1e-5);
+        let z = c.switching_functions(&past, &AT_REST, &positive);
+        assert_eq!(z[0], -1e-5);
+        let held = c.output_in_modes(&past, &AT_REST, Some(&positive));
+        let live = c.output(&past);
+        assert_ne!(held.omega_ref_d, live.omega_ref_d);
+        let after = c.modes_after_event(&past, &AT_REST, Some(positive));
+        assert!(!after.theta_positive);
+        assert_eq!(c.output_in_modes(&past, &AT_REST, Some(&after)), live);
+        // With equal gains (the default) the branch changes nothing: no indicator.
+        let c = controller(PositionControllerParams::default());
+        let m = c.modes_after_event(&past, &AT_REST, None);
+        assert_eq!(c.switching_functions(&past, &AT_REST, &m)[0], 1.0);
+    }
+
+    #[test]
+    fn a_loop_at_rest_has_no_indicator_at_zero() {
+        // All inputs 0 (the default experiment): e_x = e_theta = 0 must not sit on a switch.
+        for law in [0.0, LAW_PHASE] {
+            let c = controller(PositionControllerParams { law, ..Default::default() });
+            let i = PositionControllerInputs::default();
+            let m = c.modes_after_event(&i, &AT_REST, None);
+            let z = c.switching_functions(&i, &AT_REST, &m);
+            assert!(z.iter().all(|z| *z != 0.0), "law {law}: {z:?}");
+        }
+    }
+
+    #[test]
+    fn conditional_integration_holds_at_the_limit_and_releases_inside_the_band() {
+        let c = controller(PositionControllerParams::default());
+        // e_x = 60 um: both magnitudes far above omega_max, e_x pushing out.
+        let high = at(-55e-6, 0.0);
+        let m = c.modes_after_event(&high, &AT_REST, None);
+        assert!(m.above && m.frozen_x, "{m:?}");
+        assert_eq!(c.state_rates(&high, &AT_REST, &m)[0], 0.0);
+        // The e_x indicator is live while the limit is active.
+        assert_eq!(c.switching_functions(&high, &AT_REST, &m)[3], high.x_des - high.x);
+        // Find the x at which the larger magnitude is 0.05 rad/s below omega_max: still inside
+        // the release band, so still held; 0.2 rad/s below: released.
+        let below_max = |gap: f64| {
+            let mut x = -55e-6;
+            for _ in 0..200 {
+                let z = c.switching_functions(&at(x, 0.0), &AT_REST, &m)[1] - LIMIT_RELEASE_BAND;
+                x += (z + gap) / c.params.k_x;
+            }
+            at(x, 0.0)
+        };
+        let inside = below_max(0.05);
+        assert!(c.output(&inside).omega_ref_e.abs() < c.params.omega_max);
+        assert!(c.modes_after_event(&inside, &AT_REST, Some(m)).frozen_x);
+        let released = c.modes_after_event(&below_max(0.2), &AT_REST, Some(m));
+        assert!(!released.above && !released.frozen_x, "{released:?}");
+        // Far from the limits the e_x indicator is held at 1.
+        assert_eq!(c.switching_functions(&below_max(0.2), &AT_REST, &released)[3], 1.0);
+    }
+
+    #[test]
+    fn phase_error_branch_is_kept_past_pi_then_restarts_inside() {
+        let c = controller(PositionControllerParams { law: LAW_PHASE, ..Default::default() });
+        let i = at(0.0, 0.0);
+        let psi_ref = |c: &PositionController, a: &MotorAngles| {
+            c.terms(&i, a, Some(&c.modes_after_event(&i, a, None))).gap + a.theta_d + a.theta_e
+        };
+        let r = psi_ref(&c, &AT_REST);
+        // psi just below psi_ref - pi: the error is just above pi...
+        let a = MotorAngles { theta_d: 0.0, theta_e: r - PI + 0.05 };
+        let m = c.modes_after_event(&i, &a, None);
+        assert_eq!(m.turns, 0.0);
+        // ... and moving on by 0.1 rad it wraps in Co-Simulation but not in the held branch.
+        let on = MotorAngles { theta_d: 0.0, theta_e: r - PI - 0.05 };
+        let z = c.switching_functions(&i, &on, &m);
+        assert!(z[6] > 0.0 && z[6] < WRAP_OVERLAP, "{z:?}");
+        assert!(c.terms(&i, &on, Some(&m)).error > PI);
+        // Past the overlap: the event takes the other branch, well inside.
+        let far = MotorAngles { theta_d: 0.0, theta_e: r - PI - 0.15 };
+        assert!(c.switching_functions(&i, &far, &m)[6] < 0.0);
+        let after = c.modes_after_event(&i, &far, Some(m));
+        assert_eq!(after.turns, 1.0);
+        let error = c.terms(&i, &far, Some(&after)).error;
+        assert!((error + PI - 0.15).abs() < 1e-9, "{error}");
+        assert_eq!(c.output_in_modes(&i, &far, Some(&after)), c.output_with_angles(&i, &far));
+    }
+}
