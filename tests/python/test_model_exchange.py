@@ -37,6 +37,19 @@ BOUNDS = {
         # differ in up to 2 % of the samples (1.1 % with the reference input).
         "V_s": 1e-3, "V_unsaturated": 1e-3,
     },
+    "PositionController": {
+        # Eq (11) is algebraic in the inputs but for int(e_x) (k_ix = 1e8). CS's outputs at t come
+        # from the inputs set at t - h (held over the step), ME's from those at t: e_x moves at
+        # ~2e-5 m/s, so they differ by ~2e-10 m of 2e-6 (measured 1.0e-4), e_theta by ~2e-8 rad
+        # of 1e-4 (2.0e-4). The integral: FMPy sets ME's inputs only at the output points while
+        # CVode (CV_NORMAL) steps past them, up to (stop - start)/50, so ME integrates a ramp's
+        # e_x late by a fraction of a step: 1.6e-10 m s of 1.9e-6 (8.5e-5, CS's own left sum is
+        # 1e-11 off). In the references that is k_ix 1.6e-10 = 0.016 rad/s of 945 (1.8e-5), with
+        # the feedthrough's lag k_x 2e-10 + k_theta 2e-8 ~ 7e-3 rad/s. omega_ff only changes at
+        # the input's jump: the same value.
+        "omega_ref_d": 5e-5, "omega_ref_e": 5e-5, "e_x": 2e-4, "e_theta": 5e-4, "omega_ff": 1e-12,
+        "integral_e_x": 2e-4,
+    },
     "TrajectoryGenerator": {
         # A function of time: the same value at every instant.
         "x_des": 1e-12, "v_des": 1e-12, "a_des": 1e-12, "theta_des": 1e-12, "blend_time": 1e-12,
@@ -102,8 +115,10 @@ def test_default_experiment_runs_in_model_exchange(path):
 def test_reference_input_agrees_with_fine_co_simulation(path):
     fmu_id = path.stem
     signals = reference_input(fmu_id)
-    me, t_me = run(path, "ModelExchange", signals, relative_tolerance=RTOL)
-    cs, t_cs = run(path, "CoSimulation", signals, step_size=H)
+    # The bounded signals (locals such as a continuous state are not recorded by default).
+    names = list(BOUNDS[fmu_id]) + (["saturated"] if fmu_id == "SpeedController" else [])
+    me, t_me = run(path, "ModelExchange", signals, relative_tolerance=RTOL, output=names)
+    cs, t_cs = run(path, "CoSimulation", signals, step_size=H, output=names)
     times = np.asarray(cs["time"])
     # Away from the input's jumps: two samples either side.
     away = np.ones(len(times), bool)
@@ -135,3 +150,121 @@ def test_motor_sticks_at_a_state_event_and_stays_stuck(path):
     assert np.all(me["omega"][late] == 0.0), me["omega"][late]
     assert np.ptp(me["theta"][late]) == 0.0
     assert np.max(me["omega"]) > 1000.0
+
+
+class CVodeSteps:
+    """Counts CVode's internal steps over a run: FMPy restarts the solver (CVodeReInit, which
+    zeroes the count) after every event, so the count is read after each call and summed."""
+
+    def __init__(self):
+        from ctypes import POINTER, byref, c_int, c_long, c_void_p
+        import fmpy.sundials as sundials
+        from fmpy.sundials.cvode import sundials_cvode
+        self.sundials, self.total, self.last = sundials, 0, 0
+        get = sundials_cvode.CVodeGetNumSteps
+        get.argtypes, get.restype = [c_void_p, POINTER(c_long)], c_int
+        counter = self
+
+        def read(solver):
+            n = c_long(0)
+            get(solver.cvode_mem, byref(n))
+            return n.value
+
+        step, reset = sundials.CVodeSolver.step, sundials.CVodeSolver.reset
+
+        def counted_step(solver, t, t_next):
+            out = step(solver, t, t_next)
+            counter.last = read(solver)
+            return out
+
+        def counted_reset(solver, time):
+            counter.total += counter.last
+            counter.last = 0
+            return reset(solver, time)
+
+        self.patched = {"step": counted_step, "reset": counted_reset}
+        self.original = {"step": step, "reset": reset}
+
+    def __enter__(self):
+        for name, f in self.patched.items():
+            setattr(self.sundials.CVodeSolver, name, f)
+        return self
+
+    def __exit__(self, *exc):
+        for name, f in self.original.items():
+            setattr(self.sundials.CVodeSolver, name, f)
+
+    @property
+    def steps(self):
+        return self.total + self.last
+
+
+def fmus_named(fmu_id):
+    return [p for p in me_fmus() if p.values[0].stem == fmu_id]
+
+
+@pytest.mark.parametrize("path", fmus_named("PositionController"))
+def test_position_controller_reference_input_counts(path):
+    """The reference input under ME: the state events (none with the default, equal theta gains:
+    only FMPy's two input events at the input's jumps) and CVode's steps."""
+    signals = reference_input("PositionController")
+    with CVodeSteps() as counter:
+        me = simulate_fmu(str(path), fmi_type="ModelExchange", input=signals, output_interval=H,
+                          relative_tolerance=RTOL, output=["omega_ref_d"])
+    t = np.asarray(me["time"])
+    events = t[1:][np.diff(t) == 0]
+    print(f"{path.parent.name}/{path.stem}: events at {events} s, {counter.steps} CVode steps")
+    assert np.array_equal(events, jump_times(signals)), events
+    # 1 s at FMPy's step limit of (stop - start)/50 is 50 steps; the ramps and the restarts need more.
+    assert 50 <= counter.steps < 3000, counter.steps
+
+
+@pytest.mark.parametrize("path", fmus_named("PositionController"))
+def test_position_controller_theta_gain_switch_is_a_state_event(path):
+    """Unequal theta gains (eq 11's k_theta_d/e for e_theta >= 0 and < 0): theta ramps through
+    theta_des at t = 0.05 s, and ME locates the switch as one state event there; the references
+    agree with a fine Co-Simulation run before and after."""
+    start = {"k_theta_d_neg": 5e5, "k_theta_e_neg": -1e5}
+    signals = np.array([(0.0, -1e-4, 1e-4), (0.1, 1e-4, 1e-4)],
+                       dtype=[("time", "f8"), ("theta", "f8"), ("v_des", "f8")])
+    with CVodeSteps() as counter:
+        me = simulate_fmu(str(path), fmi_type="ModelExchange", input=signals, stop_time=0.1, output_interval=1e-4,
+                          relative_tolerance=RTOL, start_values=start, record_events=True)
+    # FMPy's Co-Simulation communicates at the output interval: 1e-6 s.
+    cs = simulate_fmu(str(path), fmi_type="CoSimulation", input=signals, stop_time=0.1, output_interval=1e-6,
+                      step_size=1e-6, start_values=start)
+    t = np.asarray(me["time"])
+    event_times = t[1:][np.diff(t) == 0]
+    print(f"{path.parent.name}/{path.stem}: state events at {event_times}, {counter.steps} CVode steps")
+    assert len(event_times) == 1 and abs(event_times[0] - 0.05) < 1e-9, event_times
+    rows = np.concatenate([[True], np.diff(t) > 0])
+    for name in ("omega_ref_d", "omega_ref_e"):
+        a, b = np.asarray(me[name], float)[rows], on_grid(cs, t[rows], name)
+        # CS lags by its 1e-6 s step: theta moves 2e-3 rad/s, the gains are <= 5e5: 1e-3 rad/s.
+        assert np.max(np.abs(a - b)) < 2e-3, (name, np.max(np.abs(a - b)))
+    # omega_ref_d = s_d |w_d| with s_d = -1 and |w_d| = ... - k_theta_d e_theta = ... + k_theta_d theta:
+    # its slope in theta is -k_theta_d_pos = -2e5 before the switch (e_theta > 0), -5e5 after.
+    theta = -1e-4 + 2e-3 * me["time"]
+    before, after = me["time"] < 0.049, me["time"] > 0.051
+    slope = lambda sel: np.polyfit(theta[sel], me["omega_ref_d"][sel], 1)[0]
+    assert abs(slope(before) + 2e5) < 1.0 and abs(slope(after) + 5e5) < 1.0, (slope(before), slope(after))
+
+
+@pytest.mark.parametrize("path", fmus_named("SpeedController"))
+def test_speed_controller_holding_its_speed_gives_no_event_storm(path):
+    """omega == omega_ref within 1e-11 rad/s, the error's sign flipping every 0.1 ms, as when a
+    loop holds its speed: not saturated, so the error's sign can change no mode and must give
+    no event (1095 events here before error_indicator was held at 1 where it changes no mode)."""
+    t = np.arange(0.0, 0.1 + 1e-9, 1e-4)
+    flicker = 1e-11 * np.where(np.arange(len(t)) % 2 == 0, 1.0, -1.0)
+    signals = np.array(list(zip(t, 1000.0 + flicker, np.full(len(t), 1000.0), 1000.0 * t)),
+                       dtype=[("time", "f8"), ("omega_ref", "f8"), ("omega", "f8"), ("theta", "f8")])
+    with CVodeSteps() as counter:
+        me = simulate_fmu(str(path), fmi_type="ModelExchange", input=signals, stop_time=0.1, output_interval=1e-4,
+                          relative_tolerance=RTOL, record_events=True, output=["saturated", "integral"])
+    events = int(np.sum(np.diff(me["time"]) == 0))
+    print(f"{path.parent.name}/{path.stem}: {events} events, {counter.steps} CVode steps")
+    assert events == 0, events
+    assert np.all(me["saturated"] == 0)
+    # The integral stays within the flicker's amplitude times the time (1e-11 rad/s for 0.1 s).
+    assert np.max(np.abs(me["integral"])) <= 1e-12
