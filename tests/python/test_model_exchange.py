@@ -268,3 +268,26 @@ def test_speed_controller_holding_its_speed_gives_no_event_storm(path):
     assert np.all(me["saturated"] == 0)
     # The integral stays within the flicker's amplitude times the time (1e-11 rad/s for 0.1 s).
     assert np.max(np.abs(me["integral"])) <= 1e-12
+
+
+@pytest.mark.parametrize("path", fmus_named("PositionController") + fmus_named("SpeedController"))
+def test_the_model_exchange_example_runs_as_written(path, tmp_path):
+    """The documentation's Model Exchange example, run as a user runs it, beside the .fmu: it prints
+    the state events, which must be the one the page describes."""
+    import html
+    import re
+    import subprocess
+    import sys
+    with zipfile.ZipFile(path) as z:
+        page = z.read("documentation/index.html").decode()
+    examples = re.findall(r'<pre class="fmpy-me-example">(.*?)</pre>', page, re.S)
+    assert len(examples) == 1, path
+    (tmp_path / path.name).symlink_to(path.resolve())
+    script = tmp_path / "example.py"
+    script.write_text(html.unescape(examples[0]))
+    run = subprocess.run([sys.executable, script.name], cwd=tmp_path, capture_output=True, text=True, timeout=300)
+    assert run.returncode == 0, run.stderr
+    events = re.search(r"state events at \[([^\]]*)\]", run.stdout)
+    assert events and len(events.group(1).split()) == 1, run.stdout
+    assert "Warning" not in run.stdout + run.stderr, run.stdout + run.stderr
+    print(run.stdout.strip())
