@@ -237,9 +237,19 @@ impl FmuModel for PositionControllerFmu {
         let controller = self.controller.as_ref().ok_or("the controller was not initialized")?;
         let before = self.modes;
         let after = controller.modes_after_event(&self.inputs(), &self.angles(), before);
-        let flags = |m: &PositionControllerModes| (m.theta_positive, m.frozen_x, m.holding, m.turns, m.frozen_theta);
-        if before.as_ref().map(flags) != Some(flags(&after)) {
-            messages.event(format!("position controller: modes {before:?} -> {after:?}"));
+        let flags = |m: &PositionControllerModes| {
+            format!(
+                "theta gains {}, int(e_x) {}, int(e_theta) {}, cap {}, branch {}",
+                if m.theta_positive { "pos" } else { "neg" },
+                if m.frozen_x { "held" } else { "running" },
+                if m.frozen_theta { "held" } else { "running" },
+                if m.holding { "on" } else { "off" },
+                m.turns
+            )
+        };
+        let (was, now) = (before.as_ref().map(flags), flags(&after));
+        if was.as_ref() != Some(&now) {
+            messages.event(format!("position controller: {} -> {now}", was.as_deref().unwrap_or("start")));
         }
         self.modes = Some(after);
         Ok(EventUpdate::default())
