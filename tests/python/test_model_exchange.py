@@ -250,6 +250,48 @@ def test_position_controller_theta_gain_switch_is_a_state_event(path):
     assert abs(slope(before) + 2e5) < 1.0 and abs(slope(after) + 5e5) < 1.0, (slope(before), slope(after))
 
 
+@pytest.mark.parametrize("path", fmus_named("PositionController"))
+def test_phase_law_branch_and_lock_are_state_events_where_the_law_says(path):
+    """The phase law (law = 1) with psi = theta_d + theta_e falling at 200 rad/s and the robot at
+    rest: psi_ref = psi_0 + psi_slope (omega_ff(0) - omega_psi_0) is constant, and the phase error
+    gap = psi_ref - psi grows. State events: its branch at gap = pi + 0.1 rad (mod 2 pi, the
+    documented overlap) and the lock at |gap - 2 pi k| = lock_tol (the cap of w_c at omega_hold
+    on and off). Away from the overlap (where Co-Simulation has already wrapped and Delta is at
+    the other limit) ME agrees with a 1e-6 s Co-Simulation within its step's lag: Delta moves at
+    k_psi 200 = 1.2e4 rad/s per s, 0.012 rad/s in 1e-6 s."""
+    start = {"law": 1.0, "feedforward_table": "feedforward_phase.csv"}
+    signals = np.array([(0.0, 0.0, 0.0), (0.1, 0.0, -20.0)],
+                       dtype=[("time", "f8"), ("theta_d", "f8"), ("theta_e", "f8")])
+    names = ["omega_ref_d", "omega_ref_e", "omega_ff"]
+    with CVodeSteps() as counter:
+        me = simulate_fmu(str(path), fmi_type="ModelExchange", input=signals, stop_time=0.1, output_interval=1e-4,
+                          relative_tolerance=RTOL, start_values=start, output=names)
+    cs = simulate_fmu(str(path), fmi_type="CoSimulation", input=signals, stop_time=0.1, output_interval=1e-6,
+                      step_size=1e-6, start_values=start, output=names)
+    t = np.asarray(me["time"])
+    events = t[1:][np.diff(t) == 0]
+    psi_ref = 0.55 + np.clip(0.002 * (me["omega_ff"][0] - 980.0), -0.1, 0.1)
+    gap = lambda time: psi_ref + 200.0 * time
+    k = np.arange(0, 4)
+    expected = np.sort(np.concatenate([(np.pi + 0.1 + 2 * np.pi * k - psi_ref) / 200.0,
+                                       (2 * np.pi * (k + 1) - 0.1 - psi_ref) / 200.0,
+                                       (2 * np.pi * (k + 1) + 0.1 - psi_ref) / 200.0]))
+    expected = expected[expected < 0.1]
+    print(f"{path.parent.name}/{path.stem}: events at {events}, {counter.steps} CVode steps")
+    assert len(events) == len(expected) and np.max(np.abs(events - expected)) < 1e-8, (events, expected)
+    rows = np.concatenate([[True], np.diff(t) > 0])
+    wrapped = np.mod(gap(t[rows]), 2 * np.pi)
+    away = ~((wrapped > np.pi - 1e-3) & (wrapped < np.pi + 0.1 + 1e-3))
+    for e in events:
+        away &= np.abs(t[rows] - e) > 2e-6
+    assert np.sum(~away) > 0
+    for name in ("omega_ref_d", "omega_ref_e"):
+        a, b = np.asarray(me[name], float)[rows], on_grid(cs, t[rows], name)
+        assert np.max(np.abs(a - b)[away]) < 0.03, (name, np.max(np.abs(a - b)[away]))
+        # Inside the overlap ME still pushes the old way: Delta/2 = 75 rad/s from CS's.
+        assert np.max(np.abs(a - b)[~away]) > 70.0, name
+
+
 @pytest.mark.parametrize("path", fmus_named("SpeedController"))
 def test_speed_controller_holding_its_speed_gives_no_event_storm(path):
     """omega == omega_ref within 1e-11 rad/s, the error's sign flipping every 0.1 ms, as when a
