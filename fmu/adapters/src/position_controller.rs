@@ -35,12 +35,12 @@ fmu_variables! {
         output e_theta: f64 = 0.0, "rad" in "urad", "e_theta = theta_des - theta", depends(theta, theta_des);
         output omega_ff: f64 = 0.0, "rad/s" in "rpm", "Feed-forward speed magnitude for v_des from the map", depends(v_des);
         // units.rs has no m.s or rad.s yet: the integrals' units are in their descriptions.
-        local integral_e_x: f64 = 0.0, "m", "Integral of e_x dt (unit m s), eq (11)'s optional PI state";
-        local integral_e_theta: f64 = 0.0, "rad", "Phase law: integral of e_theta dt (unit rad s); 0 under eq (11)";
+        local integral_e_x: f64 = 0.0, "m.s", "Integral of e_x dt, eq (11)'s optional PI state";
+        local integral_e_theta: f64 = 0.0, "rad.s", "Phase law: integral of e_theta dt; 0 under eq (11)";
         local e_x_filtered: f64 = 0.0, "m", "Phase law: e_x through the low-pass of time constant filter_tau; 0 without it";
         local e_theta_filtered: f64 = 0.0, "rad", "Phase law: e_theta through the low-pass of time constant filter_tau; 0 without it";
-        local der_integral_e_x: f64 = 0.0, "m", "Model Exchange: d integral_e_x/dt (unit m), e_x or 0 while conditional integration holds it";
-        local der_integral_e_theta: f64 = 0.0, "rad", "Model Exchange: d integral_e_theta/dt (unit rad), e_theta or 0 while it is held";
+        local der_integral_e_x: f64 = 0.0, "m", "Model Exchange: d integral_e_x/dt, e_x or 0 while conditional integration holds it";
+        local der_integral_e_theta: f64 = 0.0, "rad", "Model Exchange: d integral_e_theta/dt, e_theta or 0 while it is held";
         local der_e_x_filtered: f64 = 0.0, "m/s", "Model Exchange: d e_x_filtered/dt = (e_x - e_x_filtered)/filter_tau";
         local der_e_theta_filtered: f64 = 0.0, "rad/s", "Model Exchange: d e_theta_filtered/dt = (e_theta - e_theta_filtered)/filter_tau";
         local theta_gain_indicator: f64 = 0.0, "rad", "Model Exchange event indicator: e_theta, where eq (11)'s theta gains switch (1 while the _pos and _neg gains are equal)";
