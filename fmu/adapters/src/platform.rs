@@ -2,9 +2,11 @@
 //! them, driven by the force outputs of the two VibrationMotor FMUs.
 
 use crate::InputDerivatives;
-use fmi_export::{fmu_variables, DefaultExperiment, FmuModel, InstanceContext, Messages, ModelInfo};
+use fmi_export::{
+    fmu_variables, ContinuousState, DefaultExperiment, EventUpdate, FmuModel, InstanceContext, Messages, ModelInfo,
+};
 use microrobot_models::motor::MotorForces;
-use microrobot_models::platform::{ActuatorLoads, Platform, PlatformParams};
+use microrobot_models::platform::{ActuatorLoads, Platform, PlatformOutputs, PlatformParams};
 use serde::{Deserialize, Serialize};
 
 /// The description and documentation, in `doc/Platform.html`.
@@ -44,8 +46,59 @@ fmu_variables! {
         output lifted_2: bool = false, "", "Leg 2 would need a negative normal force: it has lifted off", depends();
         output lifted_3: bool = false, "", "Leg 3 would need a negative normal force: it has lifted off", depends();
         output hopping: bool = false, "", "At least one leg lifted off during the last step", depends();
+        local q_x_1: f64 = 0.0, "m" in "um", "Leg 1's lumped mass: x relative to x_start, inertial (a continuous state)";
+        local q_y_1: f64 = 0.0, "m" in "um", "Leg 1's lumped mass: y relative to y_start, inertial (a continuous state)";
+        local u_x_1: f64 = 0.0, "m/s" in "mm/s", "Leg 1's lumped mass: velocity along inertial x (a continuous state)";
+        local u_y_1: f64 = 0.0, "m/s" in "mm/s", "Leg 1's lumped mass: velocity along inertial y (a continuous state)";
+        local q_x_2: f64 = 0.0, "m" in "um", "Leg 2's lumped mass: x relative to x_start, inertial (a continuous state)";
+        local q_y_2: f64 = 0.0, "m" in "um", "Leg 2's lumped mass: y relative to y_start, inertial (a continuous state)";
+        local u_x_2: f64 = 0.0, "m/s" in "mm/s", "Leg 2's lumped mass: velocity along inertial x (a continuous state)";
+        local u_y_2: f64 = 0.0, "m/s" in "mm/s", "Leg 2's lumped mass: velocity along inertial y (a continuous state)";
+        local q_x_3: f64 = 0.0, "m" in "um", "Leg 3's lumped mass: x relative to x_start, inertial (a continuous state)";
+        local q_y_3: f64 = 0.0, "m" in "um", "Leg 3's lumped mass: y relative to y_start, inertial (a continuous state)";
+        local u_x_3: f64 = 0.0, "m/s" in "mm/s", "Leg 3's lumped mass: velocity along inertial x (a continuous state)";
+        local u_y_3: f64 = 0.0, "m/s" in "mm/s", "Leg 3's lumped mass: velocity along inertial y (a continuous state)";
+        local der_q_x_1: f64 = 0.0, "m/s", "Model Exchange: d q_x_1/dt (0 while leg 1 sticks)";
+        local der_q_y_1: f64 = 0.0, "m/s", "Model Exchange: d q_y_1/dt (0 while leg 1 sticks)";
+        local der_u_x_1: f64 = 0.0, "m/s2", "Model Exchange: d u_x_1/dt, eq (5) in leg 1's mode";
+        local der_u_y_1: f64 = 0.0, "m/s2", "Model Exchange: d u_y_1/dt, eq (5) in leg 1's mode";
+        local der_q_x_2: f64 = 0.0, "m/s", "Model Exchange: d q_x_2/dt (0 while leg 2 sticks)";
+        local der_q_y_2: f64 = 0.0, "m/s", "Model Exchange: d q_y_2/dt (0 while leg 2 sticks)";
+        local der_u_x_2: f64 = 0.0, "m/s2", "Model Exchange: d u_x_2/dt, eq (5) in leg 2's mode";
+        local der_u_y_2: f64 = 0.0, "m/s2", "Model Exchange: d u_y_2/dt, eq (5) in leg 2's mode";
+        local der_q_x_3: f64 = 0.0, "m/s", "Model Exchange: d q_x_3/dt (0 while leg 3 sticks)";
+        local der_q_y_3: f64 = 0.0, "m/s", "Model Exchange: d q_y_3/dt (0 while leg 3 sticks)";
+        local der_u_x_3: f64 = 0.0, "m/s2", "Model Exchange: d u_x_3/dt, eq (5) in leg 3's mode";
+        local der_u_y_3: f64 = 0.0, "m/s2", "Model Exchange: d u_y_3/dt, eq (5) in leg 3's mode";
+        local friction_indicator_1: f64 = 0.0, "1", "Model Exchange event indicator, leg 1: stuck, mu_s N_1 - |holding force| (N); sliding, velocity along its direction at the last event + 1e-9 m/s (m/s); lifted, 1";
+        local contact_indicator_1: f64 = 0.0, "N", "Model Exchange event indicator, leg 1: the quasi-static normal force N_1 (lift-off below 0)";
+        local friction_indicator_2: f64 = 0.0, "1", "Model Exchange event indicator, leg 2: stuck, mu_s N_2 - |holding force| (N); sliding, velocity along its direction at the last event + 1e-9 m/s (m/s); lifted, 1";
+        local contact_indicator_2: f64 = 0.0, "N", "Model Exchange event indicator, leg 2: the quasi-static normal force N_2 (lift-off below 0)";
+        local friction_indicator_3: f64 = 0.0, "1", "Model Exchange event indicator, leg 3: stuck, mu_s N_3 - |holding force| (N); sliding, velocity along its direction at the last event + 1e-9 m/s (m/s); lifted, 1";
+        local contact_indicator_3: f64 = 0.0, "N", "Model Exchange event indicator, leg 3: the quasi-static normal force N_3 (lift-off below 0)";
     }
 }
+
+/// One leg's four continuous states, in the hybrid model's order (q_x, q_y, v_x, v_y).
+macro_rules! leg_states {
+    ($q_x:literal, $q_y:literal, $u_x:literal, $u_y:literal) => {
+        [
+            ContinuousState { state: $q_x, derivative: concat!("der_", $q_x), nominal: DEFAULTS.side },
+            ContinuousState { state: $q_y, derivative: concat!("der_", $q_y), nominal: DEFAULTS.side },
+            ContinuousState { state: $u_x, derivative: concat!("der_", $u_x), nominal: VELOCITY_NOMINAL },
+            ContinuousState { state: $u_y, derivative: concat!("der_", $u_y), nominal: VELOCITY_NOMINAL },
+        ]
+    };
+}
+
+/// The legs' vibration and creep stay below a few cm/s (as `Platform::state_nominals`).
+const VELOCITY_NOMINAL: f64 = 0.01;
+
+const LEG_STATES: [[ContinuousState; 4]; 3] = [
+    leg_states!("q_x_1", "q_y_1", "u_x_1", "u_y_1"),
+    leg_states!("q_x_2", "q_y_2", "u_x_2", "u_y_2"),
+    leg_states!("q_x_3", "q_y_3", "u_x_3", "u_y_3"),
+];
 
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct PlatformFmu {
@@ -56,6 +109,9 @@ pub struct PlatformFmu {
     pub hopping: bool,
     /// The loads' derivatives for the next step (fmi2SetRealInputDerivatives).
     pub input_derivatives: InputDerivatives,
+    /// A Model Exchange instance: the legs' modes change only in `update_discrete_states`.
+    #[serde(default)]
+    pub model_exchange: bool,
 }
 
 impl PlatformFmu {
@@ -79,6 +135,68 @@ impl PlatformFmu {
 }
 
 impl PlatformFmu {
+    /// The first lift-off of a run is a warning, later ones are events.
+    fn report_lift_off(&mut self, time: f64, lifted: [bool; 3], messages: &mut Messages) {
+        let legs: Vec<String> = (1..=3).filter(|i| lifted[i - 1]).map(|i| i.to_string()).collect();
+        let text =
+            format!("t = {time:.6} s: leg(s) {} lifted off (the robot hops); no friction there", legs.join(", "));
+        if !self.warned_hopping {
+            self.warned_hopping = true;
+            messages.warning(format!("{text}. Further lift-offs are logged under logEvents only."));
+        } else {
+            messages.event(text);
+        }
+    }
+
+    /// Model Exchange's variables: the 12 states, their derivatives (eqs 4-5 in the current
+    /// modes) and the 6 event indicators, and the outputs from the state.
+    fn model_exchange_outputs(&mut self) {
+        let Some(platform) = &self.platform else { return };
+        let loads = self.loads();
+        let (mut x, mut dx, mut z) = ([0.0; 12], [0.0; 12], [0.0; 6]);
+        platform.continuous_states(&mut x);
+        platform.state_derivatives(&loads, &mut dx);
+        platform.event_indicators(&loads, &mut z);
+        let o = platform.outputs_from_state(&loads);
+        let v = &mut self.vars;
+        [v.q_x_1, v.q_y_1, v.u_x_1, v.u_y_1, v.q_x_2, v.q_y_2, v.u_x_2, v.u_y_2, v.q_x_3, v.q_y_3, v.u_x_3, v.u_y_3] =
+            x;
+        [
+            v.der_q_x_1,
+            v.der_q_y_1,
+            v.der_u_x_1,
+            v.der_u_y_1,
+            v.der_q_x_2,
+            v.der_q_y_2,
+            v.der_u_x_2,
+            v.der_u_y_2,
+            v.der_q_x_3,
+            v.der_q_y_3,
+            v.der_u_x_3,
+            v.der_u_y_3,
+        ] = dx;
+        [
+            v.friction_indicator_1,
+            v.contact_indicator_1,
+            v.friction_indicator_2,
+            v.contact_indicator_2,
+            v.friction_indicator_3,
+            v.contact_indicator_3,
+        ] = z;
+        self.write_outputs(&o);
+        self.vars.hopping = o.lifted.contains(&true);
+    }
+
+    /// The declared outputs from the model's.
+    fn write_outputs(&mut self, o: &PlatformOutputs) {
+        let v = &mut self.vars;
+        (v.x, v.y, v.theta, v.v_x, v.v_y, v.omega_z) = (o.x, o.y, o.theta, o.vx, o.vy, o.omega_z);
+        [v.N_1, v.N_2, v.N_3] = o.normal;
+        [[v.F_1x, v.F_1y], [v.F_2x, v.F_2y], [v.F_3x, v.F_3y]] = o.friction;
+        [v.stuck_1, v.stuck_2, v.stuck_3] = o.stuck;
+        [v.lifted_1, v.lifted_2, v.lifted_3] = o.lifted;
+    }
+
     /// The most each load moves within `h` under its polynomial (`InputDerivatives::deviation`).
     fn deviation(&self, h: f64) -> ActuatorLoads {
         let u = |i: usize| self.input_derivatives.deviation(i, h);
@@ -108,6 +226,7 @@ impl FmuModel for PlatformFmu {
             warned_hopping: false,
             hopping: false,
             input_derivatives: InputDerivatives::default(),
+            model_exchange: false,
         }
     }
 
@@ -127,14 +246,17 @@ impl FmuModel for PlatformFmu {
     }
 
     fn calculate_outputs(&mut self) {
+        if self.model_exchange {
+            return self.model_exchange_outputs();
+        }
         let Some(platform) = &self.platform else { return };
         let o = platform.outputs();
+        let mut x = [0.0; 12];
+        platform.continuous_states(&mut x);
+        self.write_outputs(&o);
         let v = &mut self.vars;
-        (v.x, v.y, v.theta, v.v_x, v.v_y, v.omega_z) = (o.x, o.y, o.theta, o.vx, o.vy, o.omega_z);
-        [v.N_1, v.N_2, v.N_3] = o.normal;
-        [[v.F_1x, v.F_1y], [v.F_2x, v.F_2y], [v.F_3x, v.F_3y]] = o.friction;
-        [v.stuck_1, v.stuck_2, v.stuck_3] = o.stuck;
-        [v.lifted_1, v.lifted_2, v.lifted_3] = o.lifted;
+        [v.q_x_1, v.q_y_1, v.u_x_1, v.u_y_1, v.q_x_2, v.q_y_2, v.u_x_2, v.u_y_2, v.q_x_3, v.q_y_3, v.u_x_3, v.u_y_3] =
+            x;
         v.hopping = self.hopping;
     }
 
@@ -161,15 +283,7 @@ impl FmuModel for PlatformFmu {
         self.hopping = report.lifted_any;
         if report.new_lift_off {
             let lifted = platform.outputs().lifted;
-            let legs: Vec<String> = (1..=3).filter(|i| lifted[i - 1]).map(|i| i.to_string()).collect();
-            let text =
-                format!("t = {time:.6} s: leg(s) {} lifted off (the robot hops); no friction there", legs.join(", "));
-            if !self.warned_hopping {
-                self.warned_hopping = true;
-                messages.warning(format!("{text}. Further lift-offs are logged under logEvents only."));
-            } else {
-                messages.event(text);
-            }
+            self.report_lift_off(time, lifted, messages);
         }
         self.calculate_outputs();
         Ok(())
@@ -198,5 +312,54 @@ impl FmuModel for PlatformFmu {
 
     fn set_input_derivative(&mut self, vr: u32, order: u32, value: f64) {
         self.input_derivatives.set(vr - PlatformVariables::f_x_d, order, value);
+    }
+
+    const MODEL_EXCHANGE: bool = true;
+
+    /// Per leg its lumped mass's position and velocity (the hybrid model's order).
+    const CONTINUOUS_STATES: &'static [ContinuousState] = LEG_STATES.as_flattened();
+
+    /// Per leg its friction indicator (stick-to-slip, slip-to-stick) and its normal force
+    /// (lift-off, touch-down): `Platform::event_indicators`.
+    const EVENT_INDICATORS: &'static [&'static str] = &[
+        "friction_indicator_1",
+        "contact_indicator_1",
+        "friction_indicator_2",
+        "contact_indicator_2",
+        "friction_indicator_3",
+        "contact_indicator_3",
+    ];
+
+    fn start_model_exchange(&mut self) {
+        self.model_exchange = true;
+        let loads = self.loads();
+        if let Some(platform) = self.platform.as_mut() {
+            platform.start_model_exchange(&loads);
+        }
+    }
+
+    fn set_continuous_states(&mut self, x: &[f64]) {
+        if let Some(platform) = self.platform.as_mut() {
+            platform.set_continuous_states(x);
+        }
+    }
+
+    /// Each leg's mode re-decided (`Platform::update_modes`); a stopping leg's residual
+    /// velocity is set to 0, a jump of the continuous states. Each mode change is logged.
+    fn update_discrete_states(&mut self, time: f64, messages: &mut Messages) -> Result<EventUpdate, String> {
+        let loads = self.loads();
+        let platform = self.platform.as_mut().ok_or("the platform was not initialized")?;
+        let before = platform.modes();
+        let change = platform.update_modes(&loads);
+        let after = platform.modes();
+        for (i, (b, a)) in before.iter().zip(&after).enumerate() {
+            if b != a {
+                messages.event(format!("t = {time:.9} s: leg {} {b:?} -> {a:?}", i + 1));
+            }
+        }
+        if change.lift_off.contains(&true) {
+            self.report_lift_off(time, change.lift_off, messages);
+        }
+        Ok(EventUpdate { values_of_continuous_states_changed: change.state_changed, ..EventUpdate::default() })
     }
 }

@@ -109,6 +109,12 @@ pub struct Platform {
     /// frozen at the anchor (event_step.rs, `anchor_step`); false outside `advance_events`.
     #[serde(skip)]
     frozen: [bool; 3],
+    /// Model Exchange only (hybrid.rs, `SLOW_SPEED`): the interface is Model Exchange, and the
+    /// sliding legs in the slow band, whose friction direction is held at the anchor.
+    #[serde(default)]
+    model_exchange: bool,
+    #[serde(default)]
+    slow: [bool; 3],
     /// (h, n, dt) of the last `advance` with h > 0: a cache, not state (h = 0 never matches).
     #[serde(skip)]
     substeps: (f64, u64, f64),
@@ -228,6 +234,8 @@ impl Platform {
             slide_dir: [[1.0, 0.0]; 3],
             slide_speed: [0.0; 3],
             frozen: [false; 3],
+            model_exchange: false,
+            slow: [false; 3],
         })
     }
 

@@ -11,8 +11,8 @@
 //! - `state_derivatives(loads, dx)`: eq (5) in the current modes with the actuator loads of eq (2).
 //! - `EVENT_INDICATORS` = 6: per leg i, `z[2i]` the friction indicator and `z[2i+1]` = N_i:
 //!   - stuck: mu_s N_i - |F_i| (F_i the force static friction must hold); stick-to-slip below 0;
-//!   - sliding: v_i . u_i, the velocity along the unit direction u_i it had at the last mode
-//!     update (the anchor); slip-to-stick when it reaches 0 (see below);
+//!   - sliding: v_i . u_i + STOP_FLOOR, with v_i . u_i the velocity along the unit direction u_i
+//!     it had at the last mode update (the anchor); slip-to-stick when it reaches 0 (see below);
 //!   - lifted: 1 (no friction event);
 //!   - N_i (quasi-static, docs/paper-reading.md section 3): lift-off when it goes below 0,
 //!     touch-down when it comes back to >= 0.
@@ -25,11 +25,26 @@
 //! anchor u_i (v/|v| at the last update): it crosses zero linearly where the leg stops. It also
 //! crosses zero if the velocity turns by 90 degrees without stopping; `update_modes` tells the
 //! two apart by the speed left (a stop leaves at most `STOP_FRACTION` of the anchor speed, or
-//! `STOP_FLOOR`) and in the second case only re-anchors u_i. The CS integrator re-anchors at
+//! `STOP_SPEED`) and in the second case only re-anchors u_i. The CS integrator re-anchors at
 //! every internal step and limits each step to a small turn of a sliding leg's velocity
 //! (event_step.rs, `anchor_step`, `rotation_limited`), so there a crossing is always a stop.
 //! Beyond a stop (v . u_i <= 0) the sliding mode's field keeps friction along -u_i, so that
 //! the state and the indicator pass the event smoothly for the root finder.
+//! The stop is declared at v . u_i = -STOP_FLOOR rather than at 0 (a band of 1e-9 m/s, far below
+//! the legs' mm/s vibration): a leg that breaks away starts sliding at v = 0 with its anchor along
+//! the force, so an indicator v . u_i would start at exactly 0, and a variable-step importer
+//! (FMPy's CVode) takes 0 -> positive as a crossing, an event at every step (some 150k events in
+//! 0.6 ms). With the band a fresh slide starts at +STOP_FLOOR, strictly inside its mode.
+//! Model Exchange only, a numerical device like the CS integrator's frozen direction: below
+//! `SLOW_SPEED` a sliding leg's friction keeps the direction of its anchor (-u_i, exact magnitude
+//! mu N_i) instead of -v/|v|. Near v = 0 the exact law's direction turns at a rate mu N/(M |v|),
+//! unbounded: an implicit solver's corrector has no solution once friction could stop the leg
+//! within the step, and CVode accepted metres per second there. A leg enters the band (anchored
+//! at its velocity) when its speed falls below SLOW_SPEED or when it breaks away (anchored along
+//! F_i), and leaves it above 2 SLOW_SPEED (the hysteresis keeps the indicator away from 0 after
+//! the event); its friction indicator is the smaller of the stop indicator and the distance to
+//! the band's edge. A leg in the band that reverses along its anchor stops (its speed left is
+//! below 2 SLOW_SPEED). `start_model_exchange` selects this; Co-Simulation never sets it.
 //! A stopped leg sticks if |F_i| <= mu_s N_i; otherwise it breaks away at once along F_i with
 //! kinetic friction (mode sliding at v = 0, anchor F_i/|F_i|). Friction is exact Coulomb
 //! (Stribeck optional), never regularised.
@@ -64,8 +79,16 @@ pub struct ModeChange {
 
 /// A velocity reversal is a stop if the speed left is at most this fraction of the anchor speed.
 const STOP_FRACTION: f64 = 1e-3;
-/// ... or at most this speed, m/s (after a break-away the anchor speed is 0).
+/// The slip-to-stick band, m/s: a sliding leg stops where its velocity along the anchor reaches
+/// -STOP_FLOOR (see the module comment).
 const STOP_FLOOR: f64 = 1e-9;
+/// A reversal is a stop if the speed left is at most this, m/s, whatever the anchor speed (after
+/// a break-away it is 0; at the band's crossing the speed is at least STOP_FLOOR).
+const STOP_SPEED: f64 = 10.0 * STOP_FLOOR;
+
+/// Model Exchange: below this speed, m/s, a sliding leg's friction direction is its anchor's
+/// (see the module comment); 1 um/s, where the exact law's turn rate mu g/|v| is ~4e6 1/s.
+const SLOW_SPEED: f64 = 1e-6;
 
 /// The 12 continuous states (see the module comment).
 pub type State = [f64; 12];
@@ -172,7 +195,7 @@ impl Platform {
                 let (vx, vy) = (x[4 * i + 2], x[4 * i + 3]);
                 let speed = (vx * vx + vy * vy).sqrt();
                 let dir = self.slide_dir[i];
-                if !self.frozen[i] && vx * dir[0] + vy * dir[1] > 0.0 {
+                if !self.frozen[i] && !self.slow[i] && vx * dir[0] + vy * dir[1] > 0.0 {
                     let k = -self.mu_kinetic(speed) * n / speed;
                     [k * vx, k * vy]
                 } else {
@@ -220,7 +243,18 @@ impl Platform {
                     let [fx, fy] = lf.f[i];
                     self.params.mu_s * lf.normal[i] - (fx * fx + fy * fy).sqrt()
                 }
-                LegMode::Sliding => x[4 * i + 2] * self.slide_dir[i][0] + x[4 * i + 3] * self.slide_dir[i][1],
+                LegMode::Sliding => {
+                    let (vx, vy) = (x[4 * i + 2], x[4 * i + 3]);
+                    let stop = vx * self.slide_dir[i][0] + vy * self.slide_dir[i][1] + STOP_FLOOR;
+                    match self.model_exchange {
+                        false => stop,
+                        true => {
+                            let speed = (vx * vx + vy * vy).sqrt();
+                            let band = if self.slow[i] { 2.0 * SLOW_SPEED - speed } else { speed - SLOW_SPEED };
+                            stop.min(band)
+                        }
+                    }
+                }
                 LegMode::Lifted => 1.0,
             };
             z[2 * i + 1] = lf.normal[i];
@@ -229,7 +263,8 @@ impl Platform {
     }
 
     /// Event indicators in the current modes: a zero crossing means a mode change is due
-    /// (stuck: mu_s N_i - |holding force|; sliding: the velocity along its anchor; contact: N_i).
+    /// (stuck: mu_s N_i - |holding force|; sliding: the velocity along its anchor plus the stop
+    /// band; contact: N_i).
     pub fn event_indicators(&self, loads: &ActuatorLoads, z: &mut [f64]) {
         z[..6].copy_from_slice(&self.indicators_of(&self.state(), loads));
     }
@@ -253,6 +288,14 @@ impl Platform {
         }
     }
 
+    /// Selects Model Exchange's treatment of slow sliding legs (see the module comment) and
+    /// decides the modes at the start.
+    pub fn start_model_exchange(&mut self, loads: &ActuatorLoads) -> ModeChange {
+        self.model_exchange = true;
+        self.frozen = [false; 3];
+        self.update_modes(loads)
+    }
+
     /// Event update: re-decides each leg's mode from the current state and loads (zeroing a
     /// velocity that sticks); reports whether a mode or a state changed and what to log.
     pub fn update_modes(&mut self, loads: &ActuatorLoads) -> ModeChange {
@@ -270,6 +313,7 @@ impl Platform {
             let old = self.modes[i];
             if lf.normal[i] < 0.0 {
                 self.modes[i] = LegMode::Lifted;
+                self.slow[i] = false;
                 change.lift_off[i] = old != LegMode::Lifted;
                 change.modes_changed |= change.lift_off[i];
                 continue;
@@ -284,14 +328,16 @@ impl Platform {
                 LegMode::Stuck => true,
                 LegMode::Sliding => {
                     let along = vx * self.slide_dir[i][0] + vy * self.slide_dir[i][1];
-                    let slow = speed <= (STOP_FRACTION * self.slide_speed[i]).max(STOP_FLOOR);
-                    speed == 0.0 || stopping[i] || (along <= 0.0 && slow)
+                    let slow = self.slow[i] || speed <= (STOP_FRACTION * self.slide_speed[i]).max(STOP_SPEED);
+                    speed == 0.0 || stopping[i] || (along + STOP_FLOOR <= 0.0 && slow)
                 }
             };
             if !stop {
                 // Moving on (sliding, or touching down while moving): anchor at the velocity now.
                 self.modes[i] = LegMode::Sliding;
                 self.anchor(i);
+                let threshold = if self.slow[i] { 2.0 * SLOW_SPEED } else { SLOW_SPEED };
+                self.slow[i] = self.model_exchange && speed < threshold;
             } else {
                 // At rest (or stopping): static friction holds it, or it breaks away along F_i.
                 if speed > 0.0 {
@@ -303,11 +349,13 @@ impl Platform {
                 let hold = self.params.mu_s * lf.normal[i];
                 if f2 <= hold * hold {
                     self.modes[i] = LegMode::Stuck;
+                    self.slow[i] = false;
                 } else {
                     self.modes[i] = LegMode::Sliding;
                     let fm = f2.sqrt();
                     self.slide_dir[i] = [fx / fm, fy / fm];
                     self.slide_speed[i] = 0.0;
+                    self.slow[i] = self.model_exchange;
                 }
             }
             change.modes_changed |= self.modes[i] != old;
