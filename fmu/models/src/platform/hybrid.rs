@@ -11,8 +11,9 @@
 //! - `state_derivatives(loads, dx)`: eq (5) in the current modes with the actuator loads of eq (2).
 //! - `EVENT_INDICATORS` = 6: per leg i, `z[2i]` the friction indicator and `z[2i+1]` = N_i:
 //!   - stuck: mu_s N_i - |F_i| (F_i the force static friction must hold); stick-to-slip below 0;
-//!   - sliding: v_i . u_i + STOP_FLOOR, with v_i . u_i the velocity along the unit direction u_i
-//!     it had at the last mode update (the anchor); slip-to-stick when it reaches 0 (see below);
+//!   - sliding: v_i . u_i (+ STOP_BAND in Model Exchange), with v_i . u_i the velocity along the
+//!     unit direction u_i it had at the last mode update (the anchor); slip-to-stick when it
+//!     reaches 0 (see below);
 //!   - lifted: 1 (no friction event);
 //!   - N_i (quasi-static, docs/paper-reading.md section 3): lift-off when it goes below 0,
 //!     touch-down when it comes back to >= 0.
@@ -25,16 +26,18 @@
 //! anchor u_i (v/|v| at the last update): it crosses zero linearly where the leg stops. It also
 //! crosses zero if the velocity turns by 90 degrees without stopping; `update_modes` tells the
 //! two apart by the speed left (a stop leaves at most `STOP_FRACTION` of the anchor speed, or
-//! `STOP_SPEED`) and in the second case only re-anchors u_i. The CS integrator re-anchors at
+//! `STOP_FLOOR`) and in the second case only re-anchors u_i. The CS integrator re-anchors at
 //! every internal step and limits each step to a small turn of a sliding leg's velocity
 //! (event_step.rs, `anchor_step`, `rotation_limited`), so there a crossing is always a stop.
 //! Beyond a stop (v . u_i <= 0) the sliding mode's field keeps friction along -u_i, so that
 //! the state and the indicator pass the event smoothly for the root finder.
-//! The stop is declared at v . u_i = -STOP_FLOOR rather than at 0 (a band of 1e-9 m/s, far below
+//! Model Exchange declares the stop at v . u_i = -STOP_BAND rather than at 0 (1e-9 m/s, far below
 //! the legs' mm/s vibration): a leg that breaks away starts sliding at v = 0 with its anchor along
 //! the force, so an indicator v . u_i would start at exactly 0, and a variable-step importer
 //! (FMPy's CVode) takes 0 -> positive as a crossing, an event at every step (some 150k events in
-//! 0.6 ms). With the band a fresh slide starts at +STOP_FLOOR, strictly inside its mode.
+//! 0.6 ms). With the band a fresh slide starts at +STOP_BAND, strictly inside its mode. The CS
+//! integrator re-anchors a fresh slide before its first step (`anchor_step`), so it needs no
+//! band, and keeps none: its results stay those of issue 23.
 //! Model Exchange only, a numerical device like the CS integrator's frozen direction: below
 //! `SLOW_SPEED` a sliding leg's friction keeps the direction of its anchor (-u_i, exact magnitude
 //! mu N_i) instead of -v/|v|. Near v = 0 the exact law's direction turns at a rate mu N/(M |v|),
@@ -79,12 +82,11 @@ pub struct ModeChange {
 
 /// A velocity reversal is a stop if the speed left is at most this fraction of the anchor speed.
 const STOP_FRACTION: f64 = 1e-3;
-/// The slip-to-stick band, m/s: a sliding leg stops where its velocity along the anchor reaches
-/// -STOP_FLOOR (see the module comment).
+/// ... or at most this speed, m/s (after a break-away the anchor speed is 0).
 const STOP_FLOOR: f64 = 1e-9;
-/// A reversal is a stop if the speed left is at most this, m/s, whatever the anchor speed (after
-/// a break-away it is 0; at the band's crossing the speed is at least STOP_FLOOR).
-const STOP_SPEED: f64 = 10.0 * STOP_FLOOR;
+/// Model Exchange's slip-to-stick band, m/s: a sliding leg stops where its velocity along the
+/// anchor reaches -STOP_BAND (see the module comment).
+const STOP_BAND: f64 = 1e-9;
 
 /// Model Exchange: below this speed, m/s, a sliding leg's friction direction is its anchor's
 /// (see the module comment); 1 um/s, where the exact law's turn rate mu g/|v| is ~4e6 1/s.
@@ -245,7 +247,7 @@ impl Platform {
                 }
                 LegMode::Sliding => {
                     let (vx, vy) = (x[4 * i + 2], x[4 * i + 3]);
-                    let stop = vx * self.slide_dir[i][0] + vy * self.slide_dir[i][1] + STOP_FLOOR;
+                    let stop = vx * self.slide_dir[i][0] + vy * self.slide_dir[i][1] + self.stop_band();
                     match self.model_exchange {
                         false => stop,
                         true => {
@@ -285,6 +287,17 @@ impl Platform {
             if self.modes[i] == LegMode::Sliding {
                 self.anchor(i);
             }
+        }
+    }
+
+    /// Where a sliding leg's velocity along its anchor counts as reversed: -STOP_BAND in Model
+    /// Exchange, 0 in Co-Simulation (see the module comment).
+    #[inline(always)]
+    fn stop_band(&self) -> f64 {
+        if self.model_exchange {
+            STOP_BAND
+        } else {
+            0.0
         }
     }
 
@@ -328,8 +341,8 @@ impl Platform {
                 LegMode::Stuck => true,
                 LegMode::Sliding => {
                     let along = vx * self.slide_dir[i][0] + vy * self.slide_dir[i][1];
-                    let slow = self.slow[i] || speed <= (STOP_FRACTION * self.slide_speed[i]).max(STOP_SPEED);
-                    speed == 0.0 || stopping[i] || (along + STOP_FLOOR <= 0.0 && slow)
+                    let slow = self.slow[i] || speed <= (STOP_FRACTION * self.slide_speed[i]).max(STOP_FLOOR);
+                    speed == 0.0 || stopping[i] || (along + self.stop_band() <= 0.0 && slow)
                 }
             };
             if !stop {
