@@ -46,16 +46,16 @@ fmu_variables! {
         output lifted_2: bool = false, "", "Leg 2 would need a negative normal force: it has lifted off", depends();
         output lifted_3: bool = false, "", "Leg 3 would need a negative normal force: it has lifted off", depends();
         output hopping: bool = false, "", "At least one leg lifted off during the last step", depends();
-        local q_x_1: f64 = 0.0, "m" in "um", "Leg 1's lumped mass: x relative to x_start, inertial (a continuous state)";
-        local q_y_1: f64 = 0.0, "m" in "um", "Leg 1's lumped mass: y relative to y_start, inertial (a continuous state)";
+        local q_x_1: f64 = 0.0, "m" in "um", "Leg 1's lumped mass: x displacement from its start position, inertial (a continuous state)";
+        local q_y_1: f64 = 0.0, "m" in "um", "Leg 1's lumped mass: y displacement from its start position, inertial (a continuous state)";
         local u_x_1: f64 = 0.0, "m/s" in "mm/s", "Leg 1's lumped mass: velocity along inertial x (a continuous state)";
         local u_y_1: f64 = 0.0, "m/s" in "mm/s", "Leg 1's lumped mass: velocity along inertial y (a continuous state)";
-        local q_x_2: f64 = 0.0, "m" in "um", "Leg 2's lumped mass: x relative to x_start, inertial (a continuous state)";
-        local q_y_2: f64 = 0.0, "m" in "um", "Leg 2's lumped mass: y relative to y_start, inertial (a continuous state)";
+        local q_x_2: f64 = 0.0, "m" in "um", "Leg 2's lumped mass: x displacement from its start position, inertial (a continuous state)";
+        local q_y_2: f64 = 0.0, "m" in "um", "Leg 2's lumped mass: y displacement from its start position, inertial (a continuous state)";
         local u_x_2: f64 = 0.0, "m/s" in "mm/s", "Leg 2's lumped mass: velocity along inertial x (a continuous state)";
         local u_y_2: f64 = 0.0, "m/s" in "mm/s", "Leg 2's lumped mass: velocity along inertial y (a continuous state)";
-        local q_x_3: f64 = 0.0, "m" in "um", "Leg 3's lumped mass: x relative to x_start, inertial (a continuous state)";
-        local q_y_3: f64 = 0.0, "m" in "um", "Leg 3's lumped mass: y relative to y_start, inertial (a continuous state)";
+        local q_x_3: f64 = 0.0, "m" in "um", "Leg 3's lumped mass: x displacement from its start position, inertial (a continuous state)";
+        local q_y_3: f64 = 0.0, "m" in "um", "Leg 3's lumped mass: y displacement from its start position, inertial (a continuous state)";
         local u_x_3: f64 = 0.0, "m/s" in "mm/s", "Leg 3's lumped mass: velocity along inertial x (a continuous state)";
         local u_y_3: f64 = 0.0, "m/s" in "mm/s", "Leg 3's lumped mass: velocity along inertial y (a continuous state)";
         local der_q_x_1: f64 = 0.0, "m/s", "Model Exchange: d q_x_1/dt (0 while leg 1 sticks)";
@@ -83,16 +83,18 @@ fmu_variables! {
 macro_rules! leg_states {
     ($q_x:literal, $q_y:literal, $u_x:literal, $u_y:literal) => {
         [
-            ContinuousState { state: $q_x, derivative: concat!("der_", $q_x), nominal: DEFAULTS.side },
-            ContinuousState { state: $q_y, derivative: concat!("der_", $q_y), nominal: DEFAULTS.side },
+            ContinuousState { state: $q_x, derivative: concat!("der_", $q_x), nominal: POSITION_NOMINAL },
+            ContinuousState { state: $q_y, derivative: concat!("der_", $q_y), nominal: POSITION_NOMINAL },
             ContinuousState { state: $u_x, derivative: concat!("der_", $u_x), nominal: VELOCITY_NOMINAL },
             ContinuousState { state: $u_y, derivative: concat!("der_", $u_y), nominal: VELOCITY_NOMINAL },
         ]
     };
 }
 
-/// The legs' vibration and creep stay below a few cm/s (as `Platform::state_nominals`).
-const VELOCITY_NOMINAL: f64 = 0.01;
+/// The importer's absolute tolerances are rtol times these: displacements of the vibration (um)
+/// and creep (up to ~0.2 mm in 0.4 s), velocities of the vibration (~1 mm/s).
+const POSITION_NOMINAL: f64 = 1e-4;
+const VELOCITY_NOMINAL: f64 = 1e-3;
 
 const LEG_STATES: [[ContinuousState; 4]; 3] = [
     leg_states!("q_x_1", "q_y_1", "u_x_1", "u_y_1"),

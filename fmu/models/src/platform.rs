@@ -115,6 +115,9 @@ pub struct Platform {
     model_exchange: bool,
     #[serde(default)]
     slow: [bool; 3],
+    /// The legs' positions at the start: Model Exchange's states are displacements from them.
+    #[serde(default)]
+    origin: [[f64; 2]; 3],
     /// (h, n, dt) of the last `advance` with h > 0: a cache, not state (h = 0 never matches).
     #[serde(skip)]
     substeps: (f64, u64, f64),
@@ -236,6 +239,7 @@ impl Platform {
             frozen: [false; 3],
             model_exchange: false,
             slow: [false; 3],
+            origin: std::array::from_fn(|i| [qx[i], qy[i]]),
         })
     }
 

@@ -6,8 +6,8 @@
 //! API (the contract with the Model Exchange interface):
 //! - `LegMode` per leg, changed only by `update_modes` (ME: Event Mode; CS: at a located event).
 //! - `CONTINUOUS_STATES` = 12: per leg i, `x[4i..4i+4]` = q_x, q_y, v_x, v_y, the leg mass's
-//!   position relative to the start point (x_start, y_start) and its velocity, inertial frame.
-//!   `continuous_states`, `set_continuous_states`, `state_nominals`.
+//!   displacement from its start position and its velocity, inertial frame.
+//!   `continuous_states`, `set_continuous_states`.
 //! - `state_derivatives(loads, dx)`: eq (5) in the current modes with the actuator loads of eq (2).
 //! - `EVENT_INDICATORS` = 6: per leg i, `z[2i]` the friction indicator and `z[2i+1]` = N_i:
 //!   - stuck: mu_s N_i - |F_i| (F_i the force static friction must hold); stick-to-slip below 0;
@@ -125,25 +125,29 @@ impl Platform {
         }
     }
 
-    /// Copies the 12 continuous states into `x` (at least 12 long).
+    /// Copies the 12 continuous states into `x` (at least 12 long): each leg's displacement from
+    /// its start position, and its velocity. Displacements, not positions: the base's springs act
+    /// on nm differences of cm-sized positions, which an importer's error control relative to
+    /// the positions (rtol |q| ~ 1e-8 m at rtol = 1e-6) cannot resolve.
     pub fn continuous_states(&self, x: &mut [f64]) {
-        x[..12].copy_from_slice(&self.state());
+        let s = self.state();
+        for i in 0..3 {
+            x[4 * i] = s[4 * i] - self.origin[i][0];
+            x[4 * i + 1] = s[4 * i + 1] - self.origin[i][1];
+            x[4 * i + 2..4 * i + 4].copy_from_slice(&s[4 * i + 2..4 * i + 4]);
+        }
     }
 
-    /// Sets the 12 continuous states from `x` and follows the pose's unwrapped angle.
+    /// Sets the 12 continuous states (as `continuous_states` gives them) and follows the pose's
+    /// unwrapped angle.
     pub fn set_continuous_states(&mut self, x: &[f64]) {
-        let mut s = [0.0; 12];
-        s.copy_from_slice(&x[..12]);
+        let s: State = std::array::from_fn(|k| match k % 4 {
+            0 => x[k] + self.origin[k / 4][0],
+            1 => x[k] + self.origin[k / 4][1],
+            _ => x[k],
+        });
         self.set_state(&s);
         self.update_theta();
-    }
-
-    /// Nominal magnitudes: the triangle side l for positions; 0.01 m/s for velocities (the legs'
-    /// vibration and creep stay below a few cm/s).
-    pub fn state_nominals(&self, nominal: &mut [f64]) {
-        for i in 0..3 {
-            nominal[4 * i..4 * i + 4].copy_from_slice(&[self.params.side, self.params.side, 0.01, 0.01]);
-        }
     }
 
     /// (sin, cos) of the leg triangle's rotation in state `x`: S/r, C/r of the Procrustes sums.
