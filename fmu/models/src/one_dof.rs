@@ -6,7 +6,7 @@
 //! f_z = -m g - m r w^2 cos(theta) already carries the eccentric's weight. Moving mass M + m.
 
 use crate::motor::MotorForces;
-use crate::platform::AdvanceReport;
+use crate::platform::{AdvanceReport, LegMode, ModeChange, STOP_BAND};
 use model_params::{model_params, Params};
 use serde::{Deserialize, Serialize};
 
@@ -66,6 +66,12 @@ pub struct OneDof {
     normal: f64,
     friction: f64,
     lifted: bool,
+    /// Model Exchange's discrete state, changed only by `update_modes`: the contact's mode and,
+    /// sliding, the direction (+1 or -1) of the velocity at the last update (the anchor).
+    #[serde(default)]
+    mode: LegMode,
+    #[serde(default)]
+    slide_dir: f64,
 }
 
 impl OneDof {
@@ -77,7 +83,16 @@ impl OneDof {
     pub fn new(params: OneDofParams) -> Result<Self, String> {
         params.validate()?;
         let normal = (params.mass + params.eccentric_mass) * params.gravity;
-        Ok(Self { y: params.y0, params, v: 0.0, normal, friction: 0.0, lifted: false })
+        Ok(Self {
+            y: params.y0,
+            params,
+            v: 0.0,
+            normal,
+            friction: 0.0,
+            lifted: false,
+            mode: LegMode::Stuck,
+            slide_dir: 1.0,
+        })
     }
 
     pub fn params(&self) -> &OneDofParams {
@@ -154,6 +169,110 @@ impl OneDof {
             self.v = a * rest;
         }
         report
+    }
+
+    /// The normal force M g - f_z the floor must supply (negative: the block lifts), N.
+    fn raw_normal(&self, forces: &MotorForces) -> f64 {
+        self.params.mass * self.params.gravity - forces.f_z
+    }
+
+    /// The friction force in the current mode (Model Exchange), N: stuck, it holds f_x; sliding,
+    /// kinetic friction against the anchor (the velocity's sign while v . dir > 0, and beyond a
+    /// stop the same, so that the state passes the event smoothly); lifted, none.
+    fn friction_in_mode(&self, forces: &MotorForces) -> f64 {
+        match self.mode {
+            LegMode::Stuck => -forces.f_x,
+            LegMode::Sliding => -self.mu_kinetic(self.v.abs()) * self.raw_normal(forces).max(0.0) * self.slide_dir,
+            LegMode::Lifted => 0.0,
+        }
+    }
+
+    /// Model Exchange's continuous states: [y, v].
+    pub fn continuous_states(&self) -> [f64; 2] {
+        [self.y, self.v]
+    }
+
+    pub fn set_continuous_states(&mut self, x: &[f64]) {
+        (self.y, self.v) = (x[0], x[1]);
+    }
+
+    /// d[y, v]/dt in the current mode (Newton's law along the line, moving mass M + m).
+    pub fn state_derivatives(&self, forces: &MotorForces) -> [f64; 2] {
+        if self.mode == LegMode::Stuck {
+            return [0.0, 0.0];
+        }
+        let p = &self.params;
+        [self.v, (forces.f_x + self.friction_in_mode(forces)) / (p.mass + p.eccentric_mass)]
+    }
+
+    /// The event indicators [friction, contact], as the Platform's legs have them (hybrid.rs):
+    /// stuck, mu_s N - |f_x| (stick-to-slip below 0); sliding, v dir + STOP_BAND (slip-to-stick
+    /// at v dir = -STOP_BAND, so that a fresh slide starts inside its mode); lifted, 1; and the
+    /// normal force M g - f_z (lift-off below 0, touch-down at 0).
+    pub fn event_indicators(&self, forces: &MotorForces) -> [f64; 2] {
+        let normal = self.raw_normal(forces);
+        let friction = match self.mode {
+            LegMode::Stuck => self.params.mu_s * normal - forces.f_x.abs(),
+            LegMode::Sliding => self.v * self.slide_dir + STOP_BAND,
+            LegMode::Lifted => 1.0,
+        };
+        [friction, normal]
+    }
+
+    /// The event update: lifts off below N = 0; a stuck block, a sliding one past its stop or a
+    /// landing one at rest sticks if |f_x| <= mu_s N (its velocity set to exactly 0), else
+    /// breaks away along f_x; one that moves on is re-anchored at its velocity's sign.
+    pub fn update_modes(&mut self, forces: &MotorForces) -> ModeChange {
+        let old = self.mode;
+        let normal = self.raw_normal(forces);
+        let mut change = ModeChange::default();
+        if normal < 0.0 {
+            self.mode = LegMode::Lifted;
+            change.lift_off[0] = old != LegMode::Lifted;
+        } else {
+            let stop = match old {
+                LegMode::Lifted => {
+                    change.touch_down[0] = true;
+                    self.v == 0.0
+                }
+                LegMode::Stuck => true,
+                LegMode::Sliding => self.v == 0.0 || self.v * self.slide_dir + STOP_BAND <= 0.0,
+            };
+            if !stop {
+                self.mode = LegMode::Sliding;
+                self.slide_dir = self.v.signum();
+            } else {
+                change.state_changed = self.v != 0.0;
+                self.v = 0.0;
+                // A stuck block at exactly mu_s N breaks away (as the Platform's legs, hybrid.rs).
+                let hold = self.params.mu_s * normal;
+                if forces.f_x.abs() < hold || (forces.f_x.abs() == hold && old != LegMode::Stuck) {
+                    self.mode = LegMode::Stuck;
+                } else {
+                    self.mode = LegMode::Sliding;
+                    self.slide_dir = forces.f_x.signum();
+                }
+            }
+        }
+        change.modes_changed = self.mode != old;
+        change
+    }
+
+    /// The contact's mode (Model Exchange).
+    pub fn mode(&self) -> LegMode {
+        self.mode
+    }
+
+    /// Outputs in the current mode (Model Exchange), from the state and `forces`.
+    pub fn outputs_in_mode(&self, forces: &MotorForces) -> OneDofOutputs {
+        OneDofOutputs {
+            y: self.y,
+            v: self.v,
+            normal: self.raw_normal(forces).max(0.0),
+            friction: self.friction_in_mode(forces),
+            stuck: self.mode == LegMode::Stuck,
+            lifted: self.mode == LegMode::Lifted,
+        }
     }
 
     pub fn outputs(&self) -> OneDofOutputs {

@@ -16,6 +16,7 @@ mod hybrid;
 mod interpolation;
 mod statics;
 pub use event_step::LoadChange;
+pub(crate) use hybrid::STOP_BAND;
 pub use hybrid::{LegMode, ModeChange};
 pub use interpolation::PoseJets;
 use statics::{balance_matrix, balance_rhs, barycentric};

@@ -86,7 +86,7 @@ const STOP_FRACTION: f64 = 1e-3;
 const STOP_FLOOR: f64 = 1e-9;
 /// Model Exchange's slip-to-stick band, m/s: a sliding leg stops where its velocity along the
 /// anchor reaches -STOP_BAND (see the module comment).
-const STOP_BAND: f64 = 1e-9;
+pub(crate) const STOP_BAND: f64 = 1e-9;
 
 /// Model Exchange: below this speed, m/s, a sliding leg's friction direction is its anchor's
 /// (see the module comment); 1 um/s, where the exact law's turn rate mu g/|v| is ~4e6 1/s.
@@ -364,7 +364,11 @@ impl Platform {
                 let [fx, fy] = lf.f[i];
                 let f2 = fx * fx + fy * fy;
                 let hold = self.params.mu_s * lf.normal[i];
-                if f2 <= hold * hold {
+                // Model Exchange: a stuck leg whose indicator reached exactly 0 breaks away (the
+                // importer may locate the root there; staying stuck would leave the indicator at
+                // 0, then negative, with no further crossing to report).
+                let at_limit_breaks = self.model_exchange && old == LegMode::Stuck;
+                if f2 < hold * hold || (f2 == hold * hold && !at_limit_breaks) {
                     self.modes[i] = LegMode::Stuck;
                     self.slow[i] = false;
                 } else {
