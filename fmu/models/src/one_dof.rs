@@ -358,6 +358,39 @@ mod tests {
     }
 
     #[test]
+    fn model_exchange_modes_change_where_the_indicators_cross() {
+        let p = OneDofParams::default();
+        let mut block = OneDof::new(p.clone()).unwrap();
+        let f_z = -p.eccentric_mass * p.gravity;
+        let normal = p.mass * p.gravity - f_z;
+        let at = |f_x: f64| MotorForces { f_x, f_z, n_y: 0.0 };
+        // Just below the limit it holds (indicator > 0); exactly at it a stuck block breaks away.
+        let limit = p.mu_s * normal;
+        assert!(block.event_indicators(&at(0.999 * limit))[0] > 0.0);
+        assert!(!block.update_modes(&at(0.999 * limit)).modes_changed);
+        assert_eq!(block.event_indicators(&at(limit))[0], 0.0);
+        assert!(block.update_modes(&at(limit)).modes_changed);
+        assert_eq!(block.mode(), LegMode::Sliding);
+        // A fresh slide starts inside its mode; mu_k = mu_s: no acceleration at the limit.
+        assert_eq!(block.event_indicators(&at(limit))[0], STOP_BAND);
+        assert_eq!(block.state_derivatives(&at(limit)), [0.0, 0.0]);
+        let a = block.state_derivatives(&at(1.5 * limit))[1];
+        assert!((a - 0.5 * limit / (p.mass + p.eccentric_mass)).abs() < 1e-12 * a);
+        // Reversing beyond the band: the event stops it (v set to 0) and, at exactly the limit
+        // after a stop, static friction holds it.
+        block.set_continuous_states(&[1e-6, -2e-9]);
+        assert!(block.event_indicators(&at(limit))[0] < 0.0);
+        let change = block.update_modes(&at(limit));
+        assert!(change.state_changed && change.modes_changed);
+        assert_eq!((block.mode(), block.continuous_states()), (LegMode::Stuck, [1e-6, 0.0]));
+        // Lift-off where M g - f_z crosses 0.
+        let up = MotorForces { f_x: 0.0, f_z: 1.01 * p.mass * p.gravity, n_y: 0.0 };
+        assert!(block.event_indicators(&up)[1] < 0.0);
+        assert!(block.update_modes(&up).lift_off[0]);
+        assert!(block.outputs_in_mode(&up).lifted);
+    }
+
+    #[test]
     fn one_dof_validate_names_the_bad_parameter() {
         let d = OneDofParams::default();
         assert!(d.validate().is_ok());

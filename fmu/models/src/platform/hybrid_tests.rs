@@ -234,3 +234,92 @@ fn interpolated_step_keeps_the_at_rest_exit_only_where_the_bound_proves_it() {
     let (loud, o) = step(1e4);
     assert!(loud.rk4_steps > 0 && o.x != 0.0, "{loud:?} {}", o.x);
 }
+
+/// Loads that break leg contacts loose: both actuators push along body x.
+fn pushing(params: &PlatformParams, f: f64) -> ActuatorLoads {
+    let mut loads = ActuatorLoads::at_rest(params);
+    (loads.d.f_x, loads.e.f_x) = (f, f);
+    loads
+}
+
+#[test]
+fn model_exchange_break_away_starts_strictly_inside_the_sliding_mode() {
+    let params = hybrid(1e-5);
+    let loads = pushing(&params, 1.0);
+    // Co-Simulation: a fresh slide's indicator is exactly 0 (its integrator re-anchors first).
+    let mut cs = Platform::new(params.clone()).unwrap();
+    cs.update_modes(&loads);
+    // Model Exchange: the band puts it at +STOP_BAND, so the importer sees no crossing there.
+    let mut me = Platform::new(params.clone()).unwrap();
+    me.start_model_exchange(&ActuatorLoads::at_rest(&params));
+    assert_eq!(me.modes(), [LegMode::Stuck; 3]);
+    let change = me.update_modes(&loads);
+    assert!(change.modes_changed && !change.state_changed);
+    let (mut z_cs, mut z_me) = ([0.0; 6], [0.0; 6]);
+    cs.event_indicators(&loads, &mut z_cs);
+    me.event_indicators(&loads, &mut z_me);
+    let sliding: Vec<usize> = (0..3).filter(|&i| me.modes()[i] == LegMode::Sliding).collect();
+    assert!(!sliding.is_empty());
+    for &i in &sliding {
+        assert_eq!(z_cs[2 * i], 0.0);
+        assert_eq!(z_me[2 * i], STOP_BAND);
+    }
+}
+
+#[test]
+fn model_exchange_reversal_beyond_the_band_stops_the_leg_and_zeroes_its_velocity() {
+    let params = hybrid(1e-5);
+    let loads = pushing(&params, 1.0);
+    let mut p = Platform::new(params.clone()).unwrap();
+    p.start_model_exchange(&loads);
+    let i = (0..3).find(|&i| p.modes()[i] == LegMode::Sliding).expect("a leg broke away");
+    let u = p.slide_dir[i];
+    let mut x = [0.0; 12];
+    p.continuous_states(&mut x);
+    let indicator = |p: &Platform| {
+        let mut z = [0.0; 6];
+        p.event_indicators(&loads, &mut z);
+        z[2 * i]
+    };
+    // Inside the band (0.5 nm/s backwards): still sliding, indicator positive.
+    (x[4 * i + 2], x[4 * i + 3]) = (-0.5e-9 * u[0], -0.5e-9 * u[1]);
+    p.set_continuous_states(&x);
+    assert!(indicator(&p) > 0.0);
+    // Beyond it: the indicator is negative and the event stops the leg (velocity exactly 0).
+    (x[4 * i + 2], x[4 * i + 3]) = (-2e-9 * u[0], -2e-9 * u[1]);
+    p.set_continuous_states(&x);
+    assert!(indicator(&p) < 0.0);
+    let change = p.update_modes(&loads);
+    assert!(change.state_changed);
+    p.continuous_states(&mut x);
+    assert_eq!((x[4 * i + 2], x[4 * i + 3]), (0.0, 0.0));
+    // The loads still beat static friction: it breaks away again, inside its mode.
+    assert_eq!(p.modes()[i], LegMode::Sliding);
+    assert!(indicator(&p) > 0.0);
+}
+
+#[test]
+fn model_exchange_slow_band_holds_the_friction_direction_until_2_um_per_s() {
+    let params = hybrid(1e-5);
+    let loads = pushing(&params, 1.0);
+    let mut p = Platform::new(params.clone()).unwrap();
+    p.start_model_exchange(&loads);
+    let i = (0..3).find(|&i| p.modes()[i] == LegMode::Sliding).expect("a leg broke away");
+    assert!(p.slow[i]);
+    // At 45 degrees to u, 1.4 um/s: in the band the friction stays along -u, whatever v's direction.
+    let u = p.slide_dir[i];
+    let mut x = [0.0; 12];
+    p.continuous_states(&mut x);
+    (x[4 * i + 2], x[4 * i + 3]) = (1e-6 * (u[0] - u[1]), 1e-6 * (u[1] + u[0]));
+    p.set_continuous_states(&x);
+    let friction = p.outputs_from_state(&loads).friction[i];
+    let along = friction[0] * u[0] + friction[1] * u[1];
+    assert!(along < 0.0 && (friction[0] * u[1] - friction[1] * u[0]).abs() < 1e-12 * along.abs());
+    // Still in the band after an event at 1.4 um/s < 2 um/s; out of it at 3 um/s.
+    p.update_modes(&loads);
+    assert!(p.slow[i]);
+    (x[4 * i + 2], x[4 * i + 3]) = (3e-6 * u[0], 3e-6 * u[1]);
+    p.set_continuous_states(&x);
+    p.update_modes(&loads);
+    assert!(!p.slow[i] && p.modes()[i] == LegMode::Sliding);
+}
