@@ -37,6 +37,18 @@ BOUNDS = {
         # differ in up to 2 % of the samples (1.1 % with the reference input).
         "V_s": 1e-3, "V_unsaturated": 1e-3,
     },
+    "OneDof": {
+        # Stick-slip against a zero-order-hold CS at 1e-5 s: CS holds the eccentric's force over
+        # each step, ME interpolates it linearly (FMPy), so every slide starts and ends up to half
+        # a step apart (measured 3.9e-3 on y, 1.3e-2 on v). N and F jump at each stick-slip: left out.
+        "y": 1e-2, "v": 3e-2,
+    },
+    "Platform": {
+        # The same half-step lag of the held loads over 255 stick-slip events (measured: x 2.2e-5,
+        # y 9.1e-5, theta 1.1e-5, v_x 4.6e-5, v_y 5.4e-4, omega_z 4.6e-3); the rates see it most,
+        # each slide's end being moved. N and F jump at every stick-slip: left out.
+        "x": 2e-4, "y": 1e-3, "theta": 2e-4, "v_x": 5e-4, "v_y": 5e-3, "omega_z": 3e-2,
+    },
     "PositionController": {
         # Eq (11) is algebraic in the inputs but for int(e_x) (k_ix = 1e8). CS's outputs at t come
         # from the inputs set at t - h (held over the step), ME's from those at t: e_x moves at

@@ -6,13 +6,14 @@
 //! API (the contract with the Model Exchange interface):
 //! - `LegMode` per leg, changed only by `update_modes` (ME: Event Mode; CS: at a located event).
 //! - `CONTINUOUS_STATES` = 12: per leg i, `x[4i..4i+4]` = q_x, q_y, v_x, v_y, the leg mass's
-//!   position relative to the start point (x_start, y_start) and its velocity, inertial frame.
-//!   `continuous_states`, `set_continuous_states`, `state_nominals`.
+//!   displacement from its start position and its velocity, inertial frame.
+//!   `continuous_states`, `set_continuous_states`.
 //! - `state_derivatives(loads, dx)`: eq (5) in the current modes with the actuator loads of eq (2).
 //! - `EVENT_INDICATORS` = 6: per leg i, `z[2i]` the friction indicator and `z[2i+1]` = N_i:
 //!   - stuck: mu_s N_i - |F_i| (F_i the force static friction must hold); stick-to-slip below 0;
-//!   - sliding: v_i . u_i, the velocity along the unit direction u_i it had at the last mode
-//!     update (the anchor); slip-to-stick when it reaches 0 (see below);
+//!   - sliding: v_i . u_i (+ STOP_BAND in Model Exchange), with v_i . u_i the velocity along the
+//!     unit direction u_i it had at the last mode update (the anchor); slip-to-stick when it
+//!     reaches 0 (see below);
 //!   - lifted: 1 (no friction event);
 //!   - N_i (quasi-static, docs/paper-reading.md section 3): lift-off when it goes below 0,
 //!     touch-down when it comes back to >= 0.
@@ -30,6 +31,23 @@
 //! (event_step.rs, `anchor_step`, `rotation_limited`), so there a crossing is always a stop.
 //! Beyond a stop (v . u_i <= 0) the sliding mode's field keeps friction along -u_i, so that
 //! the state and the indicator pass the event smoothly for the root finder.
+//! Model Exchange declares the stop at v . u_i = -STOP_BAND rather than at 0 (1e-9 m/s, far below
+//! the legs' mm/s vibration): a leg that breaks away starts sliding at v = 0 with its anchor along
+//! the force, so an indicator v . u_i would start at exactly 0, and a variable-step importer
+//! (FMPy's CVode) takes 0 -> positive as a crossing, an event at every step (some 150k events in
+//! 0.6 ms). With the band a fresh slide starts at +STOP_BAND, strictly inside its mode. The CS
+//! integrator re-anchors a fresh slide before its first step (`anchor_step`), so it needs no
+//! band, and keeps none: its results stay those of issue 23.
+//! Model Exchange only, a numerical device like the CS integrator's frozen direction: below
+//! `SLOW_SPEED` a sliding leg's friction keeps the direction of its anchor (-u_i, exact magnitude
+//! mu N_i) instead of -v/|v|. Near v = 0 the exact law's direction turns at a rate mu N/(M |v|),
+//! unbounded: an implicit solver's corrector has no solution once friction could stop the leg
+//! within the step, and CVode accepted metres per second there. A leg enters the band (anchored
+//! at its velocity) when its speed falls below SLOW_SPEED or when it breaks away (anchored along
+//! F_i), and leaves it above 2 SLOW_SPEED (the hysteresis keeps the indicator away from 0 after
+//! the event); its friction indicator is the smaller of the stop indicator and the distance to
+//! the band's edge. A leg in the band that reverses along its anchor stops (its speed left is
+//! below 2 SLOW_SPEED). `start_model_exchange` selects this; Co-Simulation never sets it.
 //! A stopped leg sticks if |F_i| <= mu_s N_i; otherwise it breaks away at once along F_i with
 //! kinetic friction (mode sliding at v = 0, anchor F_i/|F_i|). Friction is exact Coulomb
 //! (Stribeck optional), never regularised.
@@ -66,6 +84,13 @@ pub struct ModeChange {
 const STOP_FRACTION: f64 = 1e-3;
 /// ... or at most this speed, m/s (after a break-away the anchor speed is 0).
 const STOP_FLOOR: f64 = 1e-9;
+/// Model Exchange's slip-to-stick band, m/s: a sliding leg stops where its velocity along the
+/// anchor reaches -STOP_BAND (see the module comment).
+pub(crate) const STOP_BAND: f64 = 1e-9;
+
+/// Model Exchange: below this speed, m/s, a sliding leg's friction direction is its anchor's
+/// (see the module comment); 1 um/s, where the exact law's turn rate mu g/|v| is ~4e6 1/s.
+const SLOW_SPEED: f64 = 1e-6;
 
 /// The 12 continuous states (see the module comment).
 pub type State = [f64; 12];
@@ -100,25 +125,29 @@ impl Platform {
         }
     }
 
-    /// Copies the 12 continuous states into `x` (at least 12 long).
+    /// Copies the 12 continuous states into `x` (at least 12 long): each leg's displacement from
+    /// its start position, and its velocity. Displacements, not positions: the base's springs act
+    /// on nm differences of cm-sized positions, which an importer's error control relative to
+    /// the positions (rtol |q| ~ 1e-8 m at rtol = 1e-6) cannot resolve.
     pub fn continuous_states(&self, x: &mut [f64]) {
-        x[..12].copy_from_slice(&self.state());
+        let s = self.state();
+        for i in 0..3 {
+            x[4 * i] = s[4 * i] - self.origin[i][0];
+            x[4 * i + 1] = s[4 * i + 1] - self.origin[i][1];
+            x[4 * i + 2..4 * i + 4].copy_from_slice(&s[4 * i + 2..4 * i + 4]);
+        }
     }
 
-    /// Sets the 12 continuous states from `x` and follows the pose's unwrapped angle.
+    /// Sets the 12 continuous states (as `continuous_states` gives them) and follows the pose's
+    /// unwrapped angle.
     pub fn set_continuous_states(&mut self, x: &[f64]) {
-        let mut s = [0.0; 12];
-        s.copy_from_slice(&x[..12]);
+        let s: State = std::array::from_fn(|k| match k % 4 {
+            0 => x[k] + self.origin[k / 4][0],
+            1 => x[k] + self.origin[k / 4][1],
+            _ => x[k],
+        });
         self.set_state(&s);
         self.update_theta();
-    }
-
-    /// Nominal magnitudes: the triangle side l for positions; 0.01 m/s for velocities (the legs'
-    /// vibration and creep stay below a few cm/s).
-    pub fn state_nominals(&self, nominal: &mut [f64]) {
-        for i in 0..3 {
-            nominal[4 * i..4 * i + 4].copy_from_slice(&[self.params.side, self.params.side, 0.01, 0.01]);
-        }
     }
 
     /// (sin, cos) of the leg triangle's rotation in state `x`: S/r, C/r of the Procrustes sums.
@@ -172,7 +201,7 @@ impl Platform {
                 let (vx, vy) = (x[4 * i + 2], x[4 * i + 3]);
                 let speed = (vx * vx + vy * vy).sqrt();
                 let dir = self.slide_dir[i];
-                if !self.frozen[i] && vx * dir[0] + vy * dir[1] > 0.0 {
+                if !self.frozen[i] && !self.slow[i] && vx * dir[0] + vy * dir[1] > 0.0 {
                     let k = -self.mu_kinetic(speed) * n / speed;
                     [k * vx, k * vy]
                 } else {
@@ -220,7 +249,18 @@ impl Platform {
                     let [fx, fy] = lf.f[i];
                     self.params.mu_s * lf.normal[i] - (fx * fx + fy * fy).sqrt()
                 }
-                LegMode::Sliding => x[4 * i + 2] * self.slide_dir[i][0] + x[4 * i + 3] * self.slide_dir[i][1],
+                LegMode::Sliding => {
+                    let (vx, vy) = (x[4 * i + 2], x[4 * i + 3]);
+                    let stop = vx * self.slide_dir[i][0] + vy * self.slide_dir[i][1] + self.stop_band();
+                    match self.model_exchange {
+                        false => stop,
+                        true => {
+                            let speed = (vx * vx + vy * vy).sqrt();
+                            let band = if self.slow[i] { 2.0 * SLOW_SPEED - speed } else { speed - SLOW_SPEED };
+                            stop.min(band)
+                        }
+                    }
+                }
                 LegMode::Lifted => 1.0,
             };
             z[2 * i + 1] = lf.normal[i];
@@ -229,7 +269,8 @@ impl Platform {
     }
 
     /// Event indicators in the current modes: a zero crossing means a mode change is due
-    /// (stuck: mu_s N_i - |holding force|; sliding: the velocity along its anchor; contact: N_i).
+    /// (stuck: mu_s N_i - |holding force|; sliding: the velocity along its anchor plus the stop
+    /// band; contact: N_i).
     pub fn event_indicators(&self, loads: &ActuatorLoads, z: &mut [f64]) {
         z[..6].copy_from_slice(&self.indicators_of(&self.state(), loads));
     }
@@ -253,6 +294,25 @@ impl Platform {
         }
     }
 
+    /// Where a sliding leg's velocity along its anchor counts as reversed: -STOP_BAND in Model
+    /// Exchange, 0 in Co-Simulation (see the module comment).
+    #[inline(always)]
+    fn stop_band(&self) -> f64 {
+        if self.model_exchange {
+            STOP_BAND
+        } else {
+            0.0
+        }
+    }
+
+    /// Selects Model Exchange's treatment of slow sliding legs (see the module comment) and
+    /// decides the modes at the start.
+    pub fn start_model_exchange(&mut self, loads: &ActuatorLoads) -> ModeChange {
+        self.model_exchange = true;
+        self.frozen = [false; 3];
+        self.update_modes(loads)
+    }
+
     /// Event update: re-decides each leg's mode from the current state and loads (zeroing a
     /// velocity that sticks); reports whether a mode or a state changed and what to log.
     pub fn update_modes(&mut self, loads: &ActuatorLoads) -> ModeChange {
@@ -270,6 +330,7 @@ impl Platform {
             let old = self.modes[i];
             if lf.normal[i] < 0.0 {
                 self.modes[i] = LegMode::Lifted;
+                self.slow[i] = false;
                 change.lift_off[i] = old != LegMode::Lifted;
                 change.modes_changed |= change.lift_off[i];
                 continue;
@@ -284,14 +345,16 @@ impl Platform {
                 LegMode::Stuck => true,
                 LegMode::Sliding => {
                     let along = vx * self.slide_dir[i][0] + vy * self.slide_dir[i][1];
-                    let slow = speed <= (STOP_FRACTION * self.slide_speed[i]).max(STOP_FLOOR);
-                    speed == 0.0 || stopping[i] || (along <= 0.0 && slow)
+                    let slow = self.slow[i] || speed <= (STOP_FRACTION * self.slide_speed[i]).max(STOP_FLOOR);
+                    speed == 0.0 || stopping[i] || (along + self.stop_band() <= 0.0 && slow)
                 }
             };
             if !stop {
                 // Moving on (sliding, or touching down while moving): anchor at the velocity now.
                 self.modes[i] = LegMode::Sliding;
                 self.anchor(i);
+                let threshold = if self.slow[i] { 2.0 * SLOW_SPEED } else { SLOW_SPEED };
+                self.slow[i] = self.model_exchange && speed < threshold;
             } else {
                 // At rest (or stopping): static friction holds it, or it breaks away along F_i.
                 if speed > 0.0 {
@@ -301,13 +364,19 @@ impl Platform {
                 let [fx, fy] = lf.f[i];
                 let f2 = fx * fx + fy * fy;
                 let hold = self.params.mu_s * lf.normal[i];
-                if f2 <= hold * hold {
+                // Model Exchange: a stuck leg whose indicator reached exactly 0 breaks away (the
+                // importer may locate the root there; staying stuck would leave the indicator at
+                // 0, then negative, with no further crossing to report).
+                let at_limit_breaks = self.model_exchange && old == LegMode::Stuck;
+                if f2 < hold * hold || (f2 == hold * hold && !at_limit_breaks) {
                     self.modes[i] = LegMode::Stuck;
+                    self.slow[i] = false;
                 } else {
                     self.modes[i] = LegMode::Sliding;
                     let fm = f2.sqrt();
                     self.slide_dir[i] = [fx / fm, fy / fm];
                     self.slide_speed[i] = 0.0;
+                    self.slow[i] = self.model_exchange;
                 }
             }
             change.modes_changed |= self.modes[i] != old;
