@@ -10,6 +10,11 @@
 # (python/microrobot/data/, generated here, not in git), so `microrobot.run("fig10_closed_loop")`
 # works wherever the wheel is installed, e.g. on the workers of a Dask cluster.
 # The wheel is left in out/wheels/. Prints the installed wheel's path last.
+#
+# The wheel has the master's Model Exchange method (`run(method="model-exchange")`, the Rust
+# feature `model-exchange`, which links SUNDIALS' CVODE) when SUNDIALS' headers are installed
+# (libsundials-dev, scripts/setup.sh); MICROROBOT_MODEL_EXCHANGE=1 requires it (CI),
+# =0 leaves it out. Without it the package refuses that method with a ConfigError saying so.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 repo="$PWD"
@@ -29,12 +34,23 @@ for s in scenarios/*/; do
     cargo microrobot ssp "$s" --fmus "$fmus" --out "$data/scenarios/$name.ssp" >/dev/null
 done
 
+features=()
+case "${MICROROBOT_MODEL_EXCHANGE:-auto}" in
+    1) features=(--features model-exchange) ;;
+    0) ;;
+    auto)
+        for include in /usr/include /usr/local/include; do
+            [[ -f "$include/cvode/cvode.h" ]] && features=(--features model-exchange) && break
+        done ;;
+    *) echo "python-package: MICROROBOT_MODEL_EXCHANGE must be 1, 0 or auto" >&2; exit 2 ;;
+esac
+
 rm -rf "$repo/out/wheels"
 # maturin sets PYO3_BUILD_EXTENSION_MODULE (no libpython link); --release is the workspace's
 # release profile, sharing target/ with the rest of the build.
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
-if ! "$venv/bin/maturin" build --release --manifest-path python/Cargo.toml \
+if ! "$venv/bin/maturin" build --release --manifest-path python/Cargo.toml "${features[@]}" \
         --interpreter "$venv/bin/python" --out "$repo/out/wheels" >"$log" 2>&1; then
     cat "$log" >&2
     echo "python-package: maturin build failed" >&2

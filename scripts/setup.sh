@@ -84,7 +84,9 @@ fi
 # The master's Model Exchange method (`--features model-exchange`, src/master/model_exchange/):
 # SUNDIALS' CVODE from Debian (6.4); sundials-sys binds it with bindgen (libclang, above). Only
 # the tests of that feature need it: the Co-Simulation build and the paper's run do not.
-install libsundials-dev
+# patchelf: maturin's wheel repair copies libsundials into the Python wheel built with the
+# feature (scripts/python-package.sh), so that the wheel imports where SUNDIALS is not installed.
+install libsundials-dev patchelf
 # The formatter and the linter .ci/run calls.
 if ! cargo fmt --version >/dev/null 2>&1 || ! cargo clippy --version >/dev/null 2>&1; then
   echo "setup: adding the rustfmt and clippy components"

@@ -29,7 +29,7 @@ echo "== aarch64-linux binaries of the FMI 3.0 FMUs, our master under qemu-aarch
 bash scripts/test-aarch64.sh
 
 echo "== Python package of the master (python/: PyO3 + maturin wheel into the venv)"
-bash scripts/python-package.sh >/dev/null
+MICROROBOT_MODEL_EXCHANGE=1 bash scripts/python-package.sh >/dev/null
 
 echo "== Python tests (FMPy, fmutool, microrobot package)"
 "$VENV/bin/python" -m pytest tests/python -q -p no:cacheprovider

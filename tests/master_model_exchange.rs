@@ -4,7 +4,7 @@
 #[path = "common/master.rs"]
 mod common;
 use common::*;
-use microrobot::master::{self, Method, RunOptions};
+use microrobot::master::{self, Method, Perturbation, RunOptions};
 use std::io::{Read, Write};
 use std::path::Path;
 
@@ -94,4 +94,61 @@ fn two_motors_integrated_together_agree_with_a_fine_co_simulation() {
     }
     let solver = me.run.solver.clone().expect("the solver's counts are reported");
     assert!(solver.starts_with("CVODE (BDF): "), "{solver}");
+}
+
+#[test]
+fn a_refusal_during_the_integration_names_instance_call_and_time_and_keeps_the_rows() {
+    let fmus = fmu_dir(&["VibrationMotor"]);
+    let dir = scenario(&two_motors("1.2", "1.2", 0.05));
+    let out = tempfile::tempdir().unwrap();
+    let opts = RunOptions {
+        fmu_dir: Some(fmus),
+        out_dir: out.path().join("res"),
+        method: Some(Method::ModelExchange),
+        output_interval: Some(1e-3),
+        // A --set-at value is a time event of the solver: the NaN reaches MotorE at t = 0.01 s.
+        perturbations: vec![Perturbation { time: 0.01, signal: "MotorE.V_s".into(), value: f64::NAN }],
+        ..Default::default()
+    };
+    let report = master::run_scenario(dir.path(), &opts).unwrap();
+    let f = report.run.failure.clone().expect("the NaN input must fail the run");
+    assert_eq!((f.instance.as_str(), f.status), ("MotorE", Some(3)), "{f}");
+    assert!(f.call.starts_with("fmi2"), "{f}");
+    assert!((f.time - 0.01).abs() < 1e-12, "refused at the perturbation's time, not at {}", f.time);
+    let text = f.to_string();
+    assert!(text.contains("V_s") && text.contains("NaN"), "{text}");
+    // Rows at t = 0, 0.001, ..., 0.01 are kept (the time event lands on the output point).
+    let (_, rows) = read_csv(&report.csv);
+    assert_eq!(rows.len(), 11, "{rows:?}");
+    assert!((rows[10][0] - 0.01).abs() < 1e-12);
+}
+
+#[test]
+fn a_set_at_value_takes_effect_at_its_time() {
+    let fmus = fmu_dir(&["VibrationMotor"]);
+    let dir = scenario(&two_motors("1.2", "1.2", 0.02));
+    let out = tempfile::tempdir().unwrap();
+    let run = |perturbations, name: &str| {
+        let opts = RunOptions {
+            fmu_dir: Some(fmus.clone()),
+            out_dir: out.path().join(name),
+            method: Some(Method::ModelExchange),
+            output_interval: Some(1e-3),
+            perturbations,
+            ..Default::default()
+        };
+        let report = master::run_scenario(dir.path(), &opts).unwrap().into_result().unwrap();
+        read_csv(&report.csv)
+    };
+    let (header, held) = run(vec![], "held");
+    let (_, changed) = run(vec![Perturbation { time: 0.01, signal: "MotorE.V_s".into(), value: 0.0 }], "changed");
+    let e = header.iter().position(|h| h == "MotorE.omega").unwrap();
+    let d = header.iter().position(|h| h == "MotorD.omega").unwrap();
+    // One solver for both motors: the time event changes its steps, so equal within its tolerance.
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-5 * b.abs();
+    for k in 0..=10 {
+        assert!(close(changed[k][e], held[k][e]), "MotorE unchanged up to 0.01 s (row {k})");
+    }
+    assert!(changed[20][e] < held[20][e] - 1.0, "MotorE slows once its voltage is cut");
+    assert!(close(changed[20][d], held[20][d]), "MotorD does not see MotorE's voltage");
 }

@@ -28,11 +28,11 @@ import numpy as np
 
 from ._errors import ConfigError, FmuError, MicrorobotError
 from ._microrobot import Scenario as _NativeScenario
-from ._microrobot import __version__
+from ._microrobot import MODEL_EXCHANGE, __version__
 
 __all__ = [
     "run", "Scenario", "Result", "Summary", "bundled_scenarios", "bundled_fmus",
-    "MicrorobotError", "ConfigError", "FmuError", "SUMMARY_SIGNALS", "__version__",
+    "MicrorobotError", "ConfigError", "FmuError", "SUMMARY_SIGNALS", "MODEL_EXCHANGE", "__version__",
 ]
 
 PathLike = Union[str, "os.PathLike[str]"]
@@ -108,12 +108,15 @@ class Result:
         self._columns: Dict[str, np.ndarray] = {
             name: np.frombuffer(col, dtype=np.float64) for name, col in zip(self.names, raw["columns"])
         }
-        #: communication steps taken
+        #: communication steps taken (Co-Simulation)
         self.steps: int = raw["steps"]
-        #: communication step size, s
+        #: communication step size, s (Co-Simulation)
         self.step: float = raw["step"]
-        #: "gauss-seidel" or "jacobi"
+        #: "gauss-seidel", "jacobi" or "model-exchange"
         self.method: str = raw["method"]
+        #: method "model-exchange": the solver's steps, evaluations and events (as printed by
+        #: ``microrobot run``); None for Co-Simulation
+        self.solver: Optional[str] = raw.get("solver")
         #: the input interpolation order (0: inputs held)
         self.interpolation: int = raw["interpolation"]
         #: the execution order of the instances
@@ -231,14 +234,15 @@ class Scenario:
             method: Optional[str] = None, signals: Optional[Sequence[str]] = None,
             output_interval: Optional[float] = None,
             set_at: Optional[Iterable[Tuple[float, str, float]]] = None,
-            interpolation: Optional[int] = None) -> Result:
+            interpolation: Optional[int] = None, rtol: Optional[float] = None,
+            atol: Optional[float] = None) -> Result:
         """Runs the scenario; the arguments are those of :func:`run`."""
         try:
             raw = self._native._run(
                 None if parameters is None else dict(parameters), stop=stop, step=step, method=method,
                 signals=None if signals is None else list(signals), output_interval=output_interval,
                 set_at=None if set_at is None else [(float(t), str(s), float(v)) for t, s, v in set_at],
-                interpolation=interpolation)
+                interpolation=interpolation, rtol=rtol, atol=atol)
         except FmuError as e:
             if e._partial is not None:
                 e.result = Result(e._partial)
@@ -250,7 +254,8 @@ def run(ssp: Union[PathLike, Scenario], parameters: Optional[Mapping[str, Parame
         stop: Optional[float] = None, step: Optional[float] = None, method: Optional[str] = None,
         signals: Optional[Sequence[str]] = None, output_interval: Optional[float] = None,
         set_at: Optional[Iterable[Tuple[float, str, float]]] = None,
-        fmus: Optional[PathLike] = None, interpolation: Optional[int] = None) -> Result:
+        fmus: Optional[PathLike] = None, interpolation: Optional[int] = None,
+        rtol: Optional[float] = None, atol: Optional[float] = None) -> Result:
     """Runs a scenario with the co-simulation master and returns the recorded signals.
 
     ssp
@@ -260,8 +265,13 @@ def run(ssp: Union[PathLike, Scenario], parameters: Optional[Mapping[str, Parame
         of an ssd binding (the variable exists in the FMU, is a parameter or an input, has the
         value's type; an int is taken as Real for a Real variable): ``ConfigError`` otherwise.
     stop, step, method, output_interval
-        as ``--stop``, ``--step``, ``--method`` (``"gauss-seidel"`` or ``"jacobi"``) and
-        ``--interval`` of ``microrobot run``; default: the ssd's settings.
+        as ``--stop``, ``--step``, ``--method`` (``"gauss-seidel"``, ``"jacobi"`` or
+        ``"model-exchange"``) and ``--interval`` of ``microrobot run``; default: the ssd's
+        settings. ``"model-exchange"`` integrates every FMU's states with one CVODE solver
+        (docs/model-exchange-master.md); it needs a wheel built with the feature
+        (:data:`MODEL_EXCHANGE` is True), else ``ConfigError`` says how to get one.
+    rtol, atol
+        the model-exchange method's tolerances, as ``--rtol`` and ``--atol`` (default 1e-6, 1e-9).
     interpolation
         as ``--interpolation``: the derivative order the master passes from outputs to inputs
         (0 holds inputs; 1, 2 interpolate where the FMUs can); default: the ssd's setting.
@@ -279,4 +289,5 @@ def run(ssp: Union[PathLike, Scenario], parameters: Optional[Mapping[str, Parame
     """
     scenario = ssp if isinstance(ssp, Scenario) else Scenario(ssp, fmus)
     return scenario.run(parameters, stop=stop, step=step, method=method, signals=signals,
-                        output_interval=output_interval, set_at=set_at, interpolation=interpolation)
+                        output_interval=output_interval, set_at=set_at, interpolation=interpolation,
+                        rtol=rtol, atol=atol)

@@ -3,6 +3,8 @@
 from typing import Any, Dict, List, Mapping, Optional, Tuple, Union
 
 __version__: str
+#: whether this build has the master's Model Exchange method (Rust feature `model-exchange`)
+MODEL_EXCHANGE: bool
 
 class Scenario:
     """An opened .ssp or scenario folder (unpacked once)."""
@@ -32,7 +34,9 @@ class Scenario:
         output_interval: Optional[float] = None,
         set_at: Optional[List[Tuple[float, str, float]]] = None,
         interpolation: Optional[int] = None,
+        rtol: Optional[float] = None,
+        atol: Optional[float] = None,
     ) -> Dict[str, Any]:
         """Runs with the GIL released. Returns the raw result: names, columns (bytearrays of
-        native float64), steps, step, method, interpolation, order, end_time, load_time, wall_time, warnings."""
+        native float64), steps, step, method, interpolation, order, end_time, load_time, wall_time, warnings, solver."""
         ...

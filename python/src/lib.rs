@@ -12,6 +12,15 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyByteArray, PyDict, PyFloat, PyString};
 use std::path::PathBuf;
 
+/// Whether this build has the master's Model Exchange method (`run(method="model-exchange")`).
+const MODEL_EXCHANGE: bool = cfg!(feature = "model-exchange");
+
+/// Why `method="model-exchange"` is refused by a wheel built without it, and how to get it.
+const MODEL_EXCHANGE_MISSING: &str = "method \"model-exchange\": this microrobot wheel was built without the \
+    master's Model Exchange method (the Rust feature `model-exchange`, which links SUNDIALS' CVODE); \
+    install libsundials-dev and rebuild the wheel with scripts/python-package.sh (or \
+    `maturin build --features model-exchange` in python/), or use method=\"gauss-seidel\" or \"jacobi\"";
+
 /// The Python exception (defined in `microrobot._errors`) for a master error.
 fn to_py_err(py: Python<'_>, e: Error, partial: Option<Simulated>) -> PyErr {
     let raise = || -> PyResult<PyErr> {
@@ -88,6 +97,7 @@ fn raw_result(py: Python<'_>, s: Simulated) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("load_time", s.load.as_secs_f64())?;
     d.set_item("wall_time", s.wall.as_secs_f64())?;
     d.set_item("warnings", s.warnings)?;
+    d.set_item("solver", s.solver)?;
     Ok(d)
 }
 
@@ -177,7 +187,7 @@ impl Scenario {
     }
 
     /// Runs the scenario; see `microrobot.run`. Returns the raw result dict.
-    #[pyo3(signature = (parameters=None, stop=None, step=None, method=None, signals=None, output_interval=None, set_at=None, interpolation=None))]
+    #[pyo3(signature = (parameters=None, stop=None, step=None, method=None, signals=None, output_interval=None, set_at=None, interpolation=None, rtol=None, atol=None))]
     #[allow(clippy::too_many_arguments)]
     fn _run<'py>(
         &self,
@@ -190,6 +200,8 @@ impl Scenario {
         output_interval: Option<f64>,
         set_at: Option<Vec<(f64, String, f64)>>,
         interpolation: Option<u32>,
+        rtol: Option<f64>,
+        atol: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let mut values: Vec<(String, Value)> = Vec::new();
         if let Some(p) = parameters {
@@ -203,11 +215,16 @@ impl Scenario {
             None => None,
             Some(m) => Some(m.parse::<Method>().map_err(|e| to_py_err(py, Error::Config(e), None))?),
         };
+        if !MODEL_EXCHANGE && method.or(self.inner.spec.experiment.method) == Some(Method::ModelExchange) {
+            return Err(to_py_err(py, Error::Config(MODEL_EXCHANGE_MISSING.into()), None));
+        }
         let opts = RunOptions {
             fmu_dir: self.fmus.clone(),
             method,
             step,
             interpolation,
+            rtol,
+            atol,
             stop,
             output_interval,
             signals,
@@ -235,5 +252,6 @@ impl Scenario {
 fn _microrobot(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<Scenario>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("MODEL_EXCHANGE", MODEL_EXCHANGE)?;
     Ok(())
 }

@@ -254,15 +254,13 @@ impl Prepared {
 /// errors for a name that is not `Component.variable` or names no component.
 #[cfg(feature = "model-exchange")]
 impl Prepared {
-    /// The whole run with the model-exchange method: rows at the output interval; an FMU
-    /// failure ends it as in Co-Simulation (the rows so far kept), a solver failure is an error.
+    /// The whole run with the model-exchange method: rows at the output interval, each
+    /// perturbation a time event; an FMU failure ends it as in Co-Simulation (the rows so far
+    /// kept), a solver failure is an error.
     pub fn advance_model_exchange(
         &mut self,
         on_row: &mut dyn FnMut(&[f64]) -> Result<(), Error>,
     ) -> Result<Option<FmuError>, Error> {
-        if !self.perturbations.is_empty() {
-            return config("--set-at is not supported with the model-exchange method");
-        }
         let defaults = super::model_exchange::SolverOptions::default();
         let options = super::model_exchange::SolverOptions {
             rtol: self.solver.0.unwrap_or(defaults.rtol),
@@ -274,7 +272,15 @@ impl Prepared {
             let row = recording.sample(system)?;
             on_row(row)
         };
-        match super::system::me::run(&mut self.system, self.stop, self.interval, &options, &mut on_record) {
+        let perturbations = std::mem::take(&mut self.perturbations);
+        match super::system::me::run(
+            &mut self.system,
+            self.stop,
+            self.interval,
+            &options,
+            perturbations,
+            &mut on_record,
+        ) {
             Ok(stats) => {
                 self.solver_summary = Some(stats.summary());
                 Ok(None)

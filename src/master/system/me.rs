@@ -5,6 +5,7 @@
 //! derivatives or indicators are read.
 
 use super::System;
+use crate::master::api::Perturbation;
 use crate::master::importer::me::{check_model_exchange_exports, DiscreteUpdate};
 use crate::master::model_exchange::cvode::Rhs;
 use crate::master::model_exchange::{EventOutcome, HybridSystem, StepRequest};
@@ -24,17 +25,21 @@ pub(crate) struct HybridFmus<'a> {
     next_time_event: Option<f64>,
     /// The time and states last set, to skip setting them again for the same point.
     last: Option<(f64, Vec<f64>)>,
+    /// `--set-at` values not yet applied, by time: each is a time event of the system.
+    pending: std::collections::VecDeque<Perturbation>,
     /// Called with each recorded row.
     pub on_record: &'a mut dyn FnMut(&mut System) -> Result<(), Error>,
 }
 
 impl<'a> HybridFmus<'a> {
     /// `dimensions[i]`: instance i's continuous states and event indicators (from its
-    /// modelDescription.xml). The system must be initialized; this finishes the
-    /// initialization's event iteration and enters continuous-time mode.
+    /// modelDescription.xml). The system must be initialized; this applies the perturbations
+    /// due at the start, finishes the initialization's event iteration and enters
+    /// continuous-time mode.
     pub fn new(
         system: &'a mut System,
         dimensions: &[(usize, usize)],
+        mut perturbations: Vec<Perturbation>,
         on_record: &'a mut dyn FnMut(&mut System) -> Result<(), Error>,
     ) -> Result<HybridFmus<'a>, Error> {
         for node in &system.nodes {
@@ -62,12 +67,29 @@ impl<'a> HybridFmus<'a> {
             n_indicators,
             next_time_event: None,
             last: None,
+            pending: {
+                perturbations.sort_by(|a, b| a.time.total_cmp(&b.time));
+                perturbations.into()
+            },
             on_record,
         };
         // FMI 2.0 3.2.3 / FMI 3.0 3.1: after initialization each instance is in event mode.
+        fmus.apply_due_perturbations()?;
         let outcome = fmus.event_iteration()?;
         fmus.next_time_event = outcome.next_time_event;
         Ok(fmus)
+    }
+
+    /// Sets the `--set-at` values due by the current time (in event mode, where an
+    /// instance takes a discontinuous change of an input or parameter).
+    fn apply_due_perturbations(&mut self) -> Result<(), Error> {
+        // Within a rounding of the time, as Co-Simulation applies them at communication points.
+        let now = self.system.time + 1e-12;
+        while self.pending.front().is_some_and(|p| p.time <= now) {
+            let p = self.pending.pop_front().expect("checked above");
+            self.system.set_real(&p.signal, p.value)?;
+        }
+        Ok(())
     }
 
     /// Outputs to inputs in execution order.
@@ -205,13 +227,20 @@ impl HybridSystem for HybridFmus<'_> {
         for node in &mut self.system.nodes {
             node.instance.enter_event_mode()?;
         }
-        let outcome = self.event_iteration()?;
+        self.apply_due_perturbations()?;
+        let mut outcome = self.event_iteration()?;
         self.next_time_event = outcome.next_time_event;
+        outcome.next_time_event = self.next_time_event();
         Ok(outcome)
     }
 
+    /// The instances' next time event or the next `--set-at` time, whichever comes first.
     fn next_time_event(&self) -> Option<f64> {
-        self.next_time_event
+        let perturbation = self.pending.front().map(|p| p.time);
+        match (self.next_time_event, perturbation) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        }
     }
 
     fn record(&mut self, t: f64) -> Result<(), Error> {
@@ -248,16 +277,18 @@ pub(crate) fn model_exchange_dimensions(
 }
 
 /// Runs the initialized system from its start to `stop` with the Model Exchange method,
-/// calling `on_record` at the start, every `interval` and at the end.
+/// calling `on_record` at the start, every `interval` and at the end; each perturbation is
+/// a time event at its time.
 pub(crate) fn run(
     system: &mut System,
     stop: f64,
     interval: f64,
     options: &crate::master::model_exchange::SolverOptions,
+    perturbations: Vec<Perturbation>,
     on_record: &mut dyn FnMut(&mut System) -> Result<(), Error>,
 ) -> Result<crate::master::model_exchange::SolveStats, Error> {
     let dimensions = system.model_exchange.clone();
     let start = system.start;
-    let mut fmus = HybridFmus::new(system, &dimensions, on_record)?;
+    let mut fmus = HybridFmus::new(system, &dimensions, perturbations, on_record)?;
     crate::master::model_exchange::solve(&mut fmus, start, stop, interval, options)
 }

@@ -1,0 +1,66 @@
+"""The Python package's `run(method="model-exchange")`: the master's Model Exchange method
+(one CVODE solver over every FMU's states) from Python, on scenario (b) without its Platform
+and controllers (two motors at constant voltages), against a fine Co-Simulation run of the
+same system through the same package. A wheel built without the feature must refuse the
+method with a message that says how to get it. The package is built by
+scripts/python-package.sh (CI: with the feature, MICROROBOT_MODEL_EXCHANGE=1)."""
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import microrobot
+from fmu_helpers import FMU_DIR, REPO
+
+FIG6_7 = REPO / "scenarios" / "fig6_7_async_open_loop" / "SystemStructure.ssd"
+
+
+def speed_loops(tmp: Path, stop: float, controllers: bool = True) -> Path:
+    """Scenario (b) without its Platform: SpeedD/E -> MotorD/E with omega and theta fed back,
+    the motors started off their references so that the controllers work; without the
+    controllers, the motors at constant voltages."""
+    text = FIG6_7.read_text()
+    dropped = ["Platform"] if controllers else ["Platform", "SpeedD", "SpeedE"]
+    for name in dropped:
+        text = re.sub(rf'\s*<ssd:Component name="{name}".*?</ssd:Component>', "", text, flags=re.S)
+        text = re.sub(rf'\s*<ssd:Connection [^>]*Element="{name}"[^>]*/>', "", text)
+    if not controllers:
+        for motor, volts in (("MotorD", "1.2"), ("MotorE", "-0.8")):
+            head = text.index(f'<ssd:Component name="{motor}"')
+            at = text.index("<ssv:Parameters>", head) + len("<ssv:Parameters>")
+            text = text[:at] + f'<ssv:Parameter name="V_s"><ssv:Real value="{volts}"/></ssv:Parameter>' + text[at:]
+    text = text.replace('name="omega_start"><ssv:Real value="1200"', 'name="omega_start"><ssv:Real value="900"')
+    text = text.replace('name="omega_start"><ssv:Real value="-1050"', 'name="omega_start"><ssv:Real value="-800"')
+    text = re.sub(r'stopTime="[^"]*"', f'stopTime="{stop}"', text)
+    text = re.sub(r'plot="[^"]*"', 'plot="MotorD.omega MotorE.omega"', text)
+    assert "Platform" not in text.split("<ssd:Elements>")[1].split("</ssd:System>")[0]
+    folder = tmp / "speed_loops"
+    folder.mkdir()
+    (folder / "SystemStructure.ssd").write_text(text)
+    return folder
+
+
+@pytest.mark.skipif(not microrobot.MODEL_EXCHANGE, reason="checked by the test below instead")
+def test_model_exchange_from_python_agrees_with_a_fine_co_simulation(tmp_path):
+    scenario = microrobot.Scenario(speed_loops(tmp_path, 0.05, controllers=False), FMU_DIR)
+    me = scenario.run(method="model-exchange", output_interval=1e-3, rtol=1e-8, atol=1e-10)
+    assert me.method == "model-exchange"
+    assert me.solver is not None and me.solver.startswith("CVODE (BDF): "), me.solver
+    np.testing.assert_allclose(me.time, np.linspace(0.0, 0.05, 51), rtol=0, atol=1e-12)
+    cs = scenario.run(method="gauss-seidel", step=1e-6, interpolation=0, output_interval=1e-3)
+    assert cs.solver is None
+    for signal in ("MotorD.omega", "MotorE.omega", "MotorD.theta", "MotorE.theta"):
+        a, b = me[signal][-1], cs[signal][-1]
+        assert abs(a - b) <= 1e-4 * abs(b), f"{signal}: model exchange {a}, co-simulation {b}"
+    # The tolerances reach the solver: a loose one takes fewer steps.
+    loose = scenario.run(method="model-exchange", output_interval=1e-3, rtol=1e-4, atol=1e-6)
+    steps = lambda r: int(re.match(r"CVODE \(BDF\): (\d+) steps", r.solver).group(1))
+    assert steps(loose) < steps(me), (loose.solver, me.solver)
+
+
+@pytest.mark.skipif(microrobot.MODEL_EXCHANGE, reason="this wheel has the method (test above)")
+def test_a_wheel_without_the_method_says_how_to_get_it(tmp_path):
+    with pytest.raises(microrobot.ConfigError, match=r"built without the master's Model Exchange method.*libsundials-dev"):
+        microrobot.run(speed_loops(tmp_path, 0.01), fmus=FMU_DIR, method="model-exchange")
