@@ -1,7 +1,7 @@
 """The Python package's `run(method="model-exchange")`: the master's Model Exchange method
-(one CVODE solver over every FMU's states) from Python, on scenario (b) without its Platform
-and controllers (two motors at constant voltages), against a fine Co-Simulation run of the
-same system through the same package. A wheel built without the feature must refuse the
+(one CVODE solver over every FMU's states) from Python, on scenario (b)'s speed loops without
+the Platform (two speed controllers driving two motors, omega and theta fed back), against a
+fine Co-Simulation run of the same system through the same package. A wheel built without the feature must refuse the
 method with a message that says how to get it. The package is built by
 scripts/python-package.sh (CI: with the feature, MICROROBOT_MODEL_EXCHANGE=1)."""
 
@@ -17,20 +17,12 @@ from fmu_helpers import FMU_DIR, REPO
 FIG6_7 = REPO / "scenarios" / "fig6_7_async_open_loop" / "SystemStructure.ssd"
 
 
-def speed_loops(tmp: Path, stop: float, controllers: bool = True) -> Path:
+def speed_loops(tmp: Path, stop: float) -> Path:
     """Scenario (b) without its Platform: SpeedD/E -> MotorD/E with omega and theta fed back,
-    the motors started off their references so that the controllers work; without the
-    controllers, the motors at constant voltages."""
+    the motors started off their references so that the controllers work."""
     text = FIG6_7.read_text()
-    dropped = ["Platform"] if controllers else ["Platform", "SpeedD", "SpeedE"]
-    for name in dropped:
-        text = re.sub(rf'\s*<ssd:Component name="{name}".*?</ssd:Component>', "", text, flags=re.S)
-        text = re.sub(rf'\s*<ssd:Connection [^>]*Element="{name}"[^>]*/>', "", text)
-    if not controllers:
-        for motor, volts in (("MotorD", "1.2"), ("MotorE", "-0.8")):
-            head = text.index(f'<ssd:Component name="{motor}"')
-            at = text.index("<ssv:Parameters>", head) + len("<ssv:Parameters>")
-            text = text[:at] + f'<ssv:Parameter name="V_s"><ssv:Real value="{volts}"/></ssv:Parameter>' + text[at:]
+    text = re.sub(r'\s*<ssd:Component name="Platform".*?</ssd:Component>', "", text, flags=re.S)
+    text = re.sub(r'\s*<ssd:Connection [^>]*endElement="Platform"[^>]*/>', "", text)
     text = text.replace('name="omega_start"><ssv:Real value="1200"', 'name="omega_start"><ssv:Real value="900"')
     text = text.replace('name="omega_start"><ssv:Real value="-1050"', 'name="omega_start"><ssv:Real value="-800"')
     text = re.sub(r'stopTime="[^"]*"', f'stopTime="{stop}"', text)
@@ -44,16 +36,21 @@ def speed_loops(tmp: Path, stop: float, controllers: bool = True) -> Path:
 
 @pytest.mark.skipif(not microrobot.MODEL_EXCHANGE, reason="checked by the test below instead")
 def test_model_exchange_from_python_agrees_with_a_fine_co_simulation(tmp_path):
-    scenario = microrobot.Scenario(speed_loops(tmp_path, 0.05, controllers=False), FMU_DIR)
+    scenario = microrobot.Scenario(speed_loops(tmp_path, 0.05), FMU_DIR)
     me = scenario.run(method="model-exchange", output_interval=1e-3, rtol=1e-8, atol=1e-10)
     assert me.method == "model-exchange"
     assert me.solver is not None and me.solver.startswith("CVODE (BDF): "), me.solver
     np.testing.assert_allclose(me.time, np.linspace(0.0, 0.05, 51), rtol=0, atol=1e-12)
     cs = scenario.run(method="gauss-seidel", step=1e-6, interpolation=0, output_interval=1e-3)
     assert cs.solver is None
-    for signal in ("MotorD.omega", "MotorE.omega", "MotorD.theta", "MotorE.theta"):
+    # The controllers' outputs are algebraic in the motors' states: an input left one
+    # right-hand-side evaluation behind shows first in V_s.
+    for signal in ("MotorD.omega", "MotorE.omega", "MotorD.theta", "MotorE.theta", "SpeedD.V_s", "SpeedE.V_s"):
         a, b = me[signal][-1], cs[signal][-1]
         assert abs(a - b) <= 1e-4 * abs(b), f"{signal}: model exchange {a}, co-simulation {b}"
+    # The controllers drive the motors from their start towards the references.
+    assert me["MotorD.omega"][-1] - 900 > 0.9 * (1200 - 900)
+    assert -800 - me["MotorE.omega"][-1] > 0.9 * (1050 - 800)
     # The tolerances reach the solver: a loose one takes fewer steps.
     loose = scenario.run(method="model-exchange", output_interval=1e-3, rtol=1e-4, atol=1e-6)
     steps = lambda r: int(re.match(r"CVODE \(BDF\): (\d+) steps", r.solver).group(1))

@@ -92,9 +92,16 @@ impl<'a> HybridFmus<'a> {
         Ok(())
     }
 
-    /// Outputs to inputs in execution order.
+    /// Outputs to inputs in execution order, after reading every instance's outputs once:
+    /// a connection from an instance later in the order is one whose output does not depend
+    /// on that instance's inputs (the plan puts the source of every direct-feedthrough
+    /// connection first), so its value read at the new time and states is already the
+    /// final one, and no input is left a right-hand-side evaluation behind.
     fn propagate(&mut self) -> Result<(), FmuError> {
         let system = &mut *self.system;
+        for node in &mut system.nodes {
+            node.get_outputs(&mut system.values)?;
+        }
         for &i in &system.order {
             let node = &mut system.nodes[i];
             node.set_inputs(&system.values)?;
