@@ -121,8 +121,14 @@ enum Cmd {
         reference: Option<f64>,
         /// Measure against the model-exchange method's run instead of the fine step (a build
         /// with --features model-exchange).
-        #[arg(long)]
+        #[arg(long, conflicts_with = "reference")]
         model_exchange_reference: bool,
+        /// The model-exchange reference's relative tolerance (default 1e-8).
+        #[arg(long, requires = "model_exchange_reference")]
+        rtol: Option<f64>,
+        /// The model-exchange reference's absolute tolerance (default 1e-10).
+        #[arg(long, requires = "model_exchange_reference")]
+        atol: Option<f64>,
     },
     /// List the FMUs the workspace builds (build.rs's registry): one model identifier a line,
     /// or JSON (for tests/python/conftest.py), or the README's Markdown table.
@@ -333,31 +339,36 @@ fn paper(out: &Path) -> Result<(), String> {
     report.into_result().map(|_| ()).map_err(|e| e.to_string())
 }
 
+/// `None` for the fine-step reference, else the model-exchange reference's (rtol, atol).
+type ModelExchangeReference = Option<(Option<f64>, Option<f64>)>;
+
 fn accuracy(
     fmus: &Path,
     method: Method,
     reference: Option<f64>,
-    model_exchange: bool,
+    model_exchange: ModelExchangeReference,
     orders: &[u32],
 ) -> Result<(), String> {
-    use master::accuracy::{self, Case};
+    use master::accuracy::{self, Case, Reference};
     let root = microrobot::package::workspace_root();
     for case in Case::ALL {
         let scenario = accuracy::open(&root, case, fmus).map_err(|e| e.to_string())?;
         eprintln!("{} ({method:?}): reference and {} runs", case.title(), orders.len() * accuracy::STEPS.len());
-        let reference_step = reference.unwrap_or(case.reference_step());
-        let (reference, rows) =
-            accuracy::table(case, &scenario, method, reference_step, model_exchange, orders, &mut |r| {
-                eprintln!(
-                    "  h = {:e}, interpolation {}: distance {:.2e}",
-                    r.setting.step, r.setting.interpolation, r.distance[0]
-                );
-            })
-            .map_err(|e| e.to_string())?;
-        if model_exchange {
-            println!("(The reference below is the model-exchange run, not the step it names.)\n");
-        }
-        println!("{}", accuracy::markdown(case, reference_step, &reference, &rows));
+        let against = match model_exchange {
+            Some((rtol, atol)) => Reference::ModelExchange {
+                rtol: rtol.unwrap_or(accuracy::REFERENCE_RTOL),
+                atol: atol.unwrap_or(accuracy::REFERENCE_ATOL),
+            },
+            None => Reference::Step(reference.unwrap_or(case.reference_step())),
+        };
+        let (reference, rows) = accuracy::table(case, &scenario, method, against, orders, &mut |r| {
+            eprintln!(
+                "  h = {:e}, interpolation {}: distance {:.2e}",
+                r.setting.step, r.setting.interpolation, r.distance[0]
+            );
+        })
+        .map_err(|e| e.to_string())?;
+        println!("{}", accuracy::markdown(case, against, &reference, &rows));
     }
     Ok(())
 }
@@ -413,8 +424,9 @@ fn main() -> ExitCode {
                 .map_err(|e| format!("{e}\n(results up to the failure are kept in the CSV)"))
         })(),
         Cmd::Paper { out } => paper(&out),
-        Cmd::Accuracy { fmus, method, orders, reference, model_exchange_reference } => {
-            accuracy(&fmus, method, reference, model_exchange_reference, &orders)
+        Cmd::Accuracy { fmus, method, orders, reference, model_exchange_reference, rtol, atol } => {
+            let model_exchange = model_exchange_reference.then_some((rtol, atol));
+            accuracy(&fmus, method, reference, model_exchange, &orders)
         }
         Cmd::Characterise { out } => microrobot::characterise::write_all(&out),
         Cmd::Compatibility { out, fmus, records } => compatibility::write(&fmus, &records, &out).map(|dirs| {

@@ -1,9 +1,9 @@
 //! Accuracy of a communication step and interpolation order against the converged reference,
 //! for scenarios (b) and (c) (issues 13 and 23): each is run at its reference (inputs held, the
-//! Platform's hybrid integrator at internal step = h, h = `Case::reference_step`) and at the
-//! settings asked, and the distance of its three summary figures from the reference's is
-//! reported. Behind `microrobot accuracy`, the tables in docs/performance.md and the CI test
-//! tests/interpolation.rs.
+//! Platform's hybrid integrator at internal step = h, h = `Case::reference_step`; or the Model
+//! Exchange method's run, issue 25) and at the settings asked, and the distance of its three
+//! summary figures from the reference's is reported. Behind `microrobot accuracy`, the tables in
+//! docs/performance.md and the CI tests tests/interpolation.rs and tests/master_model_exchange.rs.
 
 use super::api::simulate;
 use super::api::RunOptions;
@@ -18,6 +18,35 @@ pub const STEPS: [f64; 6] = [1e-5, 2e-5, 4e-5, 5e-5, 1e-4, 2e-4];
 /// within 0.05 um.
 pub const RELATIVE_BOUND: f64 = 0.01;
 pub const E_X_END_BOUND: f64 = 5e-8;
+
+/// How far the Model Exchange run may be from the converged Co-Simulation reference (issue 25):
+/// 0.5 % of each figure, e_x(0.9 s) within `E_X_END_BOUND`.
+pub const MODEL_EXCHANGE_BOUND: f64 = 0.005;
+
+/// The Model Exchange run's tolerances as a reference (`microrobot accuracy
+/// --model-exchange-reference`): tighter than the method's defaults (1e-6, 1e-9).
+pub const REFERENCE_RTOL: f64 = 1e-8;
+pub const REFERENCE_ATOL: f64 = 1e-10;
+
+/// What the settings are measured against.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Reference {
+    /// Co-Simulation at this communication step, inputs held, the Platform's internal step = h.
+    Step(f64),
+    /// The Model Exchange method at these tolerances: no coupling error, events located.
+    ModelExchange { rtol: f64, atol: f64 },
+}
+
+impl Reference {
+    fn describe(self) -> String {
+        match self {
+            Reference::Step(h) => format!("the converged reference (h = {h:e} s held, Platform internal step = h"),
+            Reference::ModelExchange { rtol, atol } => {
+                format!("the Model Exchange run (CVODE, rtol = {rtol:e}, atol = {atol:e}")
+            }
+        }
+    }
+}
 
 /// A communication step and an interpolation order.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -78,9 +107,35 @@ impl Case {
         self.figures_with(scenario, method, Setting { step, interpolation: 0 }, &internal)
     }
 
+    /// The figures of the Model Exchange method's run at the tolerances given.
+    pub fn model_exchange(self, scenario: &Scenario, rtol: f64, atol: f64) -> Result<[f64; 3], Error> {
+        let opts =
+            RunOptions { method: Some(Method::ModelExchange), rtol: Some(rtol), atol: Some(atol), ..self.options() };
+        self.run_figures(scenario, &opts, &[])
+    }
+
+    /// The figures of `reference`.
+    pub fn reference_figures(
+        self,
+        scenario: &Scenario,
+        method: Method,
+        reference: Reference,
+    ) -> Result<[f64; 3], Error> {
+        match reference {
+            Reference::Step(h) => self.reference(scenario, method, h),
+            Reference::ModelExchange { rtol, atol } => self.model_exchange(scenario, rtol, atol),
+        }
+    }
+
     /// The bound per figure around `reference` (`RELATIVE_BOUND`, `E_X_END_BOUND`).
     pub fn bound(self, reference: &[f64; 3]) -> [f64; 3] {
-        let relative = reference.map(|r| RELATIVE_BOUND * r.abs());
+        self.bound_with(RELATIVE_BOUND, reference)
+    }
+
+    /// The bound per figure around `reference`: `relative` of each figure, but e_x(0.9 s)
+    /// within `E_X_END_BOUND`.
+    pub fn bound_with(self, relative: f64, reference: &[f64; 3]) -> [f64; 3] {
+        let relative = reference.map(|r| relative * r.abs());
         match self {
             Case::OpenLoop => relative,
             Case::ClosedLoop => [relative[0], E_X_END_BOUND, relative[2]],
@@ -130,12 +185,29 @@ impl Case {
             method: Some(method),
             step: Some(setting.step),
             interpolation: Some(setting.interpolation),
-            stop: Some(self.stop()),
             output_interval: Some(self.output_interval().max(setting.step)),
+            ..self.options()
+        };
+        self.run_figures(scenario, &opts, parameters)
+    }
+
+    /// The stop time, output grid and signals of the figures.
+    fn options(self) -> RunOptions {
+        RunOptions {
+            stop: Some(self.stop()),
+            output_interval: Some(self.output_interval()),
             signals: Some(self.signals().iter().map(|s| s.to_string()).collect()),
             ..Default::default()
-        };
-        let run = simulate(scenario, &opts, parameters)?;
+        }
+    }
+
+    fn run_figures(
+        self,
+        scenario: &Scenario,
+        opts: &RunOptions,
+        parameters: &[(String, Value)],
+    ) -> Result<[f64; 3], Error> {
+        let run = simulate(scenario, opts, parameters)?;
         if let Some(f) = run.failure {
             return Err(Error::Fmu(f));
         }
@@ -171,23 +243,17 @@ pub struct Row {
     pub distance: [f64; 3],
 }
 
-/// The reference figures (at communication step `reference_step`, or of the model-exchange
-/// method) and one row per step and order of `orders`, for `case`, each with the scenario's own
-/// parameters.
+/// The reference figures and one row per step and order of `orders`, for `case`, each with
+/// the scenario's own parameters.
 pub fn table(
     case: Case,
     scenario: &Scenario,
     method: Method,
-    reference_step: f64,
-    model_exchange_reference: bool,
+    reference: Reference,
     orders: &[u32],
     on_row: &mut dyn FnMut(&Row),
 ) -> Result<([f64; 3], Vec<Row>), Error> {
-    // The model-exchange run has no coupling error; `reference_step` then only sets its output grid.
-    let reference = match model_exchange_reference {
-        true => case.figures(scenario, Method::ModelExchange, Setting { step: reference_step, interpolation: 0 })?,
-        false => case.reference(scenario, method, reference_step)?,
-    };
+    let reference = case.reference_figures(scenario, method, reference)?;
     let mut rows = Vec::new();
     for &interpolation in orders {
         for &step in &STEPS {
@@ -203,12 +269,13 @@ pub fn table(
 
 /// The Markdown table of `rows` against `reference`, marking each row within the bound
 /// (`Case::bound`) on all three figures.
-pub fn markdown(case: Case, reference_step: f64, reference: &[f64; 3], rows: &[Row]) -> String {
+pub fn markdown(case: Case, against: Reference, reference: &[f64; 3], rows: &[Row]) -> String {
     let names = case.figure_names().map(|n| n.replace('|', "\\|"));
     let bound = case.bound(reference);
     let mut s = format!(
-        "{}: distance from the converged reference (h = {reference_step:e} s held, Platform internal step = h: {} = {:.6e}, {} = {:.6e}, {} = {:.6e})\n\n",
+        "{}: distance from {}: {} = {:.6e}, {} = {:.6e}, {} = {:.6e})\n\n",
         case.title(),
+        against.describe(),
         names[0],
         reference[0],
         names[1],
