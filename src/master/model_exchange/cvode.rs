@@ -31,7 +31,10 @@ pub enum StepEnd {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub struct Counters {
     pub steps: u64,
+    /// All of them, those for the Jacobians' difference quotients included.
     pub rhs_evaluations: u64,
+    pub jacobian_rhs_evaluations: u64,
+    pub jacobians: u64,
     pub indicator_evaluations: u64,
 }
 
@@ -251,15 +254,22 @@ impl Cvode {
     /// Steps, right-hand-side and indicator evaluations so far (across restarts: CVodeReInit
     /// keeps none, so the caller adds them up; see `super::solve`).
     pub fn counters(&self) -> Counters {
-        let (mut steps, mut rhs, mut jac_rhs, mut g) = (0, 0, 0, 0);
+        let (mut steps, mut rhs, mut jac_rhs, mut jacobians, mut g) = (0, 0, 0, 0, 0);
         // SAFETY: `memory` is live; the outputs are plain integers.
         unsafe {
             s::CVodeGetNumSteps(self.memory, &mut steps);
             s::CVodeGetNumRhsEvals(self.memory, &mut rhs);
             s::CVodeGetNumLinRhsEvals(self.memory, &mut jac_rhs);
+            s::CVodeGetNumJacEvals(self.memory, &mut jacobians);
             s::CVodeGetNumGEvals(self.memory, &mut g);
         }
-        Counters { steps: steps as u64, rhs_evaluations: (rhs + jac_rhs) as u64, indicator_evaluations: g as u64 }
+        Counters {
+            steps: steps as u64,
+            rhs_evaluations: (rhs + jac_rhs) as u64,
+            jacobian_rhs_evaluations: jac_rhs as u64,
+            jacobians: jacobians as u64,
+            indicator_evaluations: g as u64,
+        }
     }
 }
 

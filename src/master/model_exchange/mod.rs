@@ -83,6 +83,8 @@ pub struct SolveStats {
     pub end_time: f64,
     pub steps: u64,
     pub rhs_evaluations: u64,
+    pub jacobian_rhs_evaluations: u64,
+    pub jacobians: u64,
     pub indicator_evaluations: u64,
     pub state_events: u64,
     pub time_events: u64,
@@ -95,6 +97,8 @@ impl SolveStats {
     fn add(&mut self, c: Counters) {
         self.steps += c.steps;
         self.rhs_evaluations += c.rhs_evaluations;
+        self.jacobian_rhs_evaluations += c.jacobian_rhs_evaluations;
+        self.jacobians += c.jacobians;
         self.indicator_evaluations += c.indicator_evaluations;
     }
 
@@ -105,9 +109,11 @@ impl SolveStats {
     /// One line for the run's report.
     pub fn summary(&self) -> String {
         format!(
-            "CVODE (BDF): {} steps, {} right-hand-side and {} indicator evaluations, {} events ({} state, {} time, {} step), {} restarts",
+            "CVODE (BDF): {} steps, {} right-hand-side ({} of them for {} Jacobians) and {} indicator evaluations, {} events ({} state, {} time, {} step), {} restarts",
             self.steps,
             self.rhs_evaluations,
+            self.jacobian_rhs_evaluations,
+            self.jacobians,
             self.indicator_evaluations,
             self.events(),
             self.state_events,
