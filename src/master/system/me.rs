@@ -25,6 +25,8 @@ pub(crate) struct HybridFmus<'a> {
     next_time_event: Option<f64>,
     /// The time and states last set, to skip setting them again for the same point.
     last: Option<(f64, Vec<f64>)>,
+    /// The instances with an output connected to an instance earlier in the execution order.
+    feeds_back: Vec<usize>,
     /// `--set-at` values not yet applied, by time: each is a time event of the system.
     pending: std::collections::VecDeque<Perturbation>,
     /// Called with each recorded row.
@@ -57,6 +59,16 @@ impl<'a> HybridFmus<'a> {
                 .collect();
             (ranges, start)
         };
+        let position: Vec<usize> = {
+            let mut p = vec![0; system.order.len()];
+            system.order.iter().enumerate().for_each(|(k, &i)| p[i] = k);
+            p
+        };
+        let feeds_back = (0..system.nodes.len())
+            .filter(|&j| {
+                system.nodes.iter().enumerate().any(|(i, n)| position[i] < position[j] && n.in_src_node.contains(&j))
+            })
+            .collect();
         let (states, n_states) = ranges(|d| d.0);
         let (indicators, n_indicators) = ranges(|d| d.1);
         let mut fmus = HybridFmus {
@@ -67,6 +79,7 @@ impl<'a> HybridFmus<'a> {
             n_indicators,
             next_time_event: None,
             last: None,
+            feeds_back,
             pending: {
                 perturbations.sort_by(|a, b| a.time.total_cmp(&b.time));
                 perturbations.into()
@@ -92,15 +105,15 @@ impl<'a> HybridFmus<'a> {
         Ok(())
     }
 
-    /// Outputs to inputs in execution order, after reading every instance's outputs once:
-    /// a connection from an instance later in the order is one whose output does not depend
-    /// on that instance's inputs (the plan puts the source of every direct-feedthrough
-    /// connection first), so its value read at the new time and states is already the
-    /// final one, and no input is left a right-hand-side evaluation behind.
+    /// Outputs to inputs in execution order, after reading the outputs of every instance that
+    /// feeds one earlier in the order: such a connection's output does not depend on its
+    /// instance's inputs (the plan puts the source of every direct-feedthrough connection
+    /// first), so its value read at the new time and states is already the final one, and no
+    /// input is left a right-hand-side evaluation behind.
     fn propagate(&mut self) -> Result<(), FmuError> {
         let system = &mut *self.system;
-        for node in &mut system.nodes {
-            node.get_outputs(&mut system.values)?;
+        for &i in &self.feeds_back {
+            system.nodes[i].get_outputs(&mut system.values)?;
         }
         for &i in &system.order {
             let node = &mut system.nodes[i];
