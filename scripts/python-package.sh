@@ -44,13 +44,20 @@ case "${MICROROBOT_MODEL_EXCHANGE:-auto}" in
         done ;;
     *) echo "python-package: MICROROBOT_MODEL_EXCHANGE must be 1, 0 or auto" >&2; exit 2 ;;
 esac
+# maturin copies libsundials into the wheel with patchelf; without it, a plain linux wheel that
+# loads the system's libsundials (fine on this machine, not for a wheel carried elsewhere).
+repair=()
+if [[ ${#features[@]} -gt 0 ]] && ! command -v patchelf >/dev/null; then
+    echo "python-package: no patchelf: the wheel needs the system's libsundials (scripts/setup.sh installs patchelf)" >&2
+    repair=(--compatibility linux --auditwheel skip)
+fi
 
 rm -rf "$repo/out/wheels"
 # maturin sets PYO3_BUILD_EXTENSION_MODULE (no libpython link); --release is the workspace's
 # release profile, sharing target/ with the rest of the build.
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
-if ! "$venv/bin/maturin" build --release --manifest-path python/Cargo.toml "${features[@]}" \
+if ! "$venv/bin/maturin" build --release --manifest-path python/Cargo.toml "${features[@]}" "${repair[@]}" \
         --interpreter "$venv/bin/python" --out "$repo/out/wheels" >"$log" 2>&1; then
     cat "$log" >&2
     echo "python-package: maturin build failed" >&2
