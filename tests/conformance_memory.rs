@@ -1,5 +1,5 @@
 //! Conformance 3: memory. Cycles of instantiate -> initialise -> step -> free, with FMU state
-//! get (new and reusing), serialize, deserialize and free, through the FMI 2.0 and the FMI 3.0
+//! get (new and reusing), serialize, deserialize and free, calls on the freed handle, through the FMI 2.0 and the FMI 3.0
 //! API, run under valgrind memcheck on this very test binary (re-executed with
 //! CONFORMANCE_MEMORY_CHILD set): no memory error and 0 bytes definitely lost. CI runs
 //! CONFORMANCE_VALGRIND_CYCLES (default 500) cycles per FMU and version (the FMI 2 suite alone ran
@@ -41,7 +41,9 @@ fn cycle<F: Api>(fmu: &F, k: usize) {
     // Refused calls allocate nothing that stays.
     assert_eq!(inst.set_debug_logging(true, &["nope"]), ERROR);
     assert_eq!(inst.deserialize(&bytes[..bytes.len() / 2], &mut null_mut()), ERROR);
-    drop(inst);
+    // A freed handle is refused without reading freed memory (valgrind reports any such read).
+    let statuses = inst.calls_after_free();
+    assert!(statuses.iter().all(|&s| s == ERROR), "{} {}: calls on a freed handle: {statuses:?}", F::VERSION, fmu.id());
     // And an instantiation refused.
     assert!(
         fmu.refused_instantiation_is_null(),

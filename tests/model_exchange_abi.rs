@@ -1,7 +1,7 @@
 //! Model Exchange through the C ABI (FMI 2.0): an RK4 importer of our own integrates the
 //! VibrationMotor's continuous states with its event indicator and event updates, and agrees
 //! with the Co-Simulation FMU; the ME state machine refuses Co-Simulation calls and vice versa;
-//! a freed instance's handle is refused (the registry of live instances) without touching it.
+//! a freed instance's handle is refused without reading freed memory (the handle outlives it).
 
 mod common;
 
@@ -186,8 +186,8 @@ fn each_interface_refuses_the_others_functions() {
     assert_eq!(unsafe { fmu.lib.fmi2GetNominalsOfContinuousStates(me.c, x.as_mut_ptr(), 1) }, ERROR);
 }
 
-/// A freed handle is refused by every call without reading the freed memory (the registry
-/// is consulted first; under valgrind or ASan a read would be reported).
+/// A freed handle is refused by every call without reading the freed memory (the handle is a
+/// block that outlives its instance; conformance_memory runs such calls under valgrind).
 #[test]
 fn a_freed_instance_is_refused() {
     let fmu = Fmu::load("VibrationMotor");

@@ -537,6 +537,21 @@ impl<'a> Sim for Instance3<'a> {
         unsafe { self.fmu.lib.fmi3FreeInstance(self.c) };
         self.c = null_mut();
     }
+    fn calls_after_free(&mut self) -> Vec<u32> {
+        let (lib, c) = (&self.fmu.lib, self.c);
+        self.free_now();
+        let mut v = 0.0;
+        let (mut event, mut terminate, mut early, mut last) = (false, false, false, 0.0);
+        unsafe {
+            let statuses = vec![
+                lib.fmi3GetFloat64(c, [0].as_ptr(), 1, &mut v, 1),
+                lib.fmi3DoStep(c, 0.0, 1e-5, true, &mut event, &mut terminate, &mut early, &mut last),
+                lib.fmi3Terminate(c),
+            ];
+            lib.fmi3FreeInstance(c);
+            statuses
+        }
+    }
 }
 
 /// The FMI 3.0 co-simulation states (FMI 3.0.2 sections 3.3 "State Machine and Semantics" and

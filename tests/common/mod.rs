@@ -850,6 +850,9 @@ pub trait Sim {
     fn serialized_size(&self, state: *mut c_void) -> (u32, usize);
     /// Frees the instance now (the handle is NULL afterwards).
     fn free_now(&mut self);
+    /// Frees the instance, then calls GetReal/Float64, doStep, Terminate and FreeInstance on the
+    /// freed handle: their statuses (FreeInstance's as OK, it returns nothing).
+    fn calls_after_free(&mut self) -> Vec<u32>;
     /// From instantiated to the first communication point at t = 0; must succeed.
     fn init(&mut self);
     /// A step from the current communication point that must succeed.
@@ -973,5 +976,19 @@ impl<'a> Sim for Instance<'a> {
     fn free_now(&mut self) {
         unsafe { self.fmu.lib.fmi2FreeInstance(self.c) };
         self.c = std::ptr::null_mut();
+    }
+    fn calls_after_free(&mut self) -> Vec<u32> {
+        let (lib, c) = (&self.fmu.lib, self.c);
+        self.free_now();
+        let mut v = 0.0;
+        unsafe {
+            let statuses = vec![
+                lib.fmi2GetReal(c, [0].as_ptr(), 1, &mut v),
+                lib.fmi2DoStep(c, 0.0, 1e-5, 1),
+                lib.fmi2Terminate(c),
+            ];
+            lib.fmi2FreeInstance(c);
+            statuses
+        }
     }
 }

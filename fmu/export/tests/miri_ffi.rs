@@ -302,3 +302,35 @@ fn a_failing_initialization_is_an_error_and_the_instance_is_still_freed() {
         fmi2FreeInstance(c);
     }
 }
+
+/// A freed handle stays valid memory and is refused (Miri reports a read of freed memory); a
+/// second free does nothing; handles are reused only after the quarantine, so the handles of a
+/// long run of instantiate/free stay bounded.
+#[test]
+fn a_freed_handle_is_refused_and_handles_are_reused_after_a_quarantine() {
+    let cb = callbacks();
+    let c = instantiate(&cb, true);
+    unsafe {
+        fmi2FreeInstance(c);
+        let mut v = 0.0;
+        assert_eq!(fmi2GetReal(c, [TestVars::y].as_ptr(), 1, &mut v), ERROR);
+        assert_eq!(fmi2DoStep(c, 0.0, 0.1, 1), ERROR);
+        assert_eq!(fmi2Terminate(c), ERROR);
+        fmi2FreeInstance(c);
+    }
+    // The quarantine (1024 handles per model) is too long for Miri's interpreter.
+    if cfg!(miri) {
+        return;
+    }
+    let mut seen = std::collections::HashSet::new();
+    for k in 0..3000 {
+        let d = instantiate(&cb, false);
+        // Not reused before 1024 more frees (the other tests free a few into the same pool).
+        assert!(k >= 1000 || d != c, "the freed handle came back after {k} instances");
+        seen.insert(d as usize);
+        unsafe { fmi2FreeInstance(d) };
+    }
+    // At most the quarantine, a new one, and what other tests put in the pool meanwhile.
+    assert!(seen.len() <= 1100, "{} distinct handles for 3000 instances", seen.len());
+    assert!(seen.contains(&(c as usize)), "the freed handle was never reused");
+}

@@ -295,14 +295,13 @@ pub unsafe fn get_directional_derivative_in<M: FmuModel>(
 
 #[cfg(test)]
 mod tests {
-    use super::super::instance::{Snapshot, COOKIE};
+    use super::super::instance::{register, unregister, Snapshot};
     use super::super::logging::Logger;
     use super::super::states::{Interface, Machine};
     use super::super::types::ERROR;
     use super::*;
     use crate::{DefaultExperiment, InstanceContext, Messages, ModelInfo};
     use serde::{Deserialize, Serialize};
-    use std::any::TypeId;
     use std::collections::HashSet;
 
     crate::fmu_variables! {
@@ -375,19 +374,25 @@ mod tests {
         }
     }
 
-    /// A test instance, in the registry of live instances while it lives.
-    struct Registered(Box<Instance<Ramp>>);
+    /// A test instance behind its handle, freed on drop.
+    struct Registered(fmi2Component);
 
     impl std::ops::Deref for Registered {
         type Target = Instance<Ramp>;
         fn deref(&self) -> &Instance<Ramp> {
-            &self.0
+            unsafe { super::super::instance::instance::<Ramp>(self.0) }.unwrap()
         }
     }
 
     impl std::ops::DerefMut for Registered {
         fn deref_mut(&mut self) -> &mut Instance<Ramp> {
-            &mut self.0
+            unsafe { super::super::instance::instance::<Ramp>(self.0) }.unwrap()
+        }
+    }
+
+    impl Drop for Registered {
+        fn drop(&mut self) {
+            drop(unsafe { unregister::<Ramp>(self.0) });
         }
     }
 
@@ -396,8 +401,6 @@ mod tests {
         live.machine = machine;
         live.outputs_stale = true;
         let inst = Box::new(Instance {
-            cookie: COOKIE,
-            model_type: TypeId::of::<Ramp>(),
             api: Api::Fmi2,
             interface: Interface::CoSimulation,
             // No callback: messages are dropped, statuses are what is checked.
@@ -409,19 +412,19 @@ mod tests {
             feedthrough_inputs: vec![RampVars::u],
             state_refs: Vec::new(),
         });
-        Registered(inst)
+        Registered(register(inst))
     }
 
-    fn get(inst: &mut Instance<Ramp>, vrs: &[u32], orders: &[i32]) -> (fmi2Status, Vec<f64>) {
+    fn get(inst: &mut Registered, vrs: &[u32], orders: &[i32]) -> (fmi2Status, Vec<f64>) {
         let mut v = vec![f64::NAN; vrs.len()];
-        let c = inst as *mut Instance<Ramp> as fmi2Component;
+        let c = inst.0;
         let s =
             unsafe { get_real_output_derivatives::<Ramp>(c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), v.as_mut_ptr()) };
         (s, v)
     }
 
-    fn set(inst: &mut Instance<Ramp>, vrs: &[u32], orders: &[i32], values: &[f64]) -> fmi2Status {
-        let c = inst as *mut Instance<Ramp> as fmi2Component;
+    fn set(inst: &mut Registered, vrs: &[u32], orders: &[i32], values: &[f64]) -> fmi2Status {
+        let c = inst.0;
         unsafe { set_real_input_derivatives::<Ramp>(c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), values.as_ptr()) }
     }
 
@@ -441,7 +444,7 @@ mod tests {
             assert_eq!(s, ERROR, "{vrs:?} {orders:?}");
             assert!(v.iter().all(|x| x.is_nan()), "a refused call wrote {v:?}");
         }
-        let c = &mut *inst as *mut Instance<Ramp> as fmi2Component;
+        let c = inst.0;
         let s = unsafe {
             get_real_output_derivatives::<Ramp>(c, std::ptr::null(), 1, std::ptr::null(), std::ptr::null_mut())
         };
@@ -473,9 +476,9 @@ mod tests {
         assert_eq!(set(&mut instance(Machine::Terminated), &[RampVars::u], &[1], &[1.0]), ERROR);
     }
 
-    fn directional(inst: &mut Instance<Ramp>, z: &[u32], v: &[u32], dv: &[f64]) -> (fmi2Status, Vec<f64>) {
+    fn directional(inst: &mut Registered, z: &[u32], v: &[u32], dv: &[f64]) -> (fmi2Status, Vec<f64>) {
         let mut dz = vec![f64::NAN; z.len()];
-        let c = inst as *mut Instance<Ramp> as fmi2Component;
+        let c = inst.0;
         let s = unsafe {
             get_directional_derivative::<Ramp>(
                 c,
@@ -511,7 +514,7 @@ mod tests {
             assert_eq!(s, ERROR, "{z:?} {v:?} {dv:?}");
             assert!(dz.iter().all(|x| x.is_nan()), "a refused call wrote {dz:?}");
         }
-        let c = &mut *inst as *mut Instance<Ramp> as fmi2Component;
+        let c = inst.0;
         let s = unsafe {
             get_directional_derivative::<Ramp>(c, &y, 1, std::ptr::null(), 1, std::ptr::null(), std::ptr::null_mut())
         };

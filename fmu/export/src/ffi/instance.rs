@@ -2,8 +2,8 @@
 //! ours for this model, the call is allowed in the instance's state (the table in `states`),
 //! pointers from C are turned into slices and strings, and the body runs under `catch_unwind`.
 //!
-//! A handle is taken on its cookie and model type (no registry of live instances: a host may
-//! call an instance through another copy of the library, see `instance`).
+//! The host holds a [`Handle`], not the instance: a small block that outlives the instance it
+//! points to, so a call on a freed handle reads live memory and is refused (see `Handle`).
 
 use super::logging::{Cat, Logger};
 use super::states::{Api, Interface, Machine, States};
@@ -14,9 +14,92 @@ use std::any::TypeId;
 use std::collections::HashSet;
 use std::ffi::{c_char, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::ptr::NonNull;
+use std::sync::atomic::{AtomicPtr, Ordering};
+use std::sync::Mutex;
 
-/// Marks memory that is one of our live instances (cleared on free).
-pub(crate) const COOKIE: u64 = 0x6d69_6372_6f62_6f74; // "microbot"
+/// Marks memory that is one of our handles, for its whole life.
+const COOKIE: u64 = 0x6d69_6372_6f62_6f74; // "microbot"
+
+/// How many freed handles wait before one is reused: a freed handle is refused until this many
+/// more instances were freed through the same copy of the library.
+const QUARANTINE: usize = 1024;
+
+/// What the host holds as fmi2Component / fmi3Instance. A handle is never freed while the
+/// library is loaded: fmi2FreeInstance frees the instance, empties the handle and queues it for
+/// reuse, so a later call on it reads this live block, finds no instance and is refused. The
+/// check needs no table of live instances, so it holds when the host calls an instance through
+/// another copy of the library (ecos loads one per instance): every copy reads the same block.
+/// Its cookie and model type never change (a handle is reused only for its model).
+#[repr(C)]
+pub(crate) struct Handle {
+    cookie: u64,
+    /// Which model made this handle: a handle of another FMU's model is refused. `TypeId` is
+    /// one value per type in every build profile and in every copy of the library (a
+    /// function's address is neither).
+    model_type: TypeId,
+    /// The instance; null once freed.
+    instance: AtomicPtr<()>,
+}
+
+/// This copy's freed handles, oldest first.
+struct Pool(std::collections::VecDeque<NonNull<Handle>>);
+
+// SAFETY: the pool owns the handles it holds; they are plain memory.
+unsafe impl Send for Pool {}
+
+static POOL: Mutex<Pool> = Mutex::new(Pool(std::collections::VecDeque::new()));
+
+/// Frees the pool when the library is unloaded (dlclose or exit), so that valgrind sees no
+/// handle lost. Elsewhere than ELF the pool (at most QUARANTINE handles of 32 bytes per model)
+/// stays allocated after an unload.
+#[cfg(target_os = "linux")]
+#[used]
+#[link_section = ".fini_array"]
+static FREE_POOL_AT_UNLOAD: extern "C" fn() = free_pool;
+
+#[cfg(target_os = "linux")]
+extern "C" fn free_pool() {
+    let Ok(mut pool) = POOL.lock() else { return };
+    // Taken, not drained: the deque's buffer is freed too.
+    for h in std::mem::take(&mut pool.0) {
+        // SAFETY: a pooled handle came from Box::into_raw and no instance refers to it.
+        drop(unsafe { Box::from_raw(h.as_ptr()) });
+    }
+}
+
+/// Gives `inst` a handle: a quarantined one of this model if the pool holds more than
+/// QUARANTINE, else a new one.
+pub(crate) fn register<M: FmuModel>(inst: Box<Instance<M>>) -> fmi2Component {
+    let model_type = TypeId::of::<M>();
+    let instance = Box::into_raw(inst) as *mut ();
+    let reused = POOL.lock().ok().and_then(|mut pool| {
+        let old = pool.0.len().checked_sub(QUARANTINE)?;
+        // SAFETY: pooled handles are live blocks.
+        let at = pool.0.iter().take(old).position(|h| unsafe { h.as_ref() }.model_type == model_type)?;
+        pool.0.remove(at)
+    });
+    let handle = match reused {
+        Some(h) => h.as_ptr(),
+        None => Box::into_raw(Box::new(Handle { cookie: COOKIE, model_type, instance: AtomicPtr::default() })),
+    };
+    // SAFETY: `handle` is a live block that no instance uses.
+    unsafe { &*handle }.instance.store(instance, Ordering::Release);
+    handle as fmi2Component
+}
+
+/// Empties the handle `c` (one of ours, checked by `instance`) and queues it for reuse; the
+/// caller frees the instance it returns.
+pub(crate) unsafe fn unregister<M: FmuModel>(c: fmi2Component) -> Box<Instance<M>> {
+    // SAFETY: the caller found an instance behind `c`, so `c` is a handle from Box::into_raw.
+    let handle = unsafe { NonNull::new_unchecked(c as *mut Handle) };
+    let instance = unsafe { handle.as_ref() }.instance.swap(std::ptr::null_mut(), Ordering::AcqRel);
+    if let Ok(mut pool) = POOL.lock() {
+        pool.0.push_back(handle);
+    }
+    // SAFETY: `instance` came from Box::into_raw in `register`, for this model.
+    unsafe { Box::from_raw(instance as *mut Instance<M>) }
+}
 
 /// Everything that makes up an instance's FMU state besides the host's callbacks.
 #[derive(Clone, Serialize, Deserialize)]
@@ -35,12 +118,7 @@ impl<M: FmuModel> Snapshot<M> {
     }
 }
 
-#[repr(C)]
 pub struct Instance<M: FmuModel> {
-    pub(crate) cookie: u64,
-    /// Which model made this instance: a handle of another FMU's model is refused. `TypeId` is
-    /// one value per type in every build profile (a function's address is not, across codegen units).
-    pub(crate) model_type: TypeId,
     /// The C API that made this instance: only its functions accept the handle.
     pub(crate) api: Api,
     /// Co-Simulation or Model Exchange: the column set of the state table this instance uses.
@@ -146,20 +224,23 @@ impl<M: FmuModel> Instance<M> {
     }
 }
 
-/// The instance behind `c`, if `c` is one of ours for this model: its cookie and model type.
+/// The instance behind `c`, if `c` is a handle of ours for this model whose instance was not
+/// freed. Reads only the handle, which stays valid memory after the instance is freed.
 #[inline(always)]
 pub(crate) unsafe fn instance<'a, M: FmuModel>(c: fmi2Component) -> Option<&'a mut Instance<M>> {
-    let p = c as *mut Instance<M>;
-    if p.is_null() {
+    let h = c as *const Handle;
+    if h.is_null() || !h.is_aligned() {
         return None;
     }
-    // Not the registry: ecos loads one copy of the library per instance and calls each instance
-    // through another copy's functions, so a live handle may be unknown to this copy's registry.
-    // The handle is taken on its cookie (cleared on free); that this read may touch freed memory
-    // is the case docs/hostile-input.md leaves open.
-    // SAFETY: `cookie` and `model_type` lead every `Instance<M>` (repr(C)), whatever M.
-    let inst = unsafe { &mut *p };
-    (inst.cookie == COOKIE && inst.model_type == TypeId::of::<M>()).then_some(inst)
+    // SAFETY: a non-null, aligned pointer from the host; the standard lets it pass only handles
+    // we returned, and ours are never freed while the library is loaded.
+    let handle = unsafe { &*h };
+    if handle.cookie != COOKIE || handle.model_type != TypeId::of::<M>() {
+        return None;
+    }
+    let p = handle.instance.load(Ordering::Acquire) as *mut Instance<M>;
+    // SAFETY: a non-null instance pointer in a handle is a live instance of this model.
+    (!p.is_null()).then(|| unsafe { &mut *p })
 }
 
 /// Runs `body` on the instance behind `c` under catch_unwind, if `c` was made through the API

@@ -4,7 +4,7 @@
 //! bodies that take a `Call` are FMI 3.0's too (`ffi3`).
 
 use super::fmu_state;
-use super::instance::{c_str, instance, slice, with_instance, wrong_api, Instance, Snapshot, COOKIE};
+use super::instance::{c_str, instance, register, slice, unregister, with_instance, wrong_api, Instance, Snapshot};
 use super::logging::{install_panic_hook, Cat, Logger, Sink};
 use super::model_exchange::state_references;
 use super::resource_uri::resource_dir;
@@ -16,7 +16,6 @@ use super::types::{
 };
 use super::values::feedthrough_inputs;
 use crate::{Causality, FmuModel, InstanceContext, Messages, Variables};
-use std::any::TypeId;
 use std::collections::HashSet;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 
@@ -123,8 +122,6 @@ pub(crate) unsafe fn create<M: FmuModel>(
     let context = InstanceContext { instance_name: name, resource_dir };
     let model = M::new(&context);
     let inst = Box::new(Instance::<M> {
-        cookie: COOKIE,
-        model_type: TypeId::of::<M>(),
         api,
         interface,
         logger,
@@ -138,8 +135,7 @@ pub(crate) unsafe fn create<M: FmuModel>(
     for w in &warnings {
         inst.log(WARNING, Cat::Warning, w);
     }
-    let handle = Box::into_raw(inst);
-    handle as fmi2Component
+    register(inst)
 }
 
 pub unsafe fn free_instance<M: FmuModel>(c: fmi2Component) {
@@ -154,9 +150,8 @@ pub unsafe fn free_instance_in<M: FmuModel>(call: Call, c: fmi2Component) {
             return;
         }
         inst.trace(call.name);
-        inst.cookie = 0;
-        fmu_state::free_all(inst);
-        drop(unsafe { Box::from_raw(inst as *mut Instance<M>) });
+        let mut inst = unsafe { unregister::<M>(c) };
+        fmu_state::free_all(&mut inst);
     }));
 }
 
