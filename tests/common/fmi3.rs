@@ -55,6 +55,9 @@ pub struct Md3 {
     pub initial_unknowns: Vec<u32>,
     pub step_size: Option<f64>,
     pub log_categories: Vec<String>,
+    /// `<ModelStructure><ContinuousStateDerivative>` and `<EventIndicator>`: how many.
+    pub continuous_states: usize,
+    pub event_indicators: usize,
 }
 
 fn attributes(e: &BytesStart) -> HashMap<String, String> {
@@ -145,6 +148,8 @@ impl Md3 {
                     md.outputs.push((vr, a.get("dependencies").map(|d| parse_vrs(d))));
                 }
                 ("ModelStructure", "InitialUnknown") => md.initial_unknowns.push(parse_vrs(&a["valueReference"])[0]),
+                ("ModelStructure", "ContinuousStateDerivative") => md.continuous_states += 1,
+                ("ModelStructure", "EventIndicator") => md.event_indicators += 1,
                 _ => {}
             }
             if !empty {

@@ -10,12 +10,11 @@
 //! `functions.rs`); a suite's own trait adds what only it needs (`Matrix`, `Walk`,
 //! `TypedCalls`), and `for_each_version!` instantiates its generic tests per version.
 //!
-//! Adding an interface kind (Model Exchange) to a version: a type for the kind (e.g. `FmuMe`,
-//! instantiating with fmi2ModelExchange / fmi3InstantiateModelExchange) that implements `Api`,
-//! `Sim` (its way to a communication point) and `Version` (its states and rules); an impl of each
-//! suite's own trait with the kind's cases and state rules (the version's shared cases come
-//! with the generic body); then one more module in `for_each_version!` (`mod fmi2_me`), and one
-//! more `::<FmuMe>()` line in threads, locale and memory, which list the types they run.
+//! Model Exchange has its own side of the harness (`model_exchange.rs`, FMI 3.0's half in
+//! `fmi3_me.rs`): an ME instance of either version, its calls, every function of the version's
+//! list by name, and the standard's ME state rules; `conformance_model_exchange.rs` runs the
+//! matrix, random and bad-value suites on it for every FMU whose modelDescription.xml offers
+//! `<ModelExchange>`.
 #![allow(dead_code)]
 
 /// The schema's types (`Ty`: a variable's base type).
@@ -58,7 +57,9 @@ macro_rules! fmu_state_calls {
 }
 
 pub mod fmi3;
+mod fmi3_me;
 pub mod functions;
+pub mod model_exchange;
 pub mod random;
 pub mod version;
 
