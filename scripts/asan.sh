@@ -10,7 +10,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 host=x86_64-unknown-linux-gnu
 tests=("$@")
-[ ${#tests[@]} -gt 0 ] || tests=(c_abi conformance_matrix conformance_random conformance_values conformance_threads conformance_locale)
+[ ${#tests[@]} -gt 0 ] || tests=(c_abi conformance_matrix conformance_random conformance_values conformance_threads conformance_locale
+    conformance_model_exchange)
 ls out/fmus/*.fmu >/dev/null 2>&1 || { echo "no FMUs in out/fmus: run \`cargo fmus\` first" >&2; exit 1; }
 rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly --profile minimal >/dev/null
 

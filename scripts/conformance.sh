@@ -30,7 +30,7 @@ log=$(mktemp)
 status=0
 # Each suite runs for both versions (`for_each_version!`: tests fmi2::... and fmi3::...).
 for t in c_abi conformance_matrix conformance_random conformance_values conformance_threads conformance_locale \
-    conformance_memory; do
+    conformance_memory conformance_model_exchange; do
     echo "== $t"
     start=$(date +%s)
     if ! cargo test --release -q -p microrobot --test "$t" -- --nocapture --test-threads=2 >"$log" 2>&1; then
