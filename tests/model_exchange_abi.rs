@@ -5,78 +5,31 @@
 
 mod common;
 
+use common::model_exchange::{MeCall, MeInstance};
 use common::*;
-use fmi_sys::fmi2 as f;
-use std::ffi::CString;
 
-const MODEL_EXCHANGE: f::fmi2Type = f::fmi2Type_fmi2ModelExchange;
+type Me<'a> = MeInstance<'a, Fmu>;
 
-struct Me<'a> {
-    fmu: &'a Fmu,
-    c: fmi2Component,
-    _sink: Box<LogSink>,
-    _callbacks: Box<f::fmi2CallbackFunctions>,
+/// The event update, which must not ask for another.
+fn event_update(me: &Me) -> common::model_exchange::Update {
+    let (s, update) = me.update();
+    assert_eq!(s, OK, "{}", me.messages());
+    assert!(!update.new_discrete_states_needed);
+    update
 }
 
-impl<'a> Me<'a> {
-    fn new(fmu: &'a Fmu) -> Me<'a> {
-        let sink = Box::new(LogSink::default());
-        let callbacks = callbacks(&*sink);
-        let name = CString::new("me").unwrap();
-        let c = unsafe {
-            fmu.lib.fmi2Instantiate(
-                name.as_ptr(),
-                MODEL_EXCHANGE,
-                fmu.guid.as_ptr(),
-                fmu.resource_uri.as_ptr(),
-                &*callbacks,
-                0,
-                0,
-            )
-        };
-        assert!(!c.is_null(), "{}: no Model Exchange instance: {:?}", fmu.id, sink.entries.lock().unwrap());
-        Me { fmu, c, _sink: sink, _callbacks: callbacks }
-    }
-
-    fn lib(&self) -> &f::Fmi2Binding {
-        &self.fmu.lib
-    }
-
-    fn event_update(&self) -> f::fmi2EventInfo {
-        let mut info = f::fmi2EventInfo {
-            newDiscreteStatesNeeded: 0,
-            terminateSimulation: 0,
-            nominalsOfContinuousStatesChanged: 0,
-            valuesOfContinuousStatesChanged: 0,
-            nextEventTimeDefined: 0,
-            nextEventTime: 0.0,
-        };
-        assert_eq!(unsafe { self.lib().fmi2NewDiscreteStates(self.c, &mut info) }, OK);
-        assert_eq!(info.newDiscreteStatesNeeded, 0);
-        info
-    }
-
-    fn derivatives(&self, t: f64, x: &[f64]) -> Vec<f64> {
-        let mut dx = vec![0.0; x.len()];
-        unsafe {
-            assert_eq!(self.lib().fmi2SetTime(self.c, t), OK);
-            assert_eq!(self.lib().fmi2SetContinuousStates(self.c, x.as_ptr(), x.len()), OK);
-            assert_eq!(self.lib().fmi2GetDerivatives(self.c, dx.as_mut_ptr(), dx.len()), OK);
-        }
-        dx
-    }
-
-    fn indicators(&self, n: usize) -> Vec<f64> {
-        let mut z = vec![0.0; n];
-        assert_eq!(unsafe { self.lib().fmi2GetEventIndicators(self.c, z.as_mut_ptr(), n) }, OK);
-        z
-    }
+fn derivatives(me: &Me, t: f64, x: &[f64]) -> Vec<f64> {
+    assert_eq!(me.call(MeCall::SetTime(t)), OK);
+    assert_eq!(me.call(MeCall::SetX(x.as_ptr(), x.len())), OK);
+    let (s, dx) = me.dx();
+    assert_eq!(s, OK);
+    dx
 }
 
-impl Drop for Me<'_> {
-    fn drop(&mut self) {
-        unsafe { self.fmu.lib.fmi2FreeInstance(self.c) };
-    }
+fn indicators(me: &Me) -> Vec<f64> {
+    let (s, z) = me.z();
+    assert_eq!(s, OK);
+    z
 }
 
 /// V_s = 1.2 V for 40 ms, then 0: the rotor spins up and friction stops it at a state event.
@@ -86,8 +39,8 @@ fn rk4_importer_integrates_the_motor_with_its_stick_event() {
     let (v_s, omega, theta) = (fmu.var("V_s").vr, fmu.var("omega").vr, fmu.var("theta").vr);
     let n_z = fmu.md.number_of_event_indicators.unwrap() as usize;
     assert_eq!(n_z, 1);
-    let me = Me::new(&fmu);
-    let lib = me.lib();
+    let me = Me::new(&fmu, "me");
+    let lib = &fmu.lib;
     unsafe {
         assert_eq!(lib.fmi2SetupExperiment(me.c, 0, 0.0, 0.0, 0, 0.0), OK);
         assert_eq!(lib.fmi2EnterInitializationMode(me.c), OK);
@@ -96,12 +49,12 @@ fn rk4_importer_integrates_the_motor_with_its_stick_event() {
         // Event Mode: Co-Simulation's doStep is refused.
         assert_eq!(lib.fmi2DoStep(me.c, 0.0, 1e-5, 1), ERROR);
     }
-    me.event_update();
+    event_update(&me);
     assert_eq!(unsafe { lib.fmi2EnterContinuousTimeMode(me.c) }, OK);
     let mut x = vec![0.0; 2];
     assert_eq!(unsafe { lib.fmi2GetContinuousStates(me.c, x.as_mut_ptr(), 2) }, OK);
     let (h, stop): (f64, f64) = (1e-5, 0.1);
-    let mut z = me.indicators(n_z);
+    let mut z = indicators(&me);
     let (mut t, mut events) = (0.0f64, 0);
     while t < stop - h / 2.0 {
         if (t - 0.04).abs() < h / 2.0 {
@@ -110,35 +63,35 @@ fn rk4_importer_integrates_the_motor_with_its_stick_event() {
                 assert_eq!(lib.fmi2EnterEventMode(me.c), OK);
                 assert_eq!(lib.fmi2SetReal(me.c, &v_s, 1, &0.0), OK);
             }
-            me.event_update();
+            event_update(&me);
             assert_eq!(unsafe { lib.fmi2EnterContinuousTimeMode(me.c) }, OK);
-            z = me.indicators(n_z);
+            z = indicators(&me);
         }
-        let k1 = me.derivatives(t, &x);
+        let k1 = derivatives(&me, t, &x);
         let at = |k: &[f64], s: f64| x.iter().zip(k).map(|(x, k)| x + s * k).collect::<Vec<_>>();
-        let k2 = me.derivatives(t + h / 2.0, &at(&k1, h / 2.0));
-        let k3 = me.derivatives(t + h / 2.0, &at(&k2, h / 2.0));
-        let k4 = me.derivatives(t + h, &at(&k3, h));
+        let k2 = derivatives(&me, t + h / 2.0, &at(&k1, h / 2.0));
+        let k3 = derivatives(&me, t + h / 2.0, &at(&k2, h / 2.0));
+        let k4 = derivatives(&me, t + h, &at(&k3, h));
         for i in 0..2 {
             x[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
         }
         t += h;
-        me.derivatives(t, &x);
+        derivatives(&me, t, &x);
         let mut flags = (0, 0);
         assert_eq!(unsafe { lib.fmi2CompletedIntegratorStep(me.c, 1, &mut flags.0, &mut flags.1) }, OK);
         assert_eq!(flags, (0, 0));
-        let now = me.indicators(n_z);
+        let now = indicators(&me);
         // A crossing: the sign changed from a nonzero value (an indicator that starts at 0, as
         // the turning rotor's omega at break-away, has not crossed).
         if now.iter().zip(&z).any(|(&a, &b)| b != 0.0 && (a > 0.0) != (b > 0.0)) {
             events += 1;
             unsafe { assert_eq!(lib.fmi2EnterEventMode(me.c), OK) };
-            let info = me.event_update();
-            if info.valuesOfContinuousStatesChanged != 0 {
+            let info = event_update(&me);
+            if info.values_changed {
                 assert_eq!(unsafe { lib.fmi2GetContinuousStates(me.c, x.as_mut_ptr(), 2) }, OK);
             }
             assert_eq!(unsafe { lib.fmi2EnterContinuousTimeMode(me.c) }, OK);
-            z = me.indicators(n_z);
+            z = indicators(&me);
         } else {
             z = now;
         }
@@ -177,7 +130,7 @@ fn each_interface_refuses_the_others_functions() {
     assert!(cs.messages().contains("Model Exchange function"), "{}", cs.messages());
     let mut x = [0.0; 2];
     assert_eq!(unsafe { fmu.lib.fmi2GetContinuousStates(cs.c, x.as_mut_ptr(), 2) }, ERROR);
-    let me = Me::new(&fmu);
+    let me = Me::new(&fmu, "me");
     // Instantiated: no doStep, no derivatives yet; the nominals are there.
     assert_eq!(unsafe { fmu.lib.fmi2GetDerivatives(me.c, x.as_mut_ptr(), 2) }, ERROR);
     assert_eq!(unsafe { fmu.lib.fmi2GetNominalsOfContinuousStates(me.c, x.as_mut_ptr(), 2) }, OK);

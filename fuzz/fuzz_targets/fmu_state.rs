@@ -13,6 +13,9 @@
 use fmi_export::ffi::{self, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate, fmi2Status, fmi2String};
 use fmi_export::FmuModel;
 use libfuzzer_sys::fuzz_target;
+
+#[path = "caught_panics.rs"]
+mod caught_panics;
 use microrobot_fmus as fmus;
 use std::ffi::{c_char, c_void, CString};
 
@@ -118,8 +121,6 @@ fn run<M: FmuModel>(framed_whole: bool, rest: &[u8], header: &[u8]) {
 
 struct Headers([Vec<u8>; 6]);
 
-static PANICKED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
 fuzz_target!(
     init: {
         if let Some(dir) = std::env::var_os("FUZZ_WRITE_SEEDS") {
@@ -136,12 +137,7 @@ fuzz_target!(
         // The FMUs' own hook (installed by the first fmi2Instantiate above) records a panic's
         // message for the fmi2Fatal it becomes; this one also notes that a panic happened, so
         // a panic the export layer caught is a finding too, not only one that escapes.
-        let fmu_hook = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            PANICKED.store(true, std::sync::atomic::Ordering::Relaxed);
-            eprintln!("panic inside the FMU: {info}");
-            fmu_hook(info)
-        }));
+        caught_panics::note_panics();
     },
     |data: &[u8]| {
         let Some((&sel, rest)) = data.split_first() else { return };
@@ -155,7 +151,7 @@ fuzz_target!(
             4 => run::<fmus::speed_controller::SpeedControllerFmu>(whole, rest, &h[4]),
             _ => run::<fmus::trajectory::TrajectoryFmu>(whole, rest, &h[5]),
         }
-        assert!(!PANICKED.load(std::sync::atomic::Ordering::Relaxed), "the model panicked (caught by the export layer)");
+        caught_panics::assert_none();
     }
 );
 

@@ -14,6 +14,9 @@ use fmi_export::ffi::{self, call, fmi2CallbackFunctions, fmi2Component, fmi2Stat
 use fmi_export::ffi3::{self, call3};
 use fmi_export::FmuModel;
 use libfuzzer_sys::fuzz_target;
+
+#[path = "caught_panics.rs"]
+mod caught_panics;
 use microrobot_fmus as fmus;
 use std::ffi::{c_char, c_void, CString};
 
@@ -298,19 +301,12 @@ fn run<M: FmuModel>(v3: bool, program: &[u8]) {
     }
 }
 
-static PANICKED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
-
 fuzz_target!(
     init: {
         // Installs the FMUs' panic hook first (as the first instantiation would), then one that
         // notes any panic, so that a panic the export layer caught is a finding too.
         unsafe { ffi::free_instance::<fmus::motor::VibrationMotorFmu>(instantiate::<fmus::motor::VibrationMotorFmu>(false)) };
-        let fmu_hook = std::panic::take_hook();
-        std::panic::set_hook(Box::new(move |info| {
-            PANICKED.store(true, std::sync::atomic::Ordering::Relaxed);
-            eprintln!("panic inside the FMU: {info}");
-            fmu_hook(info)
-        }));
+        caught_panics::note_panics();
     },
     |data: &[u8]| {
         let Some((&sel, program)) = data.split_first() else { return };
@@ -323,6 +319,6 @@ fuzz_target!(
             4 => run::<fmus::speed_controller::SpeedControllerFmu>(v3, program),
             _ => run::<fmus::trajectory::TrajectoryFmu>(v3, program),
         }
-        assert!(!PANICKED.load(std::sync::atomic::Ordering::Relaxed), "the model panicked (caught by the export layer)");
+        caught_panics::assert_none();
     }
 );

@@ -355,14 +355,8 @@ impl ModelExchange for Fmu {
                 MeCall::EnterEvent => l.fmi2EnterEventMode(c),
                 MeCall::Update(None) => l.fmi2NewDiscreteStates(c, null_mut()),
                 MeCall::Update(Some(u)) => {
-                    let mut info = f::fmi2EventInfo {
-                        newDiscreteStatesNeeded: 0,
-                        terminateSimulation: 0,
-                        nominalsOfContinuousStatesChanged: 0,
-                        valuesOfContinuousStatesChanged: 0,
-                        nextEventTimeDefined: 0,
-                        nextEventTime: 0.0,
-                    };
+                    // SAFETY: plain integers and a double; all zero is a valid value.
+                    let mut info: f::fmi2EventInfo = std::mem::zeroed();
                     let s = l.fmi2NewDiscreteStates(c, &mut info);
                     *u = Update {
                         new_discrete_states_needed: info.newDiscreteStatesNeeded != 0,
