@@ -392,7 +392,7 @@ mod tests {
 
     impl Drop for Registered {
         fn drop(&mut self) {
-            drop(unsafe { unregister::<Ramp>(self.0) });
+            drop(unsafe { unregister::<Ramp>(self.0) }.expect("a live test instance"));
         }
     }
 

@@ -89,16 +89,19 @@ pub(crate) fn register<M: FmuModel>(inst: Box<Instance<M>>) -> fmi2Component {
 }
 
 /// Empties the handle `c` (one of ours, checked by `instance`) and queues it for reuse; the
-/// caller frees the instance it returns.
-pub(crate) unsafe fn unregister<M: FmuModel>(c: fmi2Component) -> Box<Instance<M>> {
+/// caller frees the instance it returns (None: another thread emptied it first).
+pub(crate) unsafe fn unregister<M: FmuModel>(c: fmi2Component) -> Option<Box<Instance<M>>> {
     // SAFETY: the caller found an instance behind `c`, so `c` is a handle from Box::into_raw.
     let handle = unsafe { NonNull::new_unchecked(c as *mut Handle) };
     let instance = unsafe { handle.as_ref() }.instance.swap(std::ptr::null_mut(), Ordering::AcqRel);
+    if instance.is_null() {
+        return None;
+    }
     if let Ok(mut pool) = POOL.lock() {
         pool.0.push_back(handle);
     }
     // SAFETY: `instance` came from Box::into_raw in `register`, for this model.
-    unsafe { Box::from_raw(instance as *mut Instance<M>) }
+    Some(unsafe { Box::from_raw(instance as *mut Instance<M>) })
 }
 
 /// Everything that makes up an instance's FMU state besides the host's callbacks.

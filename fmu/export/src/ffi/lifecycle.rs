@@ -150,8 +150,9 @@ pub unsafe fn free_instance_in<M: FmuModel>(call: Call, c: fmi2Component) {
             return;
         }
         inst.trace(call.name);
-        let mut inst = unsafe { unregister::<M>(c) };
-        fmu_state::free_all(&mut inst);
+        if let Some(mut inst) = unsafe { unregister::<M>(c) } {
+            fmu_state::free_all(&mut inst);
+        }
     }));
 }
 
