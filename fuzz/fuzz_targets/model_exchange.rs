@@ -1,9 +1,10 @@
 //! Model Exchange call sequences, for every model and both FMI versions: the first input byte
 //! picks the model (low 3 bits) and the version (bit 3: FMI 3.0); the rest is a program, one
-//! call per byte (its low 5 bits) with its arguments from the bytes that follow (f64s as raw
+//! call per byte (the byte modulo 21) with its arguments from the bytes that follow (f64s as raw
 //! bits, so NaN, inf and huge values come up; array lengths that may be wrong; NULL arrays and
 //! out-arguments). The calls are the ME functions, the mode changes, get/set of any variable,
-//! FMU state get/set, Terminate, Reset and a Co-Simulation doStep on the ME instance. A finding:
+//! FMU state get/set, Terminate, Reset, a Co-Simulation doStep on the ME instance, and calls on
+//! the handle after FreeInstance (refused; ASan reports any read of freed memory). A finding:
 //! a panic (also one the export layer catches, as in `fmu_state`), a hang, or a derivative,
 //! state or event indicator returned with OK that is not finite. A model without ME refuses the
 //! instantiation, which is checked too.
@@ -158,7 +159,7 @@ fn run<M: FmuModel>(v3: bool, program: &[u8]) {
     let n_vars = <M::Vars as fmi_export::Variables>::declarations().len() as u32;
     let mut tape = Tape(program);
     unsafe {
-        let c = instantiate::<M>(v3);
+        let mut c = instantiate::<M>(v3);
         if c.is_null() {
             return;
         }
@@ -168,7 +169,7 @@ fn run<M: FmuModel>(v3: bool, program: &[u8]) {
             if tape.0.is_empty() {
                 break;
             }
-            let op = tape.byte() % 20;
+            let op = tape.byte() % 21;
             let null = tape.0.first().is_some_and(|b| b & 0xf0 == 0xf0);
             let out = if null { std::ptr::null_mut() } else { buf.as_mut_ptr() };
             match op {
@@ -282,6 +283,20 @@ fn run<M: FmuModel>(v3: bool, program: &[u8]) {
                     if let Some(mut s) = states.pop() {
                         ffi::free_fmu_state_in::<M>(rows.free_state, c, &mut s);
                     }
+                }
+                20 => {
+                    // Free, call the freed handle (refused, and ASan sees no read of freed
+                    // memory), then go on with a new instance.
+                    for s in states.drain(..) {
+                        let mut s = s;
+                        ffi::free_fmu_state_in::<M>(rows.free_state, c, &mut s);
+                    }
+                    ffi::free_instance_in::<M>(rows.free, c);
+                    assert_ne!(ffi::set_time_in::<M>(rows.set_time, c, 0.0), OK, "a call on a freed handle accepted");
+                    assert_ne!(ffi::enter_mode_in::<M>(rows.enter_event, c, Machine::EventMode), OK);
+                    ffi::free_instance_in::<M>(rows.free, c);
+                    c = instantiate::<M>(v3);
+                    assert!(!c.is_null());
                 }
                 _ => {
                     // Co-Simulation's doStep on an ME instance: refused.
