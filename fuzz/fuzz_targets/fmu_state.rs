@@ -10,25 +10,15 @@
 #![no_main]
 #![feature(c_variadic)]
 
-use fmi_export::ffi::{self, fmi2CallbackFunctions, fmi2Component, fmi2FMUstate, fmi2Status, fmi2String};
+use fmi_export::ffi::{self, fmi2Component, fmi2FMUstate};
 use fmi_export::FmuModel;
 use libfuzzer_sys::fuzz_target;
 
-#[path = "caught_panics.rs"]
-mod caught_panics;
+#[path = "fmu_host.rs"]
+mod fmu_host;
+use fmu_host::{CALLBACKS, OK};
 use microrobot_fmus as fmus;
-use std::ffi::{c_char, c_void, CString};
-
-unsafe extern "C" fn logger(_: *mut c_void, _: fmi2String, _: fmi2Status, _: fmi2String, _: fmi2String, _args: ...) {}
-
-const CALLBACKS: fmi2CallbackFunctions = fmi2CallbackFunctions {
-    logger: Some(logger),
-    allocateMemory: None,
-    freeMemory: None,
-    stepFinished: None,
-    componentEnvironment: std::ptr::null_mut(),
-};
-const OK: fmi2Status = 0;
+use std::ffi::{c_char, CString};
 
 fn resources() -> CString {
     CString::new(format!("file://{}/../fmu/position-controller/resources/", env!("CARGO_MANIFEST_DIR"))).unwrap()
@@ -137,7 +127,7 @@ fuzz_target!(
         // The FMUs' own hook (installed by the first fmi2Instantiate above) records a panic's
         // message for the fmi2Fatal it becomes; this one also notes that a panic happened, so
         // a panic the export layer caught is a finding too, not only one that escapes.
-        caught_panics::note_panics();
+        fmu_host::note_panics();
     },
     |data: &[u8]| {
         let Some((&sel, rest)) = data.split_first() else { return };
@@ -151,7 +141,7 @@ fuzz_target!(
             4 => run::<fmus::speed_controller::SpeedControllerFmu>(whole, rest, &h[4]),
             _ => run::<fmus::trajectory::TrajectoryFmu>(whole, rest, &h[5]),
         }
-        caught_panics::assert_none();
+        fmu_host::assert_none();
     }
 );
 

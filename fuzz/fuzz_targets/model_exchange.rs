@@ -11,27 +11,19 @@
 #![no_main]
 #![feature(c_variadic)]
 
-use fmi_export::ffi::{self, call, fmi2CallbackFunctions, fmi2Component, fmi2Status, fmi2String, Call, Machine};
+use fmi_export::ffi::{self, call, fmi2Component, fmi2Status, Call, Machine};
 use fmi_export::ffi3::{self, call3};
 use fmi_export::FmuModel;
 use libfuzzer_sys::fuzz_target;
 
-#[path = "caught_panics.rs"]
-mod caught_panics;
+#[path = "fmu_host.rs"]
+mod fmu_host;
+use fmu_host::{CALLBACKS, OK};
 use microrobot_fmus as fmus;
 use std::ffi::{c_char, c_void, CString};
 
-unsafe extern "C" fn logger(_: *mut c_void, _: fmi2String, _: fmi2Status, _: fmi2String, _: fmi2String, _args: ...) {}
 unsafe extern "C" fn logger3(_: *mut c_void, _: ffi3::fmi3Status, _: *const c_char, _: *const c_char) {}
 
-const CALLBACKS: fmi2CallbackFunctions = fmi2CallbackFunctions {
-    logger: Some(logger),
-    allocateMemory: None,
-    freeMemory: None,
-    stepFinished: None,
-    componentEnvironment: std::ptr::null_mut(),
-};
-const OK: fmi2Status = 0;
 /// Calls per input: enough for every mode change and back, bounded for the 1 s timeout.
 const MAX_CALLS: usize = 200;
 
@@ -321,7 +313,7 @@ fuzz_target!(
         // Installs the FMUs' panic hook first (as the first instantiation would), then one that
         // notes any panic, so that a panic the export layer caught is a finding too.
         unsafe { ffi::free_instance::<fmus::motor::VibrationMotorFmu>(instantiate::<fmus::motor::VibrationMotorFmu>(false)) };
-        caught_panics::note_panics();
+        fmu_host::note_panics();
     },
     |data: &[u8]| {
         let Some((&sel, program)) = data.split_first() else { return };
@@ -334,6 +326,6 @@ fuzz_target!(
             4 => run::<fmus::speed_controller::SpeedControllerFmu>(v3, program),
             _ => run::<fmus::trajectory::TrajectoryFmu>(v3, program),
         }
-        caught_panics::assert_none();
+        fmu_host::assert_none();
     }
 );
