@@ -55,6 +55,9 @@ pub struct Md3 {
     pub initial_unknowns: Vec<u32>,
     pub step_size: Option<f64>,
     pub log_categories: Vec<String>,
+    /// `<ModelStructure><ContinuousStateDerivative>` and `<EventIndicator>`: how many.
+    pub continuous_states: usize,
+    pub event_indicators: usize,
 }
 
 fn attributes(e: &BytesStart) -> HashMap<String, String> {
@@ -145,6 +148,8 @@ impl Md3 {
                     md.outputs.push((vr, a.get("dependencies").map(|d| parse_vrs(d))));
                 }
                 ("ModelStructure", "InitialUnknown") => md.initial_unknowns.push(parse_vrs(&a["valueReference"])[0]),
+                ("ModelStructure", "ContinuousStateDerivative") => md.continuous_states += 1,
+                ("ModelStructure", "EventIndicator") => md.event_indicators += 1,
                 _ => {}
             }
             if !empty {
@@ -536,6 +541,21 @@ impl<'a> Sim for Instance3<'a> {
     fn free_now(&mut self) {
         unsafe { self.fmu.lib.fmi3FreeInstance(self.c) };
         self.c = null_mut();
+    }
+    fn calls_after_free(&mut self) -> Vec<u32> {
+        let (lib, c) = (&self.fmu.lib, self.c);
+        self.free_now();
+        let mut v = 0.0;
+        let (mut event, mut terminate, mut early, mut last) = (false, false, false, 0.0);
+        unsafe {
+            let statuses = vec![
+                lib.fmi3GetFloat64(c, [0].as_ptr(), 1, &mut v, 1),
+                lib.fmi3DoStep(c, 0.0, 1e-5, true, &mut event, &mut terminate, &mut early, &mut last),
+                lib.fmi3Terminate(c),
+            ];
+            lib.fmi3FreeInstance(c);
+            statuses
+        }
     }
 }
 

@@ -10,12 +10,11 @@
 //! `functions.rs`); a suite's own trait adds what only it needs (`Matrix`, `Walk`,
 //! `TypedCalls`), and `for_each_version!` instantiates its generic tests per version.
 //!
-//! Adding an interface kind (Model Exchange) to a version: a type for the kind (e.g. `FmuMe`,
-//! instantiating with fmi2ModelExchange / fmi3InstantiateModelExchange) that implements `Api`,
-//! `Sim` (its way to a communication point) and `Version` (its states and rules); an impl of each
-//! suite's own trait with the kind's cases and state rules (the version's shared cases come
-//! with the generic body); then one more module in `for_each_version!` (`mod fmi2_me`), and one
-//! more `::<FmuMe>()` line in threads, locale and memory, which list the types they run.
+//! Model Exchange has its own side of the harness (`model_exchange.rs`, FMI 3.0's half in
+//! `fmi3_me.rs`): an ME instance of either version, its calls, every function of the version's
+//! list by name, and the standard's ME state rules; `conformance_model_exchange.rs` runs the
+//! matrix, random and bad-value suites on it for every FMU whose modelDescription.xml offers
+//! `<ModelExchange>`.
 #![allow(dead_code)]
 
 /// The schema's types (`Ty`: a variable's base type).
@@ -58,7 +57,9 @@ macro_rules! fmu_state_calls {
 }
 
 pub mod fmi3;
+mod fmi3_me;
 pub mod functions;
+pub mod model_exchange;
 pub mod random;
 pub mod version;
 
@@ -850,6 +851,9 @@ pub trait Sim {
     fn serialized_size(&self, state: *mut c_void) -> (u32, usize);
     /// Frees the instance now (the handle is NULL afterwards).
     fn free_now(&mut self);
+    /// Frees the instance, then calls GetReal/Float64, doStep, Terminate and FreeInstance on the
+    /// freed handle: their statuses (FreeInstance's as OK, it returns nothing).
+    fn calls_after_free(&mut self) -> Vec<u32>;
     /// From instantiated to the first communication point at t = 0; must succeed.
     fn init(&mut self);
     /// A step from the current communication point that must succeed.
@@ -973,5 +977,19 @@ impl<'a> Sim for Instance<'a> {
     fn free_now(&mut self) {
         unsafe { self.fmu.lib.fmi2FreeInstance(self.c) };
         self.c = std::ptr::null_mut();
+    }
+    fn calls_after_free(&mut self) -> Vec<u32> {
+        let (lib, c) = (&self.fmu.lib, self.c);
+        self.free_now();
+        let mut v = 0.0;
+        unsafe {
+            let statuses = vec![
+                lib.fmi2GetReal(c, [0].as_ptr(), 1, &mut v),
+                lib.fmi2DoStep(c, 0.0, 1e-5, 1),
+                lib.fmi2Terminate(c),
+            ];
+            lib.fmi2FreeInstance(c);
+            statuses
+        }
     }
 }
