@@ -12,9 +12,9 @@
 # The wheel is left in out/wheels/. Prints the installed wheel's path last.
 #
 # The wheel has the master's Model Exchange method (`run(method="model-exchange")`, the Rust
-# feature `model-exchange`, which links SUNDIALS' CVODE) when SUNDIALS' headers are installed
-# (libsundials-dev, scripts/setup.sh); MICROROBOT_MODEL_EXCHANGE=1 requires it (CI),
-# =0 leaves it out. Without it the package refuses that method with a ConfigError saying so.
+# feature `model-exchange`, SUNDIALS' CVODE built in from source with cmake and linked
+# statically). MICROROBOT_MODEL_EXCHANGE=0 leaves it out; the package then refuses that method
+# with a ConfigError saying so.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 repo="$PWD"
@@ -35,29 +35,18 @@ for s in scenarios/*/; do
 done
 
 features=()
-case "${MICROROBOT_MODEL_EXCHANGE:-auto}" in
-    1) features=(--features model-exchange) ;;
-    0) ;;
-    auto)
-        for include in /usr/include /usr/local/include; do
-            [[ -f "$include/cvode/cvode.h" ]] && features=(--features model-exchange) && break
-        done ;;
-    *) echo "python-package: MICROROBOT_MODEL_EXCHANGE must be 1, 0 or auto" >&2; exit 2 ;;
+case "${MICROROBOT_MODEL_EXCHANGE:-1}" in
+    1) ;;
+    0) features=(--no-default-features) ;;
+    *) echo "python-package: MICROROBOT_MODEL_EXCHANGE must be 1 or 0" >&2; exit 2 ;;
 esac
-# maturin copies libsundials into the wheel with patchelf; without it, a plain linux wheel that
-# loads the system's libsundials (fine on this machine, not for a wheel carried elsewhere).
-repair=()
-if [[ ${#features[@]} -gt 0 ]] && ! command -v patchelf >/dev/null; then
-    echo "python-package: no patchelf: the wheel needs the system's libsundials (scripts/setup.sh installs patchelf)" >&2
-    repair=(--compatibility linux --auditwheel skip)
-fi
 
 rm -rf "$repo/out/wheels"
 # maturin sets PYO3_BUILD_EXTENSION_MODULE (no libpython link); --release is the workspace's
 # release profile, sharing target/ with the rest of the build.
 log="$(mktemp)"
 trap 'rm -f "$log"' EXIT
-if ! "$venv/bin/maturin" build --release --manifest-path python/Cargo.toml "${features[@]}" "${repair[@]}" \
+if ! "$venv/bin/maturin" build --release --manifest-path python/Cargo.toml "${features[@]}" \
         --interpreter "$venv/bin/python" --out "$repo/out/wheels" >"$log" 2>&1; then
     cat "$log" >&2
     echo "python-package: maturin build failed" >&2

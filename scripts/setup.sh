@@ -3,7 +3,8 @@
 #
 #   bash scripts/setup.sh          the main job (scripts/run-paper.sh): what building the linux64
 #                                  FMUs and running the paper's closed loop needs: libclang for
-#                                  fmi-sys's bindgen, fontconfig and a font for the plot
+#                                  fmi-sys's bindgen, fontconfig and a font for the plot, cmake
+#                                  for the master's built-in SUNDIALS (Model Exchange method)
 #   bash scripts/setup.sh --cross  that, plus the cross toolchains of the other platforms: MinGW
 #                                  and wine64 (win64, docs/windows.md), Debian's aarch64 gcc and
 #                                  qemu-user (aarch64-linux, docs/fmi3.md), cargo-zigbuild and
@@ -47,8 +48,9 @@ rust_target() {
   rustup target add "$1" >/dev/null 2>&1
 }
 
-# The main job: gcc and libc6-dev are on a fresh machine already (checked, not assumed).
-install gcc libc6-dev libclang-dev pkg-config libfontconfig1-dev fonts-dejavu-core
+# The main job: gcc and libc6-dev are on a fresh machine already (checked, not assumed). cmake
+# builds SUNDIALS' CVODE for the master's Model Exchange method (sundials-sys's own source).
+install gcc libc6-dev libclang-dev pkg-config libfontconfig1-dev fonts-dejavu-core cmake
 [ "$level" = main ] && exit 0
 
 # win64: cross-built with MinGW, tested under wine64; aarch64-linux (FMI 3.0 files only):
@@ -81,12 +83,6 @@ if ! locale -a 2>/dev/null | grep -qi '^de_DE\.utf-\?8$'; then
   as_root sed -i 's/^# *de_DE.UTF-8 UTF-8/de_DE.UTF-8 UTF-8/' /etc/locale.gen
   as_root locale-gen >/dev/null
 fi
-# The master's Model Exchange method (`--features model-exchange`, src/master/model_exchange/):
-# SUNDIALS' CVODE from Debian (6.4); sundials-sys binds it with bindgen (libclang, above). Only
-# the tests of that feature need it: the Co-Simulation build and the paper's run do not.
-# patchelf: maturin's wheel repair copies libsundials into the Python wheel built with the
-# feature (scripts/python-package.sh), so that the wheel imports where SUNDIALS is not installed.
-install libsundials-dev patchelf
 # The formatter and the linter .ci/run calls.
 if ! cargo fmt --version >/dev/null 2>&1 || ! cargo clippy --version >/dev/null 2>&1; then
   echo "setup: adding the rustfmt and clippy components"

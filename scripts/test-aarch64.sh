@@ -42,7 +42,7 @@ PY
 
 echo "-- cross-building the master for $target"
 start=$(date +%s)
-cargo build --release --quiet --target "$target" -p microrobot --bin microrobot
+cargo build --release --quiet --target "$target" -p microrobot --no-default-features --bin microrobot
 bin="${CARGO_TARGET_DIR:-target}/$target/release/microrobot"
 echo "   $(( $(date +%s) - start )) s"
 

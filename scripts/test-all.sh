@@ -16,8 +16,8 @@ rm -rf out/compatibility-records
 echo "== building and packaging the FMUs"
 cargo fmus
 
-echo "== Rust tests (with the master's Model Exchange method, which needs libsundials-dev)"
-cargo test --workspace --release --features microrobot/model-exchange
+echo "== Rust tests (with the master's Model Exchange method: SUNDIALS' CVODE built in)"
+cargo test --workspace --release
 
 echo "== FMUs built with the release and dev profiles"
 bash scripts/test-profiles.sh
@@ -29,7 +29,7 @@ echo "== aarch64-linux binaries of the FMI 3.0 FMUs, our master under qemu-aarch
 bash scripts/test-aarch64.sh
 
 echo "== Python package of the master (python/: PyO3 + maturin wheel into the venv)"
-MICROROBOT_MODEL_EXCHANGE=1 bash scripts/python-package.sh >/dev/null
+bash scripts/python-package.sh >/dev/null
 
 echo "== Python tests (FMPy, fmutool, microrobot package)"
 "$VENV/bin/python" -m pytest tests/python -q -p no:cacheprovider

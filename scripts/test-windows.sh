@@ -68,7 +68,7 @@ echo "   $(ls "$dlls" | wc -l) DLLs, each 75 fmi3 exports"
 
 echo "-- cross-building the master for $target"
 start=$(date +%s)
-cargo build --release --quiet --target "$target" -p microrobot --bin microrobot
+cargo build --release --quiet --target "$target" -p microrobot --no-default-features --bin microrobot
 bin="${CARGO_TARGET_DIR:-target}/$target/release"
 # Debian's wine 8 has no bcryptprimitives.dll (Rust's std imports ProcessPrng from it): a
 # test-only stand-in beside the executable (tests/windows/bcryptprimitives.c).
@@ -85,11 +85,11 @@ fi
 
 echo "-- C-ABI suites cross-built for Windows, run under wine on the win64 DLLs"
 start=$(date +%s)
-cargo test --release --quiet --target "$target" -p microrobot --test c_abi --test conformance_matrix --test fmi3_abi --no-run
+cargo test --release --quiet --target "$target" -p microrobot --no-default-features --test c_abi --test conformance_matrix --test fmi3_abi --no-run
 cp "$bin/bcryptprimitives.dll" "$bin/deps/"
 log=target/windows/suites.log
 if ! CARGO_TARGET_X86_64_PC_WINDOWS_GNU_RUNNER="$wine" \
-    cargo test --release --quiet --target "$target" -p microrobot --test c_abi --test conformance_matrix --test fmi3_abi -- --test-threads=2 --nocapture >"$log" 2>&1; then
+    cargo test --release --quiet --target "$target" -p microrobot --no-default-features --test c_abi --test conformance_matrix --test fmi3_abi -- --test-threads=2 --nocapture >"$log" 2>&1; then
     grep -E "panicked|FAILED|^  " "$log" | head -40 >&2
     echo "test-windows: the C-ABI suites failed under wine (log: $log)" >&2
     exit 1

@@ -17,9 +17,9 @@ const MODEL_EXCHANGE: bool = cfg!(feature = "model-exchange");
 
 /// Why `method="model-exchange"` is refused by a wheel built without it, and how to get it.
 const MODEL_EXCHANGE_MISSING: &str = "method \"model-exchange\": this microrobot wheel was built without the \
-    master's Model Exchange method (the Rust feature `model-exchange`, which links SUNDIALS' CVODE); \
-    install libsundials-dev and rebuild the wheel with scripts/python-package.sh (or \
-    `maturin build --features model-exchange` in python/), or use method=\"gauss-seidel\" or \"jacobi\"";
+    master's Model Exchange method (the default Rust feature `model-exchange`, which builds SUNDIALS' CVODE \
+    in; it needs cmake); rebuild the wheel with scripts/python-package.sh (or `maturin build` in python/ \
+    without --no-default-features), or use method=\"gauss-seidel\" or \"jacobi\"";
 
 /// The Python exception (defined in `microrobot._errors`) for a master error.
 fn to_py_err(py: Python<'_>, e: Error, partial: Option<Simulated>) -> PyErr {

@@ -199,7 +199,7 @@ impl System {
         #[cfg(not(feature = "model-exchange"))]
         {
             let _ = packages;
-            config("the model-exchange method is not in this build: build with --features model-exchange (needs libsundials-dev, scripts/setup.sh)")
+            config("the model-exchange method is not in this build: build without --no-default-features (the feature model-exchange builds SUNDIALS in; it needs cmake, scripts/setup.sh)")
         }
     }
 

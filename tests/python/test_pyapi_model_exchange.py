@@ -1,9 +1,9 @@
 """The Python package's `run(method="model-exchange")`: the master's Model Exchange method
 (one CVODE solver over every FMU's states) from Python, on scenario (b)'s speed loops without
 the Platform (two speed controllers driving two motors, omega and theta fed back), against a
-fine Co-Simulation run of the same system through the same package. A wheel built without the feature must refuse the
-method with a message that says how to get it. The package is built by
-scripts/python-package.sh (CI: with the feature, MICROROBOT_MODEL_EXCHANGE=1)."""
+fine Co-Simulation run of the same system through the same package. The package is built by
+scripts/python-package.sh, with the method (the default); a wheel built without it
+(MICROROBOT_MODEL_EXCHANGE=0) refuses the method with a ConfigError that says how to get it."""
 
 import re
 from pathlib import Path
@@ -34,8 +34,8 @@ def speed_loops(tmp: Path, stop: float) -> Path:
     return folder
 
 
-@pytest.mark.skipif(not microrobot.MODEL_EXCHANGE, reason="checked by the test below instead")
 def test_model_exchange_from_python_agrees_with_a_fine_co_simulation(tmp_path):
+    assert microrobot.MODEL_EXCHANGE, "this wheel was built without the Model Exchange method"
     scenario = microrobot.Scenario(speed_loops(tmp_path, 0.05), FMU_DIR)
     me = scenario.run(method="model-exchange", output_interval=1e-3, rtol=1e-8, atol=1e-10)
     assert me.method == "model-exchange"
@@ -55,9 +55,3 @@ def test_model_exchange_from_python_agrees_with_a_fine_co_simulation(tmp_path):
     loose = scenario.run(method="model-exchange", output_interval=1e-3, rtol=1e-4, atol=1e-6)
     steps = lambda r: int(re.match(r"CVODE \(BDF\): (\d+) steps", r.solver).group(1))
     assert steps(loose) < steps(me), (loose.solver, me.solver)
-
-
-@pytest.mark.skipif(microrobot.MODEL_EXCHANGE, reason="this wheel has the method (test above)")
-def test_a_wheel_without_the_method_says_how_to_get_it(tmp_path):
-    with pytest.raises(microrobot.ConfigError, match=r"built without the master's Model Exchange method.*libsundials-dev"):
-        microrobot.run(speed_loops(tmp_path, 0.01), fmus=FMU_DIR, method="model-exchange")

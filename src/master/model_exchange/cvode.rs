@@ -99,11 +99,13 @@ unsafe extern "C" fn root_callback(t: f64, y: s::N_Vector, gout: *mut f64, data:
 }
 
 unsafe extern "C" fn error_handler(
-    _code: c_int,
-    _module: *const c_char,
+    _line: c_int,
     function: *const c_char,
-    message: *mut c_char,
+    _file: *const c_char,
+    message: *const c_char,
+    _code: s::SUNErrCode,
     data: *mut c_void,
+    _context: s::SUNContext,
 ) {
     let text = |p: *const c_char| {
         if p.is_null() {
@@ -127,7 +129,8 @@ impl Cvode {
         // SAFETY: plain SUNDIALS constructors; every pointer is checked before use and owned
         // by the returned value, which frees them in Drop.
         unsafe {
-            if s::SUNContext_Create(ptr::null_mut(), &mut context) != 0 {
+            // SUNDIALS 7: no MPI communicator (SUN_COMM_NULL).
+            if s::SUNContext_Create(s::SUN_COMM_NULL, &mut context) != 0 {
                 return Err(Error::Simulation("CVODE: SUNContext_Create failed".into()));
             }
             let mut solver = Cvode {
@@ -144,8 +147,13 @@ impl Cvode {
                 return Err(Error::Simulation("CVODE: CVodeCreate failed".into()));
             }
             let eh_data = &mut *solver.last_message as *mut String as *mut c_void;
-            solver
-                .check(s::CVodeSetErrHandlerFn(solver.memory, Some(error_handler), eh_data), "CVodeSetErrHandlerFn")?;
+            // SUNDIALS 7: the context's handler stack; ours replaces the default one, which
+            // prints to stderr, so that the message reaches the run's error instead.
+            solver.check(s::SUNContext_ClearErrHandlers(context), "SUNContext_ClearErrHandlers")?;
+            solver.check(
+                s::SUNContext_PushErrHandler(context, Some(error_handler), eh_data),
+                "SUNContext_PushErrHandler",
+            )?;
             solver.load(x0);
             solver.check(s::CVodeInit(solver.memory, Some(rhs_callback), t0, solver.y), "CVodeInit")?;
             solver.check(s::CVodeSStolerances(solver.memory, rtol, atol), "CVodeSStolerances")?;
