@@ -4,6 +4,7 @@
 #[path = "common/master.rs"]
 mod common;
 use common::*;
+use microrobot::master::accuracy::{self, Case};
 use microrobot::master::{self, Method, Perturbation, RunOptions};
 use std::io::{Read, Write};
 use std::path::Path;
@@ -151,4 +152,24 @@ fn a_set_at_value_takes_effect_at_its_time() {
     }
     assert!(changed[20][e] < held[20][e] - 1.0, "MotorE slows once its voltage is cut");
     assert!(close(changed[20][d], held[20][d]), "MotorD does not see MotorE's voltage");
+}
+
+/// Issue 25's accuracy rule on scenario (b): x, y and theta at 0.4 s of the Model Exchange run
+/// (the method's default tolerances) within 0.5 % of the converged Co-Simulation reference,
+/// produced here: h = 1e-6 s held with the Platform's internal step = h (within 1e-5 relative
+/// of h = 5e-7 s, docs/performance.md, "The converged reference").
+#[test]
+fn scenario_b_agrees_with_the_converged_co_simulation_reference() {
+    let fmus = fmu_dir(&["SpeedController", "VibrationMotor", "Platform"]);
+    let case = Case::OpenLoop;
+    let scenario = accuracy::open(&root(), case, &fmus).unwrap();
+    let reference = case.reference(&scenario, Method::GaussSeidel, 1e-6).unwrap();
+    let defaults = (1e-6, 1e-9);
+    let me = case.model_exchange(&scenario, defaults.0, defaults.1).unwrap();
+    let d = accuracy::distance(&me, &reference);
+    let bound = case.bound_with(accuracy::MODEL_EXCHANGE_BOUND, &reference);
+    assert!(
+        accuracy::within(&d, &bound),
+        "model exchange {me:?}, reference {reference:?}: distance {d:?} beyond {bound:?}"
+    );
 }
