@@ -66,7 +66,8 @@ enum Cmd {
         /// build with --features model-exchange). Default: the ssd annotation, else gauss-seidel.
         #[arg(long)]
         method: Option<Method>,
-        /// Communication step size in s (default: the ssd annotation, else the FMUs' smallest).
+        /// Communication step size in s (default: the ssd annotation, else the FMUs' smallest); with
+        /// model-exchange, the solver's largest step.
         #[arg(long)]
         step: Option<f64>,
         /// Input interpolation: derivative order passed from outputs to inputs, 0 (hold), 1 or 2

@@ -265,6 +265,11 @@ impl Prepared {
         let options = super::model_exchange::SolverOptions {
             rtol: self.solver.0.unwrap_or(defaults.rtol),
             atol: self.solver.1.unwrap_or(defaults.atol),
+            // The root finder sees the indicators' signs only at step ends, and the error control
+            // does not see an indicator driven by inputs (a stuck leg's, by the motors' forces):
+            // no step longer than the communication step, the system looked at as often as in
+            // Co-Simulation (docs/model-exchange-master.md, "Largest step").
+            max_step: Some(self.step),
             ..defaults
         };
         let recording = &mut self.recording;
