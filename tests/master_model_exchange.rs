@@ -157,7 +157,8 @@ fn a_set_at_value_takes_effect_at_its_time() {
 /// Issue 25's accuracy rule on scenario (b): x, y and theta at 0.4 s of the Model Exchange run
 /// (the method's default tolerances) within 0.5 % of the converged Co-Simulation reference,
 /// produced here: h = 1e-6 s held with the Platform's internal step = h (within 1e-5 relative
-/// of h = 5e-7 s, docs/performance.md, "The converged reference").
+/// of h = 5e-7 s, docs/performance.md, "The converged reference"). Without the solver's largest
+/// step (the communication step, 1e-5 s here) x was 25 % off: CVODE stepped over stick-slip events.
 #[test]
 fn scenario_b_agrees_with_the_converged_co_simulation_reference() {
     let fmus = fmu_dir(&["SpeedController", "VibrationMotor", "Platform"]);

@@ -239,3 +239,73 @@ fn chattering_events_stop_the_run_with_a_message_instead_of_hanging() {
     assert!(err.to_string().contains("chattering: 101 events within 0.000001 s"), "{err}");
     assert_eq!(clock.events.len(), 100, "stopped at the bound, not later");
 }
+
+/// A stuck leg's friction indicator under a steadily turning motor: the one state (the motor's
+/// angle) grows linearly, so the error control allows any step, while the indicator
+/// 0.9 - cos(angle) dips below zero for 0.75 ms of every 5.2 ms period.
+struct TurningMotor {
+    angle: f64,
+    events: Vec<f64>,
+}
+
+const MOTOR_SPEED: f64 = 1200.0;
+
+impl Rhs for TurningMotor {
+    fn derivatives(&mut self, _t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
+        dx[0] = MOTOR_SPEED;
+        Ok(())
+    }
+    fn indicators(&mut self, _t: f64, x: &[f64], z: &mut [f64]) -> Result<(), Error> {
+        z[0] = 0.9 - x[0].cos();
+        Ok(())
+    }
+}
+
+impl HybridSystem for TurningMotor {
+    fn state_count(&self) -> usize {
+        1
+    }
+    fn indicator_count(&self) -> usize {
+        1
+    }
+    fn states(&mut self, x: &mut [f64]) -> Result<(), Error> {
+        x[0] = self.angle;
+        Ok(())
+    }
+    fn set_continuous(&mut self, _t: f64, x: &[f64]) -> Result<(), Error> {
+        self.angle = x[0];
+        Ok(())
+    }
+    fn completed_step(&mut self) -> Result<StepRequest, Error> {
+        Ok(StepRequest::default())
+    }
+    fn handle_event(&mut self) -> Result<EventOutcome, Error> {
+        self.events.push(self.angle);
+        Ok(EventOutcome::default())
+    }
+    fn next_time_event(&self) -> Option<f64> {
+        None
+    }
+    fn record(&mut self, _t: f64) -> Result<(), Error> {
+        Ok(())
+    }
+}
+
+#[test]
+fn a_largest_step_lets_the_root_finder_see_an_indicator_the_error_control_does_not() {
+    // Crossings of cos(angle) = 0.9 for angle in (0, 120]: 20 rising at acos(0.9) + 2 pi k,
+    // 19 falling at 2 pi k - acos(0.9).
+    let crossings = 39;
+    let run = |max_step| {
+        let mut motor = TurningMotor { angle: 0.0, events: vec![] };
+        let options = SolverOptions { max_step, ..SolverOptions::default() };
+        solve(&mut motor, 0.0, 0.1, 0.1, &options).unwrap();
+        motor.events
+    };
+    let bounded = run(Some(1e-4));
+    assert_eq!(bounded.len(), crossings, "{bounded:?}");
+    let first = 0.9f64.acos();
+    assert!((bounded[0] - first).abs() < 1e-6 && (bounded[1] - (std::f64::consts::TAU - first)).abs() < 1e-6);
+    let unbounded = run(None);
+    assert!(unbounded.len() < crossings / 2, "without a largest step CVODE steps over most dips: {unbounded:?}");
+}
