@@ -93,7 +93,7 @@ enum Cmd {
         /// The model-exchange method's relative tolerance (default 1e-6).
         #[arg(long)]
         rtol: Option<f64>,
-        /// The model-exchange method's absolute tolerance (default 1e-9).
+        /// The model-exchange method's absolute tolerance (default 1e-11).
         #[arg(long)]
         atol: Option<f64>,
     },
@@ -127,7 +127,7 @@ enum Cmd {
         /// The model-exchange reference's relative tolerance (default 1e-8).
         #[arg(long, requires = "model_exchange_reference")]
         rtol: Option<f64>,
-        /// The model-exchange reference's absolute tolerance (default 1e-10).
+        /// The model-exchange reference's absolute tolerance (default 1e-12).
         #[arg(long, requires = "model_exchange_reference")]
         atol: Option<f64>,
     },

@@ -165,8 +165,8 @@ fn scenario_b_agrees_with_the_converged_co_simulation_reference() {
     let case = Case::OpenLoop;
     let scenario = accuracy::open(&root(), case, &fmus).unwrap();
     let reference = case.reference(&scenario, Method::GaussSeidel, 1e-6).unwrap();
-    let defaults = (1e-6, 1e-9);
-    let me = case.model_exchange(&scenario, defaults.0, defaults.1).unwrap();
+    let defaults = microrobot::master::model_exchange::SolverOptions::default();
+    let me = case.model_exchange(&scenario, defaults.rtol, defaults.atol).unwrap();
     let d = accuracy::distance(&me, &reference);
     let bound = case.bound_with(accuracy::MODEL_EXCHANGE_BOUND, &reference);
     assert!(

@@ -271,7 +271,7 @@ def run(ssp: Union[PathLike, Scenario], parameters: Optional[Mapping[str, Parame
         (docs/model-exchange-master.md); it needs a wheel built with the feature
         (:data:`MODEL_EXCHANGE` is True), else ``ConfigError`` says how to get one.
     rtol, atol
-        the model-exchange method's tolerances, as ``--rtol`` and ``--atol`` (default 1e-6, 1e-9).
+        the model-exchange method's tolerances, as ``--rtol`` and ``--atol`` (default 1e-6, 1e-11).
     interpolation
         as ``--interpolation``: the derivative order the master passes from outputs to inputs
         (0 holds inputs; 1, 2 interpolate where the FMUs can); default: the ssd's setting.

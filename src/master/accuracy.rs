@@ -24,9 +24,9 @@ pub const E_X_END_BOUND: f64 = 5e-8;
 pub const MODEL_EXCHANGE_BOUND: f64 = 0.005;
 
 /// The Model Exchange run's tolerances as a reference (`microrobot accuracy
-/// --model-exchange-reference`): tighter than the method's defaults (1e-6, 1e-9).
+/// --model-exchange-reference`): tighter than the method's defaults (1e-6, 1e-11).
 pub const REFERENCE_RTOL: f64 = 1e-8;
-pub const REFERENCE_ATOL: f64 = 1e-10;
+pub const REFERENCE_ATOL: f64 = 1e-12;
 
 /// What the settings are measured against.
 #[derive(Clone, Copy, Debug, PartialEq)]

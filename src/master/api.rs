@@ -42,7 +42,7 @@ pub struct RunOptions {
     /// Show a progress bar (only drawn when stderr is a terminal).
     pub progress: bool,
     pub perturbations: Vec<Perturbation>,
-    /// The model-exchange method's relative and absolute tolerances (default 1e-6, 1e-9).
+    /// The model-exchange method's relative and absolute tolerances (default 1e-6, 1e-11).
     pub rtol: Option<f64>,
     pub atol: Option<f64>,
 }

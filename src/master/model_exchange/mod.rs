@@ -72,8 +72,10 @@ pub struct SolverOptions {
 impl Default for SolverOptions {
     fn default() -> Self {
         // Scenario (b) has about 1e3 events per second; 1e3 events within 1 ms is a rate
-        // a thousand times that, which only a Zeno or chattering system reaches.
-        SolverOptions { rtol: 1e-6, atol: 1e-9, max_step: None, chatter_events: 1000, chatter_window: 1e-3 }
+        // a thousand times that, which only a Zeno or chattering system reaches. atol: a hundredth
+        // of the Platform's stop thresholds (1e-9 m/s), so that the error control does not decide
+        // whether a leg stops (docs/model-exchange-master.md, "Tolerances").
+        SolverOptions { rtol: 1e-6, atol: 1e-11, max_step: None, chatter_events: 1000, chatter_window: 1e-3 }
     }
 }
 
