@@ -37,7 +37,9 @@ def speed_loops(tmp: Path, stop: float) -> Path:
 @pytest.mark.skipif(not microrobot.MODEL_EXCHANGE, reason="checked by the test below instead")
 def test_model_exchange_from_python_agrees_with_a_fine_co_simulation(tmp_path):
     scenario = microrobot.Scenario(speed_loops(tmp_path, 0.05), FMU_DIR)
-    me = scenario.run(method="model-exchange", output_interval=1e-3, rtol=1e-8, atol=1e-10)
+    # step: the solver's largest step; at the default 1e-5 s it, not the tolerances, would set
+    # the step count (the speed loops have no Platform whose events it must not step over).
+    me = scenario.run(method="model-exchange", step=1e-3, output_interval=1e-3, rtol=1e-8, atol=1e-10)
     assert me.method == "model-exchange"
     assert me.solver is not None and me.solver.startswith("CVODE (BDF): "), me.solver
     np.testing.assert_allclose(me.time, np.linspace(0.0, 0.05, 51), rtol=0, atol=1e-12)
@@ -52,7 +54,7 @@ def test_model_exchange_from_python_agrees_with_a_fine_co_simulation(tmp_path):
     assert me["MotorD.omega"][-1] - 900 > 0.9 * (1200 - 900)
     assert -800 - me["MotorE.omega"][-1] > 0.9 * (1050 - 800)
     # The tolerances reach the solver: a loose one takes fewer steps.
-    loose = scenario.run(method="model-exchange", output_interval=1e-3, rtol=1e-4, atol=1e-6)
+    loose = scenario.run(method="model-exchange", step=1e-3, output_interval=1e-3, rtol=1e-4, atol=1e-6)
     steps = lambda r: int(re.match(r"CVODE \(BDF\): (\d+) steps", r.solver).group(1))
     assert steps(loose) < steps(me), (loose.solver, me.solver)
 
