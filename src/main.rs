@@ -66,7 +66,8 @@ enum Cmd {
         /// build with --features model-exchange). Default: the ssd annotation, else gauss-seidel.
         #[arg(long)]
         method: Option<Method>,
-        /// Communication step size in s (default: the ssd annotation, else the FMUs' smallest).
+        /// Communication step size in s (default: the ssd annotation, else the FMUs' smallest); with
+        /// model-exchange, the solver's largest step.
         #[arg(long)]
         step: Option<f64>,
         /// Input interpolation: derivative order passed from outputs to inputs, 0 (hold), 1 or 2
@@ -92,7 +93,7 @@ enum Cmd {
         /// The model-exchange method's relative tolerance (default 1e-6).
         #[arg(long)]
         rtol: Option<f64>,
-        /// The model-exchange method's absolute tolerance (default 1e-9).
+        /// The model-exchange method's absolute tolerance (default 1e-11).
         #[arg(long)]
         atol: Option<f64>,
     },
@@ -126,7 +127,7 @@ enum Cmd {
         /// The model-exchange reference's relative tolerance (default 1e-8).
         #[arg(long, requires = "model_exchange_reference")]
         rtol: Option<f64>,
-        /// The model-exchange reference's absolute tolerance (default 1e-10).
+        /// The model-exchange reference's absolute tolerance (default 1e-12).
         #[arg(long, requires = "model_exchange_reference")]
         atol: Option<f64>,
     },
