@@ -62,8 +62,8 @@ enum Cmd {
         /// FMU folder for a scenario folder's resources/<Id>.fmu (out/fmus/fmi3: the FMI 3.0 set; scenarios/README.md).
         #[arg(long, default_value = "out/fmus")]
         fmus: PathBuf,
-        /// Co-simulation algorithm, or model-exchange (one solver over every FMU's states; a
-        /// build with --features model-exchange). Default: the ssd annotation, else gauss-seidel.
+        /// Co-simulation algorithm, or model-exchange (one solver over every FMU's states; not in
+        /// a build with --no-default-features). Default: the ssd annotation, else gauss-seidel.
         #[arg(long)]
         method: Option<Method>,
         /// Communication step size in s (default: the ssd annotation, else the FMUs' smallest); with
@@ -120,8 +120,8 @@ enum Cmd {
         /// default: each scenario's converged reference (`Case::reference_step`).
         #[arg(long)]
         reference: Option<f64>,
-        /// Measure against the model-exchange method's run instead of the fine step (a build
-        /// with --features model-exchange).
+        /// Measure against the model-exchange method's run instead of the fine step (not in a
+        /// build with --no-default-features).
         #[arg(long, conflicts_with = "reference")]
         model_exchange_reference: bool,
         /// The model-exchange reference's relative tolerance (default 1e-8).

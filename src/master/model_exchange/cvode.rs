@@ -1,4 +1,4 @@
-//! A safe wrapper of SUNDIALS' CVODE (6.x, Debian's libsundials-dev) for the Model Exchange
+//! A safe wrapper of SUNDIALS' CVODE (7.1, built from the source sundials-sys carries) for the Model Exchange
 //! method: variable-order BDF with a dense Newton solver (the base is stiff: a natural
 //! frequency of about 1.6e4 rad/s at a damping ratio of 0.1), scalar tolerances, root finding
 //! on the stacked event indicators, a stop time for time events, dense output for the output
