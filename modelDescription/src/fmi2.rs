@@ -2,119 +2,56 @@
 //! use. Being the richer of the two in attributes the master reads, it is also the
 //! version-neutral description the master works with: [`crate::fmi3`] converts into it.
 
-use crate::{write_xml, BaseType, Causality, DefaultExperiment, Initial, LogCategories, UnitDefinitions, Variability};
+use crate::{write_xml, BaseType, Causality, Variability};
 use serde::{Deserialize, Serialize};
 
-/// `<fmiModelDescription>`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(rename = "fmiModelDescription")]
-pub struct ModelDescription {
-    #[serde(rename = "@fmiVersion")]
-    pub fmi_version: String,
-    #[serde(rename = "@modelName")]
-    pub model_name: String,
-    #[serde(rename = "@guid")]
-    pub guid: String,
-    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
-    pub description: Option<String>,
-    #[serde(rename = "@author", default, skip_serializing_if = "Option::is_none")]
-    pub author: Option<String>,
-    #[serde(rename = "@version", default, skip_serializing_if = "Option::is_none")]
-    pub version: Option<String>,
-    #[serde(rename = "@license", default, skip_serializing_if = "Option::is_none")]
-    pub license: Option<String>,
-    #[serde(rename = "@generationTool", default, skip_serializing_if = "Option::is_none")]
-    pub generation_tool: Option<String>,
-    #[serde(rename = "@variableNamingConvention", default, skip_serializing_if = "Option::is_none")]
-    pub variable_naming_convention: Option<String>,
-    #[serde(rename = "@numberOfEventIndicators", default, skip_serializing_if = "Option::is_none")]
-    pub number_of_event_indicators: Option<u32>,
-    #[serde(rename = "ModelExchange", default, skip_serializing_if = "Option::is_none")]
-    pub model_exchange: Option<ModelExchange>,
-    #[serde(rename = "CoSimulation", default, skip_serializing_if = "Option::is_none")]
-    pub co_simulation: Option<CoSimulation>,
-    #[serde(rename = "UnitDefinitions", default, skip_serializing_if = "Option::is_none")]
-    pub unit_definitions: Option<UnitDefinitions>,
-    #[serde(rename = "LogCategories", default, skip_serializing_if = "Option::is_none")]
-    pub log_categories: Option<LogCategories>,
-    #[serde(rename = "DefaultExperiment", default, skip_serializing_if = "Option::is_none")]
-    pub default_experiment: Option<DefaultExperiment>,
-    #[serde(rename = "ModelVariables")]
-    pub model_variables: ModelVariables,
-    #[serde(rename = "ModelStructure")]
-    pub model_structure: ModelStructure,
+xml_struct! {
+    /// `<fmiModelDescription>`.
+    #[serde(rename = "fmiModelDescription")]
+    pub struct ModelDescription {
+        required "@fmiVersion" fmi_version: String,
+        required "@modelName" model_name: String,
+        required "@guid" guid: String,
+        include model_authorship,
+        optional "@numberOfEventIndicators" number_of_event_indicators: u32,
+        include model_elements,
+        required "ModelVariables" model_variables: ModelVariables,
+        required "ModelStructure" model_structure: ModelStructure,
+    }
 }
 
-/// `<ModelExchange>`: the capability flags. Absent flags mean `false` in the standard.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ModelExchange {
-    #[serde(rename = "@modelIdentifier")]
-    pub model_identifier: String,
-    #[serde(rename = "@needsExecutionTool", default, skip_serializing_if = "Option::is_none")]
-    pub needs_execution_tool: Option<bool>,
-    #[serde(rename = "@completedIntegratorStepNotNeeded", default, skip_serializing_if = "Option::is_none")]
-    pub completed_integrator_step_not_needed: Option<bool>,
-    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default, skip_serializing_if = "Option::is_none")]
-    pub can_be_instantiated_only_once_per_process: Option<bool>,
-    #[serde(rename = "@canNotUseMemoryManagementFunctions", default, skip_serializing_if = "Option::is_none")]
-    pub can_not_use_memory_management_functions: Option<bool>,
-    #[serde(rename = "@canGetAndSetFMUstate", default, skip_serializing_if = "Option::is_none")]
-    pub can_get_and_set_fmu_state: Option<bool>,
-    #[serde(rename = "@canSerializeFMUstate", default, skip_serializing_if = "Option::is_none")]
-    pub can_serialize_fmu_state: Option<bool>,
-    #[serde(rename = "@providesDirectionalDerivative", default, skip_serializing_if = "Option::is_none")]
-    pub provides_directional_derivative: Option<bool>,
+xml_struct! {
+    /// `<ModelExchange>`: the capability flags. Absent flags mean `false` in the standard.
+    pub struct ModelExchange {
+        include interface_identity,
+        optional "@completedIntegratorStepNotNeeded" completed_integrator_step_not_needed: bool,
+        include fmi2_capabilities,
+    }
 }
 
-/// `<CoSimulation>`: the capability flags. Absent flags mean `false` in the standard.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct CoSimulation {
-    #[serde(rename = "@modelIdentifier")]
-    pub model_identifier: String,
-    #[serde(rename = "@needsExecutionTool", default, skip_serializing_if = "Option::is_none")]
-    pub needs_execution_tool: Option<bool>,
-    #[serde(rename = "@canHandleVariableCommunicationStepSize", default, skip_serializing_if = "Option::is_none")]
-    pub can_handle_variable_communication_step_size: Option<bool>,
-    #[serde(rename = "@canInterpolateInputs", default, skip_serializing_if = "Option::is_none")]
-    pub can_interpolate_inputs: Option<bool>,
-    #[serde(rename = "@maxOutputDerivativeOrder", default, skip_serializing_if = "Option::is_none")]
-    pub max_output_derivative_order: Option<u32>,
-    #[serde(rename = "@canRunAsynchronuously", default, skip_serializing_if = "Option::is_none")]
-    pub can_run_asynchronuously: Option<bool>,
-    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default, skip_serializing_if = "Option::is_none")]
-    pub can_be_instantiated_only_once_per_process: Option<bool>,
-    #[serde(rename = "@canNotUseMemoryManagementFunctions", default, skip_serializing_if = "Option::is_none")]
-    pub can_not_use_memory_management_functions: Option<bool>,
-    #[serde(rename = "@canGetAndSetFMUstate", default, skip_serializing_if = "Option::is_none")]
-    pub can_get_and_set_fmu_state: Option<bool>,
-    #[serde(rename = "@canSerializeFMUstate", default, skip_serializing_if = "Option::is_none")]
-    pub can_serialize_fmu_state: Option<bool>,
-    #[serde(rename = "@providesDirectionalDerivative", default, skip_serializing_if = "Option::is_none")]
-    pub provides_directional_derivative: Option<bool>,
+xml_struct! {
+    /// `<CoSimulation>`: the capability flags. Absent flags mean `false` in the standard.
+    pub struct CoSimulation {
+        include interface_identity,
+        optional "@canHandleVariableCommunicationStepSize" can_handle_variable_communication_step_size: bool,
+        optional "@canInterpolateInputs" can_interpolate_inputs: bool,
+        optional "@maxOutputDerivativeOrder" max_output_derivative_order: u32,
+        optional "@canRunAsynchronuously" can_run_asynchronuously: bool,
+        include fmi2_capabilities,
+    }
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ModelVariables {
-    #[serde(rename = "ScalarVariable", default)]
-    pub variables: Vec<ScalarVariable>,
+xml_struct! {
+    pub struct ModelVariables {
+        defaulted "ScalarVariable" variables: Vec<ScalarVariable>,
+    }
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ScalarVariable {
-    #[serde(rename = "@name")]
-    pub name: String,
-    #[serde(rename = "@valueReference")]
-    pub value_reference: u32,
-    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
-    pub description: Option<String>,
-    #[serde(rename = "@causality", default, skip_serializing_if = "Option::is_none")]
-    pub causality: Option<Causality>,
-    #[serde(rename = "@variability", default, skip_serializing_if = "Option::is_none")]
-    pub variability: Option<Variability>,
-    #[serde(rename = "@initial", default, skip_serializing_if = "Option::is_none")]
-    pub initial: Option<Initial>,
-    #[serde(rename = "$value")]
-    pub kind: VariableKind,
+xml_struct! {
+    pub struct ScalarVariable {
+        include variable_header(Causality),
+        required "$value" kind: VariableKind,
+    }
 }
 
 impl ScalarVariable {
@@ -175,58 +112,43 @@ impl Default for VariableKind {
     }
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct RealType {
-    #[serde(rename = "@unit", default, skip_serializing_if = "Option::is_none")]
-    pub unit: Option<String>,
-    /// The unit a person reads the value in, one of the unit's `<DisplayUnit>`s.
-    #[serde(rename = "@displayUnit", default, skip_serializing_if = "Option::is_none")]
-    pub display_unit: Option<String>,
-    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
-    pub start: Option<String>,
-    #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
-    pub min: Option<String>,
-    #[serde(rename = "@max", default, skip_serializing_if = "Option::is_none")]
-    pub max: Option<String>,
-    /// A state derivative: the 1-based index of its state.
-    #[serde(rename = "@derivative", default, skip_serializing_if = "Option::is_none")]
-    pub derivative: Option<u32>,
-    /// A continuous state the FMU may change at an event.
-    #[serde(rename = "@reinit", default, skip_serializing_if = "Option::is_none")]
-    pub reinit: Option<bool>,
+xml_struct! {
+    pub struct RealType {
+        include real_unit,
+        optional "@start" start: String,
+        include real_range,
+        include state_derivative,
+    }
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct TypedStart {
-    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
-    pub start: Option<String>,
+xml_struct! {
+    pub struct TypedStart {
+        optional "@start" start: String,
+    }
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ModelStructure {
-    #[serde(rename = "Outputs", default, skip_serializing_if = "Option::is_none")]
-    pub outputs: Option<Unknowns>,
-    /// Model Exchange: the state derivatives.
-    #[serde(rename = "Derivatives", default, skip_serializing_if = "Option::is_none")]
-    pub derivatives: Option<Unknowns>,
-    #[serde(rename = "InitialUnknowns", default, skip_serializing_if = "Option::is_none")]
-    pub initial_unknowns: Option<Unknowns>,
+xml_struct! {
+    pub struct ModelStructure {
+        optional "Outputs" outputs: Unknowns,
+        /// Model Exchange: the state derivatives.
+        optional "Derivatives" derivatives: Unknowns,
+        optional "InitialUnknowns" initial_unknowns: Unknowns,
+    }
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Unknowns {
-    #[serde(rename = "Unknown", default)]
-    pub unknowns: Vec<Unknown>,
+xml_struct! {
+    pub struct Unknowns {
+        defaulted "Unknown" unknowns: Vec<Unknown>,
+    }
 }
 
-/// `<Unknown>`: `index` is 1-based into ModelVariables. `dependencies` is a space-separated list
-/// of 1-based indices; `Some("")` means "depends on nothing", `None` means "depends on all".
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Unknown {
-    #[serde(rename = "@index")]
-    pub index: u32,
-    #[serde(rename = "@dependencies", default, skip_serializing_if = "Option::is_none")]
-    pub dependencies: Option<String>,
+xml_struct! {
+    /// `<Unknown>`: `index` is 1-based into ModelVariables. `dependencies` is a space-separated list
+    /// of 1-based indices; `Some("")` means "depends on nothing", `None` means "depends on all".
+    pub struct Unknown {
+        required "@index" index: u32,
+        optional "@dependencies" dependencies: String,
+    }
 }
 
 impl Unknown {
@@ -261,7 +183,7 @@ impl ModelDescription {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{BaseUnit, DisplayUnit, Unit};
+    use crate::{BaseUnit, DisplayUnit, Initial, Unit, UnitDefinitions};
 
     fn sample() -> ModelDescription {
         ModelDescription {

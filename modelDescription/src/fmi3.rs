@@ -10,109 +10,52 @@
 //! What the master cannot represent (other numeric types, arrays, clocks, structural
 //! parameters) is refused with a message naming the variable.
 
-use crate::{fmi2, Causality, DefaultExperiment, Initial, LogCategories, UnitDefinitions, Variability};
+use crate::{fmi2, Causality};
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
-/// `<fmiModelDescription fmiVersion="3.0">`.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(rename = "fmiModelDescription")]
-pub struct ModelDescription {
-    #[serde(rename = "@fmiVersion")]
-    pub fmi_version: String,
-    #[serde(rename = "@modelName")]
-    pub model_name: String,
-    #[serde(rename = "@instantiationToken")]
-    pub instantiation_token: String,
-    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
-    pub description: Option<String>,
-    #[serde(rename = "@author", default, skip_serializing_if = "Option::is_none")]
-    pub author: Option<String>,
-    #[serde(rename = "@version", default, skip_serializing_if = "Option::is_none")]
-    pub version: Option<String>,
-    #[serde(rename = "@license", default, skip_serializing_if = "Option::is_none")]
-    pub license: Option<String>,
-    #[serde(rename = "@generationTool", default, skip_serializing_if = "Option::is_none")]
-    pub generation_tool: Option<String>,
-    #[serde(rename = "@variableNamingConvention", default, skip_serializing_if = "Option::is_none")]
-    pub variable_naming_convention: Option<String>,
-    #[serde(rename = "ModelExchange", default, skip_serializing_if = "Option::is_none")]
-    pub model_exchange: Option<ModelExchange>,
-    #[serde(rename = "CoSimulation", default, skip_serializing_if = "Option::is_none")]
-    pub co_simulation: Option<CoSimulation>,
-    #[serde(rename = "UnitDefinitions", default, skip_serializing_if = "Option::is_none")]
-    pub unit_definitions: Option<UnitDefinitions>,
-    #[serde(rename = "LogCategories", default, skip_serializing_if = "Option::is_none")]
-    pub log_categories: Option<LogCategories>,
-    #[serde(rename = "DefaultExperiment", default, skip_serializing_if = "Option::is_none")]
-    pub default_experiment: Option<DefaultExperiment>,
-    #[serde(rename = "ModelVariables", default)]
-    pub model_variables: ModelVariables,
-    #[serde(rename = "ModelStructure", default)]
-    pub model_structure: ModelStructure,
+xml_struct! {
+    /// `<fmiModelDescription fmiVersion="3.0">`.
+    #[serde(rename = "fmiModelDescription")]
+    pub struct ModelDescription {
+        required "@fmiVersion" fmi_version: String,
+        required "@modelName" model_name: String,
+        required "@instantiationToken" instantiation_token: String,
+        include model_authorship,
+        include model_elements,
+        defaulted "ModelVariables" model_variables: ModelVariables,
+        defaulted "ModelStructure" model_structure: ModelStructure,
+    }
 }
 
-/// `<ModelExchange>`: the capability flags (absent means `false`).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ModelExchange {
-    #[serde(rename = "@modelIdentifier")]
-    pub model_identifier: String,
-    #[serde(rename = "@needsExecutionTool", default, skip_serializing_if = "Option::is_none")]
-    pub needs_execution_tool: Option<bool>,
-    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default, skip_serializing_if = "Option::is_none")]
-    pub can_be_instantiated_only_once_per_process: Option<bool>,
-    #[serde(rename = "@canGetAndSetFMUState", default, skip_serializing_if = "Option::is_none")]
-    pub can_get_and_set_fmu_state: Option<bool>,
-    #[serde(rename = "@canSerializeFMUState", default, skip_serializing_if = "Option::is_none")]
-    pub can_serialize_fmu_state: Option<bool>,
-    #[serde(rename = "@providesDirectionalDerivatives", default, skip_serializing_if = "Option::is_none")]
-    pub provides_directional_derivatives: Option<bool>,
-    #[serde(rename = "@providesAdjointDerivatives", default, skip_serializing_if = "Option::is_none")]
-    pub provides_adjoint_derivatives: Option<bool>,
-    #[serde(rename = "@providesPerElementDependencies", default, skip_serializing_if = "Option::is_none")]
-    pub provides_per_element_dependencies: Option<bool>,
-    #[serde(rename = "@needsCompletedIntegratorStep", default, skip_serializing_if = "Option::is_none")]
-    pub needs_completed_integrator_step: Option<bool>,
-    #[serde(rename = "@providesEvaluateDiscreteStates", default, skip_serializing_if = "Option::is_none")]
-    pub provides_evaluate_discrete_states: Option<bool>,
+xml_struct! {
+    /// `<ModelExchange>`: the capability flags (absent means `false`).
+    pub struct ModelExchange {
+        include interface_identity,
+        include fmi3_capabilities,
+        optional "@needsCompletedIntegratorStep" needs_completed_integrator_step: bool,
+        optional "@providesEvaluateDiscreteStates" provides_evaluate_discrete_states: bool,
+    }
 }
 
-/// `<CoSimulation>`: the capability flags (absent means `false`, or 0 for the order).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct CoSimulation {
-    #[serde(rename = "@modelIdentifier")]
-    pub model_identifier: String,
-    #[serde(rename = "@needsExecutionTool", default, skip_serializing_if = "Option::is_none")]
-    pub needs_execution_tool: Option<bool>,
-    #[serde(rename = "@canBeInstantiatedOnlyOncePerProcess", default, skip_serializing_if = "Option::is_none")]
-    pub can_be_instantiated_only_once_per_process: Option<bool>,
-    #[serde(rename = "@canGetAndSetFMUState", default, skip_serializing_if = "Option::is_none")]
-    pub can_get_and_set_fmu_state: Option<bool>,
-    #[serde(rename = "@canSerializeFMUState", default, skip_serializing_if = "Option::is_none")]
-    pub can_serialize_fmu_state: Option<bool>,
-    #[serde(rename = "@providesDirectionalDerivatives", default, skip_serializing_if = "Option::is_none")]
-    pub provides_directional_derivatives: Option<bool>,
-    #[serde(rename = "@providesAdjointDerivatives", default, skip_serializing_if = "Option::is_none")]
-    pub provides_adjoint_derivatives: Option<bool>,
-    #[serde(rename = "@providesPerElementDependencies", default, skip_serializing_if = "Option::is_none")]
-    pub provides_per_element_dependencies: Option<bool>,
-    #[serde(rename = "@canHandleVariableCommunicationStepSize", default, skip_serializing_if = "Option::is_none")]
-    pub can_handle_variable_communication_step_size: Option<bool>,
-    #[serde(rename = "@maxOutputDerivativeOrder", default, skip_serializing_if = "Option::is_none")]
-    pub max_output_derivative_order: Option<u32>,
-    #[serde(rename = "@providesIntermediateUpdate", default, skip_serializing_if = "Option::is_none")]
-    pub provides_intermediate_update: Option<bool>,
-    #[serde(rename = "@mightReturnEarlyFromDoStep", default, skip_serializing_if = "Option::is_none")]
-    pub might_return_early_from_do_step: Option<bool>,
-    #[serde(rename = "@hasEventMode", default, skip_serializing_if = "Option::is_none")]
-    pub has_event_mode: Option<bool>,
+xml_struct! {
+    /// `<CoSimulation>`: the capability flags (absent means `false`, or 0 for the order).
+    pub struct CoSimulation {
+        include interface_identity,
+        include fmi3_capabilities,
+        optional "@canHandleVariableCommunicationStepSize" can_handle_variable_communication_step_size: bool,
+        optional "@maxOutputDerivativeOrder" max_output_derivative_order: u32,
+        optional "@providesIntermediateUpdate" provides_intermediate_update: bool,
+        optional "@mightReturnEarlyFromDoStep" might_return_early_from_do_step: bool,
+        optional "@hasEventMode" has_event_mode: bool,
+    }
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ModelVariables {
-    /// The variables in document order (3.0 has one element per type, interleaved).
-    #[serde(rename = "$value", default)]
-    pub variables: Vec<Variable>,
+xml_struct! {
+    pub struct ModelVariables {
+        /// The variables in document order (3.0 has one element per type, interleaved).
+        defaulted "$value" variables: Vec<Variable>,
+    }
 }
 
 /// One element of `<ModelVariables>`, named by its type. Our FMUs write `Float64`, `Int32`,
@@ -136,87 +79,57 @@ pub enum Variable {
     Clock(Attributes),
 }
 
-/// The attributes and children of a variable that we write or the master reads (others are
-/// ignored when reading). `unit`, `displayUnit`, `min` and `max` belong to the numeric types;
-/// the start value is the `start` attribute's text, or `<Start>` children for String and Binary.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Attributes {
-    #[serde(rename = "@name")]
-    pub name: String,
-    #[serde(rename = "@valueReference")]
-    pub value_reference: u32,
-    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
-    pub description: Option<String>,
-    /// As written: a reader checks it with [`Variable::causality`], so that a 3.0 causality the
-    /// shared enum lacks (`structuralParameter`) is refused with the variable named.
-    #[serde(rename = "@causality", default, skip_serializing_if = "Option::is_none")]
-    pub causality: Option<String>,
-    #[serde(rename = "@variability", default, skip_serializing_if = "Option::is_none")]
-    pub variability: Option<Variability>,
-    #[serde(rename = "@initial", default, skip_serializing_if = "Option::is_none")]
-    pub initial: Option<Initial>,
-    #[serde(rename = "@unit", default, skip_serializing_if = "Option::is_none")]
-    pub unit: Option<String>,
-    #[serde(rename = "@displayUnit", default, skip_serializing_if = "Option::is_none")]
-    pub display_unit: Option<String>,
-    #[serde(rename = "@min", default, skip_serializing_if = "Option::is_none")]
-    pub min: Option<String>,
-    #[serde(rename = "@max", default, skip_serializing_if = "Option::is_none")]
-    pub max: Option<String>,
-    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
-    pub start: Option<String>,
-    /// A state derivative: the value reference of its state.
-    #[serde(rename = "@derivative", default, skip_serializing_if = "Option::is_none")]
-    pub derivative: Option<u32>,
-    /// A continuous state the FMU may change at an event.
-    #[serde(rename = "@reinit", default, skip_serializing_if = "Option::is_none")]
-    pub reinit: Option<bool>,
-    /// `<Dimension>` children: present only on arrays.
-    #[serde(rename = "Dimension", default, skip_serializing_if = "Vec::is_empty")]
-    pub dimensions: Vec<Dimension>,
-    /// `<Start value="..."/>` children (String and Binary start values).
-    #[serde(rename = "Start", default, skip_serializing_if = "Vec::is_empty")]
-    pub start_values: Vec<StartValue>,
+xml_struct! {
+    /// The attributes and children of a variable that we write or the master reads (others are
+    /// ignored when reading). `unit`, `displayUnit`, `min` and `max` belong to the numeric types;
+    /// the start value is the `start` attribute's text, or `<Start>` children for String and Binary.
+    /// The causality is kept as written: a reader checks it with [`Variable::causality`], so that
+    /// a 3.0 causality the shared enum lacks (`structuralParameter`) is refused with the variable named.
+    pub struct Attributes {
+        include variable_header(String),
+        include real_unit,
+        include real_range,
+        optional "@start" start: String,
+        include state_derivative,
+        /// `<Dimension>` children: present only on arrays.
+        list "Dimension" dimensions: Dimension,
+        /// `<Start value="..."/>` children (String and Binary start values).
+        list "Start" start_values: StartValue,
+    }
 }
 
-/// `<Dimension>` of an array variable: a fixed size or a structural parameter's reference.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Dimension {
-    #[serde(rename = "@start", default, skip_serializing_if = "Option::is_none")]
-    pub start: Option<u64>,
-    #[serde(rename = "@valueReference", default, skip_serializing_if = "Option::is_none")]
-    pub value_reference: Option<u32>,
+xml_struct! {
+    /// `<Dimension>` of an array variable: a fixed size or a structural parameter's reference.
+    pub struct Dimension {
+        optional "@start" start: u64,
+        optional "@valueReference" value_reference: u32,
+    }
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct StartValue {
-    #[serde(rename = "@value", default)]
-    pub value: String,
+xml_struct! {
+    pub struct StartValue {
+        defaulted "@value" value: String,
+    }
 }
 
-/// `<ModelStructure>`: unknowns named by value reference (FMI 2.0 used indices).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct ModelStructure {
-    #[serde(rename = "Output", default, skip_serializing_if = "Vec::is_empty")]
-    pub outputs: Vec<Unknown>,
-    #[serde(rename = "ContinuousStateDerivative", default, skip_serializing_if = "Vec::is_empty")]
-    pub continuous_state_derivatives: Vec<Unknown>,
-    #[serde(rename = "ClockedState", default, skip_serializing_if = "Vec::is_empty")]
-    pub clocked_states: Vec<Unknown>,
-    #[serde(rename = "InitialUnknown", default, skip_serializing_if = "Vec::is_empty")]
-    pub initial_unknowns: Vec<Unknown>,
-    #[serde(rename = "EventIndicator", default, skip_serializing_if = "Vec::is_empty")]
-    pub event_indicators: Vec<Unknown>,
+xml_struct! {
+    /// `<ModelStructure>`: unknowns named by value reference (FMI 2.0 used indices).
+    pub struct ModelStructure {
+        list "Output" outputs: Unknown,
+        list "ContinuousStateDerivative" continuous_state_derivatives: Unknown,
+        list "ClockedState" clocked_states: Unknown,
+        list "InitialUnknown" initial_unknowns: Unknown,
+        list "EventIndicator" event_indicators: Unknown,
+    }
 }
 
-/// `<Output>`, `<InitialUnknown>`, ...: `dependencies` is a space-separated list of value
-/// references; `Some("")` means "depends on nothing", `None` means "depends on all".
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Unknown {
-    #[serde(rename = "@valueReference")]
-    pub value_reference: u32,
-    #[serde(rename = "@dependencies", default, skip_serializing_if = "Option::is_none")]
-    pub dependencies: Option<String>,
+xml_struct! {
+    /// `<Output>`, `<InitialUnknown>`, ...: `dependencies` is a space-separated list of value
+    /// references; `Some("")` means "depends on nothing", `None` means "depends on all".
+    pub struct Unknown {
+        required "@valueReference" value_reference: u32,
+        optional "@dependencies" dependencies: String,
+    }
 }
 
 impl Unknown {
@@ -430,7 +343,10 @@ fn neutral_variable(v: &Variable) -> Result<fmi2::ScalarVariable, String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{fmi_version, BaseType, BaseUnit, DisplayUnit, ModelDescription as Neutral, Unit, VariableKind};
+    use crate::{
+        fmi_version, BaseType, BaseUnit, DisplayUnit, Initial, ModelDescription as Neutral, Unit, UnitDefinitions,
+        VariableKind,
+    };
 
     fn scalar(name: &str, vr: u32, causality: Causality) -> Attributes {
         Attributes {

@@ -9,12 +9,16 @@
 //!   with (re-exported here as [`ModelDescription`]); [`fmi3::ModelDescription::to_neutral`]
 //!   converts a 3.0 document into it.
 //! - [`fmi3`]: the 3.0 document, one model for writing and reading.
+//! - `xml_struct.rs`: the macro both versions' structs are written with, and the groups of
+//!   fields the two schemas (or one schema's two interface kinds) share, each written once.
 //!
 //! Element order follows the schemas (`fmi2ModelDescription.xsd`, `fmi3ModelDescription.xsd`:
 //! sequences, so order matters).
 
 use serde::{Deserialize, Serialize};
 
+#[macro_use]
+mod xml_struct;
 pub mod fmi2;
 pub mod fmi3;
 
@@ -105,82 +109,67 @@ xml_names! {
                Enumeration => "Enumeration" }
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct UnitDefinitions {
-    #[serde(rename = "Unit", default)]
-    pub units: Vec<Unit>,
+xml_struct! {
+    pub struct UnitDefinitions {
+        defaulted "Unit" units: Vec<Unit>,
+    }
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Unit {
-    #[serde(rename = "@name")]
-    pub name: String,
-    #[serde(rename = "BaseUnit", default, skip_serializing_if = "Option::is_none")]
-    pub base_unit: Option<BaseUnit>,
-    #[serde(rename = "DisplayUnit", default, skip_serializing_if = "Vec::is_empty")]
-    pub display_units: Vec<DisplayUnit>,
+xml_struct! {
+    pub struct Unit {
+        required "@name" name: String,
+        optional "BaseUnit" base_unit: BaseUnit,
+        list "DisplayUnit" display_units: DisplayUnit,
+    }
 }
 
-/// `<DisplayUnit>` of a unit: display value = factor * value + offset (fmi2Unit.xsd).
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct DisplayUnit {
-    #[serde(rename = "@name")]
-    pub name: String,
-    #[serde(rename = "@factor", default, skip_serializing_if = "Option::is_none")]
-    pub factor: Option<f64>,
-    #[serde(rename = "@offset", default, skip_serializing_if = "Option::is_none")]
-    pub offset: Option<f64>,
+xml_struct! {
+    /// `<DisplayUnit>` of a unit: display value = factor * value + offset (fmi2Unit.xsd).
+    pub struct DisplayUnit {
+        required "@name" name: String,
+        optional "@factor" factor: f64,
+        optional "@offset" offset: f64,
+    }
 }
 
-/// Exponents of the SI base units (absent = 0), plus factor and offset.
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct BaseUnit {
-    #[serde(rename = "@kg", default, skip_serializing_if = "is_zero")]
-    pub kg: i32,
-    #[serde(rename = "@m", default, skip_serializing_if = "is_zero")]
-    pub m: i32,
-    #[serde(rename = "@s", default, skip_serializing_if = "is_zero")]
-    pub s: i32,
-    #[serde(rename = "@A", default, skip_serializing_if = "is_zero")]
-    pub a: i32,
-    #[serde(rename = "@K", default, skip_serializing_if = "is_zero")]
-    pub k: i32,
-    #[serde(rename = "@mol", default, skip_serializing_if = "is_zero")]
-    pub mol: i32,
-    #[serde(rename = "@cd", default, skip_serializing_if = "is_zero")]
-    pub cd: i32,
-    #[serde(rename = "@rad", default, skip_serializing_if = "is_zero")]
-    pub rad: i32,
+xml_struct! {
+    /// Exponents of the SI base units (absent = 0).
+    pub struct BaseUnit {
+        nonzero "@kg" kg: i32,
+        nonzero "@m" m: i32,
+        nonzero "@s" s: i32,
+        nonzero "@A" a: i32,
+        nonzero "@K" k: i32,
+        nonzero "@mol" mol: i32,
+        nonzero "@cd" cd: i32,
+        nonzero "@rad" rad: i32,
+    }
 }
 
 fn is_zero(v: &i32) -> bool {
     *v == 0
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct LogCategories {
-    #[serde(rename = "Category", default)]
-    pub categories: Vec<Category>,
+xml_struct! {
+    pub struct LogCategories {
+        defaulted "Category" categories: Vec<Category>,
+    }
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct Category {
-    #[serde(rename = "@name")]
-    pub name: String,
-    #[serde(rename = "@description", default, skip_serializing_if = "Option::is_none")]
-    pub description: Option<String>,
+xml_struct! {
+    pub struct Category {
+        required "@name" name: String,
+        optional "@description" description: String,
+    }
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-pub struct DefaultExperiment {
-    #[serde(rename = "@startTime", default, skip_serializing_if = "Option::is_none")]
-    pub start_time: Option<f64>,
-    #[serde(rename = "@stopTime", default, skip_serializing_if = "Option::is_none")]
-    pub stop_time: Option<f64>,
-    #[serde(rename = "@tolerance", default, skip_serializing_if = "Option::is_none")]
-    pub tolerance: Option<f64>,
-    #[serde(rename = "@stepSize", default, skip_serializing_if = "Option::is_none")]
-    pub step_size: Option<f64>,
+xml_struct! {
+    pub struct DefaultExperiment {
+        optional "@startTime" start_time: f64,
+        optional "@stopTime" stop_time: f64,
+        optional "@tolerance" tolerance: f64,
+        optional "@stepSize" step_size: f64,
+    }
 }
 
 /// A model description (either version) as an indented document with an XML declaration.
