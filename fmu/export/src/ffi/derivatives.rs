@@ -8,7 +8,7 @@
 //! A refused call (a value reference that is not a Real output or input, an order outside
 //! 1..=max, a NULL array, a derivative the model does not give) writes nothing and changes nothing.
 
-use super::instance::{slice, slice_mut, with_instance, Instance};
+use super::instance::{slice, slice_mut, with_allowed, with_instance, Instance};
 use super::lifecycle::unsupported;
 use super::states::{call, Api, Call};
 use super::types::{fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2ValueReference, OK};
@@ -117,10 +117,7 @@ pub unsafe fn get_output_derivatives_in<M: FmuModel>(
     if M::MAX_OUTPUT_DERIVATIVE_ORDER == 0 {
         return unsafe { unsupported::<M>(c, name, "maxOutputDerivativeOrder=0") };
     }
-    with_instance::<M>(c, name, |inst| {
-        if let Err(s) = inst.require(name, call.allowed) {
-            return s;
-        }
+    with_allowed::<M>(c, call, |inst| {
         let (Some(vrs), Some(orders), Some(values)) =
             (unsafe { slice(vr, n) }, unsafe { slice(order, n) }, unsafe { slice_mut(value, n) })
         else {
@@ -260,10 +257,7 @@ pub unsafe fn get_directional_derivative_in<M: FmuModel>(
     dv_unknown: *mut fmi2Real,
 ) -> fmi2Status {
     let name = call.name;
-    with_instance::<M>(c, name, |inst| {
-        if let Err(s) = inst.require(name, call.allowed) {
-            return s;
-        }
+    with_allowed::<M>(c, call, |inst| {
         let (Some(z), Some(v), Some(dv), Some(dz)) = (
             unsafe { slice(unknown, n_unknown) },
             unsafe { slice(known, n_known) },

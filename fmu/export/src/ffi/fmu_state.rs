@@ -2,7 +2,7 @@
 //! `Snapshot` that only this instance may use, and fmi2(De)SerializeFMUstate encode them in the
 //! versioned format (magic, GUID, the snapshot in postcard).
 
-use super::instance::{slice, slice_mut, with_instance, Instance, Snapshot};
+use super::instance::{slice, slice_mut, with_allowed, Instance, Snapshot};
 use super::states::{call, Call};
 use super::types::{fmi2Byte, fmi2Component, fmi2FMUstate, fmi2Status, OK};
 use crate::{description, FmuModel};
@@ -66,10 +66,7 @@ pub unsafe fn get_fmu_state<M: FmuModel>(c: fmi2Component, state: *mut fmi2FMUst
 
 pub unsafe fn get_fmu_state_in<M: FmuModel>(call: Call, c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     let name = call.name;
-    with_instance::<M>(c, name, |inst| {
-        if let Err(s) = inst.require(name, call.allowed) {
-            return s;
-        }
+    with_allowed::<M>(c, call, |inst| {
         let snapshot = inst.live.clone();
         store_state(inst, state, snapshot, name)
     })
@@ -81,18 +78,13 @@ pub unsafe fn set_fmu_state<M: FmuModel>(c: fmi2Component, state: fmi2FMUstate) 
 
 pub unsafe fn set_fmu_state_in<M: FmuModel>(call: Call, c: fmi2Component, state: fmi2FMUstate) -> fmi2Status {
     let name = call.name;
-    with_instance::<M>(c, name, |inst| {
-        if let Err(s) = inst.require(name, call.allowed) {
-            return s;
+    with_allowed::<M>(c, call, |inst| match owned_state(inst, state, name) {
+        Ok(s) => {
+            inst.live = s.clone();
+            inst.live.model.adopt_context(&inst.context);
+            OK
         }
-        match owned_state(inst, state, name) {
-            Ok(s) => {
-                inst.live = s.clone();
-                inst.live.model.adopt_context(&inst.context);
-                OK
-            }
-            Err(status) => status,
-        }
+        Err(status) => status,
     })
 }
 
@@ -102,10 +94,7 @@ pub unsafe fn free_fmu_state<M: FmuModel>(c: fmi2Component, state: *mut fmi2FMUs
 
 pub unsafe fn free_fmu_state_in<M: FmuModel>(call: Call, c: fmi2Component, state: *mut fmi2FMUstate) -> fmi2Status {
     let name = call.name;
-    with_instance::<M>(c, name, |inst| {
-        if let Err(s) = inst.require(name, call.allowed) {
-            return s;
-        }
+    with_allowed::<M>(c, call, |inst| {
         if state.is_null() {
             return inst.error(&format!("{name}: FMUstate pointer is NULL"));
         }
@@ -169,10 +158,7 @@ pub unsafe fn serialized_fmu_state_size_in<M: FmuModel>(
     size: *mut usize,
 ) -> fmi2Status {
     let name = call.name;
-    with_instance::<M>(c, name, |inst| {
-        if let Err(s) = inst.require(name, call.allowed) {
-            return s;
-        }
+    with_allowed::<M>(c, call, |inst| {
         if size.is_null() {
             return inst.error(&format!("{name}: size is NULL"));
         }
@@ -207,10 +193,7 @@ pub unsafe fn serialize_fmu_state_in<M: FmuModel>(
     size: usize,
 ) -> fmi2Status {
     let name = call.name;
-    with_instance::<M>(c, name, |inst| {
-        if let Err(s) = inst.require(name, call.allowed) {
-            return s;
-        }
+    with_allowed::<M>(c, call, |inst| {
         let snapshot = match owned_state(inst, state, name) {
             Ok(s) => s,
             Err(status) => return status,
@@ -247,10 +230,7 @@ pub unsafe fn deserialize_fmu_state_in<M: FmuModel>(
     state: *mut fmi2FMUstate,
 ) -> fmi2Status {
     let name = call.name;
-    with_instance::<M>(c, name, |inst| {
-        if let Err(s) = inst.require(name, call.allowed) {
-            return s;
-        }
+    with_allowed::<M>(c, call, |inst| {
         let Some(input) = (unsafe { slice(bytes as *const u8, size) }) else {
             return inst.error(&format!("{name}: serializedState is NULL"));
         };

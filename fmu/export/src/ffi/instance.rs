@@ -6,7 +6,7 @@
 //! call an instance through another copy of the library, see `instance`).
 
 use super::logging::{Cat, Logger};
-use super::states::{Api, Interface, Machine, States};
+use super::states::{Api, Call, Interface, Machine, States};
 use super::types::{fmi2Component, fmi2Status, ERROR, OK, WARNING};
 use crate::{FmuModel, InstanceContext, Messages};
 use serde::{Deserialize, Serialize};
@@ -188,6 +188,20 @@ pub(crate) fn with_instance<M: FmuModel>(
         }
         Err(payload) => unsafe { panicked(&mut *raw, call, payload) },
     }
+}
+
+/// [`with_instance`] for a call with a row in the state table: `body` runs only where the
+/// instance's state allows the call (else the refusal `require` logged).
+#[inline(always)]
+pub(crate) fn with_allowed<M: FmuModel>(
+    c: fmi2Component,
+    call: Call,
+    body: impl FnOnce(&mut Instance<M>) -> fmi2Status,
+) -> fmi2Status {
+    with_instance::<M>(c, call.name, |inst| match inst.require(call.name, call.allowed) {
+        Ok(()) => body(inst),
+        Err(s) => s,
+    })
 }
 
 #[cold]

@@ -2,7 +2,7 @@
 //! footnotes of the setters' rows), outputs brought up to date before a read, and the Reals'
 //! hot path through the field offsets.
 
-use super::instance::{c_str, slice, slice_mut, with_instance, Instance};
+use super::instance::{c_str, slice, slice_mut, with_allowed, Instance};
 use super::states::{call, Api, Call, Interface, Machine, States, SETTABLE_FIXED, SETTABLE_INPUT, SETTABLE_TUNABLE};
 use super::types::{fmi2Boolean, fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2String, fmi2ValueReference, OK};
 use crate::description3::time_value_reference;
@@ -186,29 +186,70 @@ impl<M: FmuModel> Instance<M> {
     }
 }
 
-/// Reads `n` values of type `ty` through `read` after refreshing outputs.
-#[allow(clippy::too_many_arguments)] // the C signature's four plus what differs per type
-pub(crate) unsafe fn get_values<M: FmuModel, T>(
+/// The arguments of one Get or Set of scalar values (either version), as the C caller passed
+/// them, with the call's row of the state table.
+#[derive(Clone, Copy)]
+pub(crate) struct ValuesCall<V> {
+    call: Call,
     c: fmi2Component,
-    call: &'static str,
-    allowed: States,
-    ty: VarType,
     vr: *const fmi2ValueReference,
     n: usize,
-    values: *mut T,
+    values: V,
+}
+
+impl<V> ValuesCall<V> {
+    /// # Safety
+    /// `vr` and `values` are NULL or point to `n` elements each, valid while the call runs (and
+    /// a string value is NULL or a NUL-terminated string).
+    pub(crate) unsafe fn new(call: Call, c: fmi2Component, vr: *const fmi2ValueReference, n: usize, values: V) -> Self {
+        ValuesCall { call, c, vr, n, values }
+    }
+}
+
+impl<T> ValuesCall<*mut T> {
+    /// A Get's prelude: `body` runs with the value references and the values to fill where the
+    /// state allows the call and neither array is NULL (for n > 0).
+    #[inline(always)]
+    fn with_arrays<M: FmuModel>(
+        self,
+        body: impl FnOnce(&mut Instance<M>, &[u32], &mut [T]) -> fmi2Status,
+    ) -> fmi2Status {
+        with_allowed::<M>(self.c, self.call, |inst| {
+            // SAFETY: the arrays are NULL or hold n elements, as `new`'s caller promised.
+            match unsafe { (slice(self.vr, self.n), slice_mut(self.values, self.n)) } {
+                (Some(vrs), Some(out)) => body(inst, vrs, out),
+                _ => inst.null_arrays(self.call.name, self.n),
+            }
+        })
+    }
+}
+
+impl<T> ValuesCall<*const T> {
+    /// A Set's prelude, as a Get's.
+    #[inline(always)]
+    fn with_arrays<M: FmuModel>(self, body: impl FnOnce(&mut Instance<M>, &[u32], &[T]) -> fmi2Status) -> fmi2Status {
+        with_allowed::<M>(self.c, self.call, |inst| {
+            // SAFETY: as for a Get.
+            match unsafe { (slice(self.vr, self.n), slice(self.values, self.n)) } {
+                (Some(vrs), Some(vals)) => body(inst, vrs, vals),
+                _ => inst.null_arrays(self.call.name, self.n),
+            }
+        })
+    }
+}
+
+/// Reads `n` values of type `ty` through `read` after refreshing outputs.
+fn get_values<M: FmuModel, T>(
+    args: ValuesCall<*mut T>,
+    ty: VarType,
     read: impl Fn(&mut Instance<M>, u32, &mut T),
 ) -> fmi2Status {
-    with_instance::<M>(c, call, |inst| {
-        if let Err(s) = inst.require(call, allowed) {
-            return s;
-        }
-        let (Some(vrs), Some(out)) = (unsafe { slice(vr, n) }, unsafe { slice_mut(values, n) }) else {
-            return inst.error(&format!("{call}: vr or value is NULL with nvr = {n}"));
-        };
+    let name = args.call.name;
+    args.with_arrays::<M>(|inst, vrs, out| {
         if let Some(&r) = vrs.iter().find(|&&r| declared::<M>(r, ty).is_none()) {
-            return inst.bad_reference(call, r, ty);
+            return inst.bad_reference(name, r, ty);
         }
-        if let Err(s) = inst.refresh_outputs(call) {
+        if let Err(s) = inst.refresh_outputs(name) {
             return s;
         }
         for (&r, slot) in vrs.iter().zip(out.iter_mut()) {
@@ -219,25 +260,14 @@ pub(crate) unsafe fn get_values<M: FmuModel, T>(
 }
 
 /// Checks every value first, then writes them all: a refused call changes nothing.
-#[allow(clippy::too_many_arguments)] // the C signature's four plus what differs per type
-pub(crate) unsafe fn set_values<M: FmuModel, T: Copy>(
-    c: fmi2Component,
-    call: &'static str,
-    allowed: States,
+fn set_values<M: FmuModel, T: Copy>(
+    args: ValuesCall<*const T>,
     ty: VarType,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    values: *const T,
     check: impl Fn(T) -> Result<(), String>,
     write: impl Fn(&mut M::Vars, u32, T) -> bool,
 ) -> fmi2Status {
-    with_instance::<M>(c, call, |inst| {
-        if let Err(s) = inst.require(call, allowed) {
-            return s;
-        }
-        let (Some(vrs), Some(vals)) = (unsafe { slice(vr, n) }, unsafe { slice(values, n) }) else {
-            return inst.error(&format!("{call}: vr or value is NULL with nvr = {n}"));
-        };
+    let name = args.call.name;
+    args.with_arrays::<M>(|inst, vrs, vals| {
         let machine = inst.live.machine;
         for (&r, &v) in vrs.iter().zip(vals) {
             let problem = match declared::<M>(r, ty) {
@@ -246,7 +276,7 @@ pub(crate) unsafe fn set_values<M: FmuModel, T: Copy>(
                 Some(_) => check(v).err(),
             };
             if let Some(e) = problem {
-                return inst.error(&format!("{call}: {e}"));
+                return inst.error(&format!("{name}: {e}"));
             }
         }
         let vars = inst.live.model.vars_mut();
@@ -260,31 +290,10 @@ pub(crate) unsafe fn set_values<M: FmuModel, T: Copy>(
 
 // The hot path of a co-simulation (every connection, every step): Reals go through the field
 // offsets, without a per-variable dispatch, and every error path is out of line.
-pub unsafe fn get_real<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    v: *mut fmi2Real,
-) -> fmi2Status {
-    unsafe { get_real_in::<M>(call::fmi2GetReal, c, vr, n, v) }
-}
-
 #[inline(always)]
-pub unsafe fn get_real_in<M: FmuModel>(
-    call: Call,
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    v: *mut fmi2Real,
-) -> fmi2Status {
-    let name = call.name;
-    with_instance::<M>(c, name, |inst| {
-        if let Err(s) = inst.require(name, call.allowed) {
-            return s;
-        }
-        let (Some(vrs), Some(out)) = (unsafe { slice(vr, n) }, unsafe { slice_mut(v, n) }) else {
-            return inst.null_arrays(name, n);
-        };
+pub fn get_real_in<M: FmuModel>(args: ValuesCall<*mut fmi2Real>) -> fmi2Status {
+    let name = args.call.name;
+    args.with_arrays::<M>(|inst, vrs, out| {
         if inst.live.outputs_stale {
             // Refreshing may fail or initialize: only for a call that is valid.
             if let Some(&r) = vrs.iter().find(|&&r| real_offset::<M>(r).is_none()) {
@@ -312,50 +321,22 @@ pub unsafe fn get_real_in<M: FmuModel>(
     })
 }
 
-/// An fmi2Get{Type} of a type without a hot path: `get_values` with the type's read.
-macro_rules! getter {
-    ($name:ident, $c_type:ty, $call:ident, $var_type:ident, $read:expr) => {
-        pub unsafe fn $name<M: FmuModel>(
-            c: fmi2Component,
-            vr: *const fmi2ValueReference,
-            n: usize,
-            v: *mut $c_type,
-        ) -> fmi2Status {
-            let allowed = call::$call.allowed;
-            unsafe { get_values::<M, $c_type>(c, stringify!($call), allowed, VarType::$var_type, vr, n, v, $read) }
-        }
-    };
+/// fmi2GetInteger and fmi3GetInt32.
+pub(crate) fn get_integer_in<M: FmuModel>(args: ValuesCall<*mut fmi2Integer>) -> fmi2Status {
+    let read = |i: &mut Instance<M>, r, slot: &mut fmi2Integer| *slot = i.live.model.vars().get_integer(r).unwrap_or(0);
+    get_values::<M, fmi2Integer>(args, VarType::Integer, read)
 }
 
-getter!(get_integer, fmi2Integer, fmi2GetInteger, Integer, |i, r, slot| *slot =
-    i.live.model.vars().get_integer(r).unwrap_or(0));
-getter!(get_boolean, fmi2Boolean, fmi2GetBoolean, Boolean, |i, r, slot| *slot =
-    i.live.model.vars().get_boolean(r).unwrap_or(false) as fmi2Boolean);
-
-pub unsafe fn get_string<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    v: *mut fmi2String,
-) -> fmi2Status {
-    unsafe { get_string_in::<M>(call::fmi2GetString, c, vr, n, v) }
+/// fmi2GetBoolean and fmi3GetBoolean (an `int` in 2.0, a `bool` byte in 3.0).
+pub(crate) fn get_boolean_in<M: FmuModel, B: From<bool>>(args: ValuesCall<*mut B>) -> fmi2Status {
+    let read =
+        |i: &mut Instance<M>, r, slot: &mut B| *slot = B::from(i.live.model.vars().get_boolean(r).unwrap_or(false));
+    get_values::<M, B>(args, VarType::Boolean, read)
 }
 
-pub unsafe fn get_string_in<M: FmuModel>(
-    call: Call,
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    v: *mut fmi2String,
-) -> fmi2Status {
-    let name = call.name;
-    with_instance::<M>(c, name, |inst| {
-        if let Err(s) = inst.require(name, call.allowed) {
-            return s;
-        }
-        let (Some(vrs), Some(out)) = (unsafe { slice(vr, n) }, unsafe { slice_mut(v, n) }) else {
-            return inst.null_arrays(name, n);
-        };
+pub fn get_string_in<M: FmuModel>(args: ValuesCall<*mut fmi2String>) -> fmi2Status {
+    let name = args.call.name;
+    args.with_arrays::<M>(|inst, vrs, out| {
         if let Some(&r) = vrs.iter().find(|&&r| declared::<M>(r, VarType::String).is_none()) {
             return inst.bad_reference(name, r, VarType::String);
         }
@@ -372,32 +353,11 @@ pub unsafe fn get_string_in<M: FmuModel>(
     })
 }
 
-pub unsafe fn set_real<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    v: *const fmi2Real,
-) -> fmi2Status {
-    unsafe { set_real_in::<M>(call::fmi2SetReal, c, vr, n, v) }
-}
-
 #[inline(always)]
-pub unsafe fn set_real_in<M: FmuModel>(
-    call: Call,
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    v: *const fmi2Real,
-) -> fmi2Status {
+pub fn set_real_in<M: FmuModel>(args: ValuesCall<*const fmi2Real>) -> fmi2Status {
     // NaN is accepted here and refused at the next doStep, where its effect would begin.
-    let name = call.name;
-    with_instance::<M>(c, name, |inst| {
-        if let Err(s) = inst.require(name, call.allowed) {
-            return s;
-        }
-        let (Some(vrs), Some(vals)) = (unsafe { slice(vr, n) }, unsafe { slice(v, n) }) else {
-            return inst.null_arrays(name, n);
-        };
+    let name = args.call.name;
+    args.with_arrays::<M>(|inst, vrs, vals| {
         // Everything is checked before anything is written: a refused call changes nothing.
         let machine = inst.live.machine;
         if machine == Machine::StepComplete {
@@ -434,31 +394,48 @@ pub unsafe fn set_real_in<M: FmuModel>(
     })
 }
 
-/// An fmi2Set{Type} of a type without a hot path: `set_values` with the type's check of a
-/// value and its write.
-macro_rules! setter {
-    ($name:ident, $c_type:ty, $call:ident, $var_type:ident, $check:expr, $write:expr) => {
-        pub unsafe fn $name<M: FmuModel>(
+/// fmi2SetInteger and fmi3SetInt32.
+pub(crate) fn set_integer_in<M: FmuModel>(args: ValuesCall<*const fmi2Integer>) -> fmi2Status {
+    let write = |vars: &mut M::Vars, r, x| vars.set_integer(r, x);
+    set_values::<M, fmi2Integer>(args, VarType::Integer, |_| Ok(()), write)
+}
+
+/// fmi2SetBoolean and fmi3SetBoolean: any value but 0 is true.
+pub(crate) fn set_boolean_in<M: FmuModel, B: Copy + Default + PartialEq>(args: ValuesCall<*const B>) -> fmi2Status {
+    let write = |vars: &mut M::Vars, r, x: B| vars.set_boolean(r, x != B::default());
+    set_values::<M, B>(args, VarType::Boolean, |_| Ok(()), write)
+}
+
+/// fmi2SetString and fmi3SetString.
+pub(crate) fn set_string_in<M: FmuModel>(args: ValuesCall<*const fmi2String>) -> fmi2Status {
+    // SAFETY: each value is NULL or a C string, as `ValuesCall::new`'s caller promised.
+    let check = |p| unsafe { c_str(p) }.map(|_| ()).ok_or_else(|| "a value is NULL or not UTF-8".to_string());
+    let write = |vars: &mut M::Vars, r, p| vars.set_string(r, unsafe { c_str(p) }.unwrap_or(""));
+    set_values::<M, fmi2String>(args, VarType::String, check, write)
+}
+
+/// The fmi2Get/Set functions: each one's row of the state table and the body it shares with
+/// FMI 3.0.
+macro_rules! fmi2_values {
+    ($($function:ident($row:ident, $values:ty) => $body:path;)*) => {$(
+        pub unsafe fn $function<M: FmuModel>(
             c: fmi2Component,
             vr: *const fmi2ValueReference,
             n: usize,
-            v: *const $c_type,
+            v: $values,
         ) -> fmi2Status {
-            let allowed = call::$call.allowed;
-            unsafe {
-                set_values::<M, $c_type>(c, stringify!($call), allowed, VarType::$var_type, vr, n, v, $check, $write)
-            }
+            $body(unsafe { ValuesCall::new(call::$row, c, vr, n, v) })
         }
-    };
+    )*};
 }
 
-setter!(set_integer, fmi2Integer, fmi2SetInteger, Integer, |_| Ok(()), |vars, r, x| vars.set_integer(r, x));
-setter!(set_boolean, fmi2Boolean, fmi2SetBoolean, Boolean, |_| Ok(()), |vars, r, x| vars.set_boolean(r, x != 0));
-setter!(
-    set_string,
-    fmi2String,
-    fmi2SetString,
-    String,
-    |p| c_str(p).map(|_| ()).ok_or_else(|| "a value is NULL or not UTF-8".to_string()),
-    |vars, r, p| vars.set_string(r, c_str(p).unwrap_or(""))
-);
+fmi2_values! {
+    get_real(fmi2GetReal, *mut fmi2Real) => get_real_in::<M>;
+    set_real(fmi2SetReal, *const fmi2Real) => set_real_in::<M>;
+    get_integer(fmi2GetInteger, *mut fmi2Integer) => get_integer_in::<M>;
+    set_integer(fmi2SetInteger, *const fmi2Integer) => set_integer_in::<M>;
+    get_boolean(fmi2GetBoolean, *mut fmi2Boolean) => get_boolean_in::<M, _>;
+    set_boolean(fmi2SetBoolean, *const fmi2Boolean) => set_boolean_in::<M, _>;
+    get_string(fmi2GetString, *mut fmi2String) => get_string_in::<M>;
+    set_string(fmi2SetString, *const fmi2String) => set_string_in::<M>;
+}

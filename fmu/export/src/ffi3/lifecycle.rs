@@ -7,7 +7,7 @@ use super::states::{call3, Support, FUNCTIONS_FMI3};
 use super::types::{
     fmi3Float64, fmi3Instance, fmi3IntermediateUpdateCallback, fmi3LogMessageCallback, fmi3Status, fmi3String, Bool,
 };
-use crate::ffi::instance::{c_str, with_instance};
+use crate::ffi::instance::{c_str, with_allowed, with_instance};
 use crate::ffi::lifecycle::{create, refuse_instance, unsupported};
 use crate::ffi::logging::{install_panic_hook, Logger, Sink};
 use crate::ffi::states::{Api, Interface};
@@ -141,10 +141,7 @@ pub unsafe fn enter_initialization_mode<M: FmuModel>(
     stop_time: fmi3Float64,
 ) -> fmi3Status {
     let call = call3::fmi3EnterInitializationMode;
-    with_instance::<M>(c, call.name, |inst| {
-        if let Err(s) = inst.require(call.name, call.allowed) {
-            return s;
-        }
+    with_allowed::<M>(c, call, |inst| {
         let status = inst.set_experiment(call.name, start_time, (stop_time_defined != 0).then_some(stop_time));
         if status != OK {
             return status;

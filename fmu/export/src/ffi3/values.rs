@@ -7,12 +7,15 @@ use super::states::call3;
 use super::types::{
     fmi3Binary, fmi3Float64, fmi3Instance, fmi3Int32, fmi3Status, fmi3String, fmi3ValueReference, Bool,
 };
-use crate::ffi::instance::{c_str, slice, with_instance};
+use crate::ffi::instance::{slice, with_allowed};
 use crate::ffi::states::{Api, Call};
 use crate::ffi::types::OK;
-use crate::ffi::values::{get_real_in, get_string_in, get_values, not_declared, set_real_in, set_values};
+use crate::ffi::values::{
+    get_boolean_in, get_integer_in, get_real_in, get_string_in, not_declared, set_boolean_in, set_integer_in,
+    set_real_in, set_string_in, ValuesCall,
+};
 use crate::ffi::{get_directional_derivative_in, get_output_derivatives_in};
-use crate::{FmuModel, VarType, Variables};
+use crate::FmuModel;
 
 /// Refuses the call if nValues is not nValueReferences (where the state allows the call: else
 /// the refusal says "illegal call sequence").
@@ -21,13 +24,10 @@ unsafe fn scalars<M: FmuModel>(c: fmi3Instance, call: Call, n: usize, n_values: 
     if n == n_values {
         return Ok(());
     }
-    let Call { name: call, allowed } = call;
-    Err(with_instance::<M>(c, call, |inst| {
-        if let Err(s) = inst.require(call, allowed) {
-            return s;
-        }
+    Err(with_allowed::<M>(c, call, |inst| {
         inst.error(&format!(
-            "{call}: nValues = {n_values} but nValueReferences = {n}: every variable of this FMU is a scalar"
+            "{}: nValues = {n_values} but nValueReferences = {n}: every variable of this FMU is a scalar",
+            call.name
         ))
     }))
 }
@@ -42,156 +42,32 @@ macro_rules! checked {
     };
 }
 
-pub unsafe fn get_float64<M: FmuModel>(
-    c: fmi3Instance,
-    vr: *const fmi3ValueReference,
-    n: usize,
-    v: *mut fmi3Float64,
-    n_values: usize,
-) -> fmi3Status {
-    let call = call3::fmi3GetFloat64;
-    checked!(c, call, n, n_values, get_real_in::<M>(call, c, vr, n, v))
+/// The fmi3Get/Set functions of the types these FMUs have: each one's row of the state table
+/// and FMI 2.0's body, after the check of nValues.
+macro_rules! fmi3_values {
+    ($($function:ident($row:ident, $values:ty) => $body:path;)*) => {$(
+        pub unsafe fn $function<M: FmuModel>(
+            c: fmi3Instance,
+            vr: *const fmi3ValueReference,
+            n: usize,
+            v: $values,
+            n_values: usize,
+        ) -> fmi3Status {
+            let call = call3::$row;
+            checked!(c, call, n, n_values, $body(ValuesCall::new(call, c, vr, n, v)))
+        }
+    )*};
 }
 
-pub unsafe fn set_float64<M: FmuModel>(
-    c: fmi3Instance,
-    vr: *const fmi3ValueReference,
-    n: usize,
-    v: *const fmi3Float64,
-    n_values: usize,
-) -> fmi3Status {
-    let call = call3::fmi3SetFloat64;
-    checked!(c, call, n, n_values, set_real_in::<M>(call, c, vr, n, v))
-}
-
-pub unsafe fn get_int32<M: FmuModel>(
-    c: fmi3Instance,
-    vr: *const fmi3ValueReference,
-    n: usize,
-    v: *mut fmi3Int32,
-    n_values: usize,
-) -> fmi3Status {
-    let call = call3::fmi3GetInt32;
-    checked!(
-        c,
-        call,
-        n,
-        n_values,
-        get_values::<M, fmi3Int32>(c, call.name, call.allowed, VarType::Integer, vr, n, v, |i, r, slot| {
-            *slot = i.live.model.vars().get_integer(r).unwrap_or(0)
-        })
-    )
-}
-
-pub unsafe fn set_int32<M: FmuModel>(
-    c: fmi3Instance,
-    vr: *const fmi3ValueReference,
-    n: usize,
-    v: *const fmi3Int32,
-    n_values: usize,
-) -> fmi3Status {
-    let call = call3::fmi3SetInt32;
-    checked!(
-        c,
-        call,
-        n,
-        n_values,
-        set_values::<M, fmi3Int32>(
-            c,
-            call.name,
-            call.allowed,
-            VarType::Integer,
-            vr,
-            n,
-            v,
-            |_| Ok(()),
-            |vars, r, x| vars.set_integer(r, x)
-        )
-    )
-}
-
-pub unsafe fn get_boolean<M: FmuModel>(
-    c: fmi3Instance,
-    vr: *const fmi3ValueReference,
-    n: usize,
-    v: *mut Bool,
-    n_values: usize,
-) -> fmi3Status {
-    let call = call3::fmi3GetBoolean;
-    checked!(
-        c,
-        call,
-        n,
-        n_values,
-        get_values::<M, Bool>(c, call.name, call.allowed, VarType::Boolean, vr, n, v, |i, r, slot| {
-            *slot = i.live.model.vars().get_boolean(r).unwrap_or(false) as Bool
-        })
-    )
-}
-
-pub unsafe fn set_boolean<M: FmuModel>(
-    c: fmi3Instance,
-    vr: *const fmi3ValueReference,
-    n: usize,
-    v: *const Bool,
-    n_values: usize,
-) -> fmi3Status {
-    let call = call3::fmi3SetBoolean;
-    checked!(
-        c,
-        call,
-        n,
-        n_values,
-        set_values::<M, Bool>(
-            c,
-            call.name,
-            call.allowed,
-            VarType::Boolean,
-            vr,
-            n,
-            v,
-            |_| Ok(()),
-            |vars, r, x| vars.set_boolean(r, x != 0)
-        )
-    )
-}
-
-pub unsafe fn get_string<M: FmuModel>(
-    c: fmi3Instance,
-    vr: *const fmi3ValueReference,
-    n: usize,
-    v: *mut fmi3String,
-    n_values: usize,
-) -> fmi3Status {
-    let call = call3::fmi3GetString;
-    checked!(c, call, n, n_values, get_string_in::<M>(call, c, vr, n, v))
-}
-
-pub unsafe fn set_string<M: FmuModel>(
-    c: fmi3Instance,
-    vr: *const fmi3ValueReference,
-    n: usize,
-    v: *const fmi3String,
-    n_values: usize,
-) -> fmi3Status {
-    let call = call3::fmi3SetString;
-    checked!(
-        c,
-        call,
-        n,
-        n_values,
-        set_values::<M, fmi3String>(
-            c,
-            call.name,
-            call.allowed,
-            VarType::String,
-            vr,
-            n,
-            v,
-            |p| c_str(p).map(|_| ()).ok_or_else(|| "a value is NULL or not UTF-8".to_string()),
-            |vars, r, p| vars.set_string(r, c_str(p).unwrap_or(""))
-        )
-    )
+fmi3_values! {
+    get_float64(fmi3GetFloat64, *mut fmi3Float64) => get_real_in::<M>;
+    set_float64(fmi3SetFloat64, *const fmi3Float64) => set_real_in::<M>;
+    get_int32(fmi3GetInt32, *mut fmi3Int32) => get_integer_in::<M>;
+    set_int32(fmi3SetInt32, *const fmi3Int32) => set_integer_in::<M>;
+    get_boolean(fmi3GetBoolean, *mut Bool) => get_boolean_in::<M, Bool>;
+    set_boolean(fmi3SetBoolean, *const Bool) => set_boolean_in::<M, Bool>;
+    get_string(fmi3GetString, *mut fmi3String) => get_string_in::<M>;
+    set_string(fmi3SetString, *const fmi3String) => set_string_in::<M>;
 }
 
 /// A type this FMU has no variables of (`type_name` as the standard spells it): the state, the
@@ -211,10 +87,7 @@ unsafe fn absent<M: FmuModel>(
         call,
         n,
         n_values,
-        with_instance::<M>(c, call.name, |inst| {
-            if let Err(s) = inst.require(call.name, call.allowed) {
-                return s;
-            }
+        with_allowed::<M>(c, call, |inst| {
             let Some(vrs) = (unsafe { slice(vr, n) }).filter(|_| n == 0 || values_present) else {
                 return inst.error(&format!("{}: vr or value is NULL with nvr = {n}", call.name));
             };
@@ -231,20 +104,9 @@ fn type_of(call: &Call) -> &'static str {
     &call.name[7..]
 }
 
-/// fmi3Get{Float32, Int8, UInt8, Int16, UInt16, UInt32, Int64, UInt64}.
-pub unsafe fn get_absent<M: FmuModel, T>(
-    call: Call,
-    c: fmi3Instance,
-    vr: *const fmi3ValueReference,
-    n: usize,
-    values: *mut T,
-    n_values: usize,
-) -> fmi3Status {
-    unsafe { absent::<M>(call, type_of(&call), c, vr, n, !values.is_null(), n_values) }
-}
-
-/// fmi3Set{Float32, Int8, UInt8, Int16, UInt16, UInt32, Int64, UInt64}.
-pub unsafe fn set_absent<M: FmuModel, T>(
+/// fmi3Get and fmi3Set of Float32, Int8, UInt8, Int16, UInt16, UInt32, Int64 and UInt64 (a
+/// Get's `*mut` values coerce to the `*const` here: only their presence is checked).
+pub unsafe fn absent_values<M: FmuModel, T>(
     call: Call,
     c: fmi3Instance,
     vr: *const fmi3ValueReference,
