@@ -15,6 +15,9 @@
 //! Element order follows the schemas (`fmi2ModelDescription.xsd`, `fmi3ModelDescription.xsd`:
 //! sequences, so order matters).
 
+// `xml_struct!` names `is_zero` by this path, from this crate and from others.
+extern crate self as fmi_model_description;
+
 use serde::{Deserialize, Serialize};
 
 #[macro_use]
@@ -146,7 +149,9 @@ xml_struct! {
     }
 }
 
-fn is_zero(v: &i32) -> bool {
+/// `xml_struct!`'s `nonzero` fields: left out when 0.
+#[doc(hidden)]
+pub fn is_zero(v: &i32) -> bool {
     *v == 0
 }
 

@@ -1,5 +1,6 @@
 //! `xml_struct!`: a serde struct for one XML element from a list of its fields, one line each,
-//! in the schema's order (quick-xml writes them in that order). A field is
+//! in the schema's order (quick-xml writes them in that order). `xml_struct! { read_only ... }`
+//! writes one that is only read (the master's SSP types). A field is
 //!
 //! - `required "@name" field: T,`: an attribute (`@`) or child element that must be there;
 //! - `optional "@name" field: T,`: an `Option<T>`, left out when `None`;
@@ -13,38 +14,43 @@
 //! `#[serde(flatten)]` would share the groups as sub-structs, but quick-xml then reads the
 //! grouped attributes as text and refuses numbers and booleans; a group here is plain fields.
 
+#[macro_export]
 macro_rules! xml_struct {
+    (read_only $(#[$meta:meta])* pub struct $name:ident { $($fields:tt)* }) => {
+        $crate::xml_struct!(@fields [#[derive(Debug, Default, serde::Deserialize)] $(#[$meta])* pub struct $name] [] $($fields)*);
+    };
     ($(#[$meta:meta])* pub struct $name:ident { $($fields:tt)* }) => {
-        xml_struct!(@fields [$(#[$meta])* pub struct $name] [] $($fields)*);
+        $crate::xml_struct!(@fields [
+            #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)] $(#[$meta])* pub struct $name
+        ] [] $($fields)*);
     };
     (@fields [$($head:tt)*] [$($done:tt)*]) => {
-        #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
         $($head)* { $($done)* }
     };
     (@fields $head:tt [$($done:tt)*] $(#[$doc:meta])* required $xml:literal $field:ident: $ty:ty, $($rest:tt)*) => {
-        xml_struct!(@fields $head [$($done)* $(#[$doc])* #[serde(rename = $xml)] pub $field: $ty,] $($rest)*);
+        $crate::xml_struct!(@fields $head [$($done)* $(#[$doc])* #[serde(rename = $xml)] pub $field: $ty,] $($rest)*);
     };
     (@fields $head:tt [$($done:tt)*] $(#[$doc:meta])* optional $xml:literal $field:ident: $ty:ty, $($rest:tt)*) => {
-        xml_struct!(@fields $head [$($done)*
+        $crate::xml_struct!(@fields $head [$($done)*
             $(#[$doc])* #[serde(rename = $xml, default, skip_serializing_if = "Option::is_none")] pub $field: Option<$ty>,
         ] $($rest)*);
     };
     (@fields $head:tt [$($done:tt)*] $(#[$doc:meta])* defaulted $xml:literal $field:ident: $ty:ty, $($rest:tt)*) => {
-        xml_struct!(@fields $head [$($done)* $(#[$doc])* #[serde(rename = $xml, default)] pub $field: $ty,] $($rest)*);
+        $crate::xml_struct!(@fields $head [$($done)* $(#[$doc])* #[serde(rename = $xml, default)] pub $field: $ty,] $($rest)*);
     };
     (@fields $head:tt [$($done:tt)*] $(#[$doc:meta])* nonzero $xml:literal $field:ident: $ty:ty, $($rest:tt)*) => {
-        xml_struct!(@fields $head [$($done)*
-            $(#[$doc])* #[serde(rename = $xml, default, skip_serializing_if = "crate::is_zero")] pub $field: $ty,
+        $crate::xml_struct!(@fields $head [$($done)*
+            $(#[$doc])* #[serde(rename = $xml, default, skip_serializing_if = "fmi_model_description::is_zero")] pub $field: $ty,
         ] $($rest)*);
     };
     (@fields $head:tt [$($done:tt)*] $(#[$doc:meta])* list $xml:literal $field:ident: $ty:ty, $($rest:tt)*) => {
-        xml_struct!(@fields $head [$($done)*
+        $crate::xml_struct!(@fields $head [$($done)*
             $(#[$doc])* #[serde(rename = $xml, default, skip_serializing_if = "Vec::is_empty")] pub $field: Vec<$ty>,
         ] $($rest)*);
     };
     // The groups. Root attributes after the version's identifier (2.0 guid, 3.0 instantiationToken).
     (@fields $head:tt $done:tt include model_authorship, $($rest:tt)*) => {
-        xml_struct!(@fields $head $done
+        $crate::xml_struct!(@fields $head $done
             optional "@description" description: String,
             optional "@author" author: String,
             optional "@version" version: String,
@@ -56,35 +62,35 @@ macro_rules! xml_struct {
     // The root's elements; `ModelExchange`, `CoSimulation`, `ModelVariables` and `ModelStructure`
     // are the version's own types of those names.
     (@fields $head:tt $done:tt include model_elements, $($rest:tt)*) => {
-        xml_struct!(@fields $head $done
+        $crate::xml_struct!(@fields $head $done
             optional "ModelExchange" model_exchange: ModelExchange,
             optional "CoSimulation" co_simulation: CoSimulation,
-            optional "UnitDefinitions" unit_definitions: crate::UnitDefinitions,
-            optional "LogCategories" log_categories: crate::LogCategories,
-            optional "DefaultExperiment" default_experiment: crate::DefaultExperiment,
+            optional "UnitDefinitions" unit_definitions: $crate::UnitDefinitions,
+            optional "LogCategories" log_categories: $crate::LogCategories,
+            optional "DefaultExperiment" default_experiment: $crate::DefaultExperiment,
             $($rest)*);
     };
     // A variable's identity and kind; 3.0 keeps the causality as text (see `fmi3::Attributes`).
     (@fields $head:tt $done:tt include variable_header($causality:ty), $($rest:tt)*) => {
-        xml_struct!(@fields $head $done
+        $crate::xml_struct!(@fields $head $done
             required "@name" name: String,
             required "@valueReference" value_reference: u32,
             optional "@description" description: String,
             optional "@causality" causality: $causality,
-            optional "@variability" variability: crate::Variability,
-            optional "@initial" initial: crate::Initial,
+            optional "@variability" variability: $crate::Variability,
+            optional "@initial" initial: $crate::Initial,
             $($rest)*);
     };
     // Every interface element of both versions starts with these.
     (@fields $head:tt $done:tt include interface_identity, $($rest:tt)*) => {
-        xml_struct!(@fields $head $done
+        $crate::xml_struct!(@fields $head $done
             required "@modelIdentifier" model_identifier: String,
             optional "@needsExecutionTool" needs_execution_tool: bool,
             $($rest)*);
     };
     // The capability flags FMI 2.0's ModelExchange and CoSimulation share, after each one's own.
     (@fields $head:tt $done:tt include fmi2_capabilities, $($rest:tt)*) => {
-        xml_struct!(@fields $head $done
+        $crate::xml_struct!(@fields $head $done
             optional "@canBeInstantiatedOnlyOncePerProcess" can_be_instantiated_only_once_per_process: bool,
             optional "@canNotUseMemoryManagementFunctions" can_not_use_memory_management_functions: bool,
             optional "@canGetAndSetFMUstate" can_get_and_set_fmu_state: bool,
@@ -94,7 +100,7 @@ macro_rules! xml_struct {
     };
     // fmi3InterfaceType's flags, which FMI 3.0's ModelExchange and CoSimulation share before their own.
     (@fields $head:tt $done:tt include fmi3_capabilities, $($rest:tt)*) => {
-        xml_struct!(@fields $head $done
+        $crate::xml_struct!(@fields $head $done
             optional "@canBeInstantiatedOnlyOncePerProcess" can_be_instantiated_only_once_per_process: bool,
             optional "@canGetAndSetFMUState" can_get_and_set_fmu_state: bool,
             optional "@canSerializeFMUState" can_serialize_fmu_state: bool,
@@ -105,14 +111,14 @@ macro_rules! xml_struct {
     };
     // A real's unit and the unit a person reads it in (one of the unit's `<DisplayUnit>`s).
     (@fields $head:tt $done:tt include real_unit, $($rest:tt)*) => {
-        xml_struct!(@fields $head $done
+        $crate::xml_struct!(@fields $head $done
             optional "@unit" unit: String,
             optional "@displayUnit" display_unit: String,
             $($rest)*);
     };
     // A real's range, as the attributes' text.
     (@fields $head:tt $done:tt include real_range, $($rest:tt)*) => {
-        xml_struct!(@fields $head $done
+        $crate::xml_struct!(@fields $head $done
             optional "@min" min: String,
             optional "@max" max: String,
             $($rest)*);
@@ -120,7 +126,7 @@ macro_rules! xml_struct {
     // Model Exchange: a derivative names its state (2.0: its 1-based index, 3.0: its value
     // reference); a continuous state the FMU may change at an event is `reinit`.
     (@fields $head:tt $done:tt include state_derivative, $($rest:tt)*) => {
-        xml_struct!(@fields $head $done
+        $crate::xml_struct!(@fields $head $done
             optional "@derivative" derivative: u32,
             optional "@reinit" reinit: bool,
             $($rest)*);

@@ -34,93 +34,81 @@
 mod resolve;
 
 use super::{config, io_err, Error};
+use fmi_model_description::xml_struct;
 use resolve::resolve;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
 // ---------------------------------------------------------------- serde types (reading)
 
-#[derive(Debug, Deserialize)]
-pub struct SsdDocument {
-    #[serde(rename = "@version")]
-    pub version: String,
-    #[serde(rename = "@name")]
-    pub name: String,
-    #[serde(rename = "System")]
-    pub system: SsdSystem,
-    #[serde(rename = "DefaultExperiment", default)]
-    pub default_experiment: Option<SsdDefaultExperiment>,
+xml_struct! {
+    read_only
+    pub struct SsdDocument {
+        required "@version" version: String,
+        required "@name" name: String,
+        required "System" system: SsdSystem,
+        optional "DefaultExperiment" default_experiment: SsdDefaultExperiment,
+    }
 }
 
-#[derive(Debug, Deserialize)]
-pub struct SsdSystem {
-    #[serde(rename = "@name")]
-    pub name: String,
-    #[serde(rename = "Connectors", default)]
-    pub connectors: Option<SsdConnectors>,
-    #[serde(rename = "ParameterBindings", default)]
-    pub parameter_bindings: Option<SsdParameterBindings>,
-    #[serde(rename = "Elements", default)]
-    pub elements: Option<SsdElements>,
-    #[serde(rename = "Connections", default)]
-    pub connections: Option<SsdConnections>,
+xml_struct! {
+    read_only
+    pub struct SsdSystem {
+        required "@name" name: String,
+        optional "Connectors" connectors: SsdConnectors,
+        optional "ParameterBindings" parameter_bindings: SsdParameterBindings,
+        optional "Elements" elements: SsdElements,
+        optional "Connections" connections: SsdConnections,
+    }
 }
 
-#[derive(Debug, Default, Deserialize)]
-pub struct SsdElements {
-    #[serde(rename = "Component", default)]
-    pub components: Vec<SsdComponent>,
-    #[serde(rename = "System", default)]
-    pub systems: Vec<serde::de::IgnoredAny>,
-    #[serde(rename = "SignalDictionaryReference", default)]
-    pub dictionary_references: Vec<serde::de::IgnoredAny>,
+xml_struct! {
+    read_only
+    pub struct SsdElements {
+        defaulted "Component" components: Vec<SsdComponent>,
+        defaulted "System" systems: Vec<serde::de::IgnoredAny>,
+        defaulted "SignalDictionaryReference" dictionary_references: Vec<serde::de::IgnoredAny>,
+    }
 }
 
-#[derive(Debug, Deserialize)]
-pub struct SsdComponent {
-    #[serde(rename = "@name")]
-    pub name: String,
-    #[serde(rename = "@source")]
-    pub source: String,
-    #[serde(rename = "@type", default)]
-    pub mime_type: Option<String>,
-    #[serde(rename = "Connectors", default)]
-    pub connectors: Option<SsdConnectors>,
-    #[serde(rename = "ParameterBindings", default)]
-    pub parameter_bindings: Option<SsdParameterBindings>,
+xml_struct! {
+    read_only
+    pub struct SsdComponent {
+        required "@name" name: String,
+        required "@source" source: String,
+        optional "@type" mime_type: String,
+        optional "Connectors" connectors: SsdConnectors,
+        optional "ParameterBindings" parameter_bindings: SsdParameterBindings,
+    }
 }
 
-#[derive(Debug, Default, Deserialize)]
-pub struct SsdConnectors {
-    #[serde(rename = "Connector", default)]
-    pub connectors: Vec<SsdConnector>,
+xml_struct! {
+    read_only
+    pub struct SsdConnectors {
+        defaulted "Connector" connectors: Vec<SsdConnector>,
+    }
 }
 
-/// A type element (`ssc:Real` etc.); only its presence matters here.
-#[derive(Debug, Default, Deserialize)]
-pub struct SsdType {
-    #[serde(rename = "@unit", default)]
-    pub unit: Option<String>,
+xml_struct! {
+    read_only
+    /// A type element (`ssc:Real` etc.); only its presence matters here.
+    pub struct SsdType {
+        optional "@unit" unit: String,
+    }
 }
 
-#[derive(Debug, Deserialize)]
-pub struct SsdConnector {
-    #[serde(rename = "@name")]
-    pub name: String,
-    #[serde(rename = "@kind")]
-    pub kind: String,
-    #[serde(rename = "Real", default)]
-    pub real: Option<SsdType>,
-    #[serde(rename = "Integer", default)]
-    pub integer: Option<SsdType>,
-    #[serde(rename = "Boolean", default)]
-    pub boolean: Option<SsdType>,
-    #[serde(rename = "String", default)]
-    pub string: Option<SsdType>,
-    #[serde(rename = "Enumeration", default)]
-    pub enumeration: Option<SsdType>,
-    #[serde(rename = "Binary", default)]
-    pub binary: Option<SsdType>,
+xml_struct! {
+    read_only
+    pub struct SsdConnector {
+        required "@name" name: String,
+        required "@kind" kind: String,
+        optional "Real" real: SsdType,
+        optional "Integer" integer: SsdType,
+        optional "Boolean" boolean: SsdType,
+        optional "String" string: SsdType,
+        optional "Enumeration" enumeration: SsdType,
+        optional "Binary" binary: SsdType,
+    }
 }
 
 impl SsdConnector {
@@ -139,109 +127,105 @@ impl SsdConnector {
     }
 }
 
-#[derive(Debug, Default, Deserialize)]
-pub struct SsdConnections {
-    #[serde(rename = "Connection", default)]
-    pub connections: Vec<SsdConnection>,
+xml_struct! {
+    read_only
+    pub struct SsdConnections {
+        defaulted "Connection" connections: Vec<SsdConnection>,
+    }
 }
 
-#[derive(Debug, Deserialize)]
-pub struct SsdConnection {
-    #[serde(rename = "@startElement", default)]
-    pub start_element: Option<String>,
-    #[serde(rename = "@startConnector")]
-    pub start_connector: String,
-    #[serde(rename = "@endElement", default)]
-    pub end_element: Option<String>,
-    #[serde(rename = "@endConnector")]
-    pub end_connector: String,
+xml_struct! {
+    read_only
+    pub struct SsdConnection {
+        optional "@startElement" start_element: String,
+        required "@startConnector" start_connector: String,
+        optional "@endElement" end_element: String,
+        required "@endConnector" end_connector: String,
+    }
 }
 
-#[derive(Debug, Default, Deserialize)]
-pub struct SsdParameterBindings {
-    #[serde(rename = "ParameterBinding", default)]
-    pub bindings: Vec<SsdParameterBinding>,
+xml_struct! {
+    read_only
+    pub struct SsdParameterBindings {
+        defaulted "ParameterBinding" bindings: Vec<SsdParameterBinding>,
+    }
 }
 
-#[derive(Debug, Deserialize)]
-pub struct SsdParameterBinding {
-    #[serde(rename = "@source", default)]
-    pub source: Option<String>,
-    #[serde(rename = "@prefix", default)]
-    pub prefix: Option<String>,
-    #[serde(rename = "@type", default)]
-    pub mime_type: Option<String>,
-    #[serde(rename = "ParameterValues", default)]
-    pub values: Option<SsdParameterValues>,
-    #[serde(rename = "ParameterMapping", default)]
-    pub mapping: Option<serde::de::IgnoredAny>,
+xml_struct! {
+    read_only
+    pub struct SsdParameterBinding {
+        optional "@source" source: String,
+        optional "@prefix" prefix: String,
+        optional "@type" mime_type: String,
+        optional "ParameterValues" values: SsdParameterValues,
+        optional "ParameterMapping" mapping: serde::de::IgnoredAny,
+    }
 }
 
-#[derive(Debug, Deserialize)]
-pub struct SsdParameterValues {
-    #[serde(rename = "ParameterSet")]
-    pub set: SsvParameterSet,
+xml_struct! {
+    read_only
+    pub struct SsdParameterValues {
+        required "ParameterSet" set: SsvParameterSet,
+    }
 }
 
-/// `ssv:ParameterSet`, inline or the root of a `.ssv` file.
-#[derive(Debug, Deserialize)]
-pub struct SsvParameterSet {
-    #[serde(rename = "@name", default)]
-    pub name: Option<String>,
-    #[serde(rename = "Parameters", default)]
-    pub parameters: Option<SsvParameters>,
+xml_struct! {
+    read_only
+    /// `ssv:ParameterSet`, inline or the root of a `.ssv` file.
+    pub struct SsvParameterSet {
+        optional "@name" name: String,
+        optional "Parameters" parameters: SsvParameters,
+    }
 }
 
-#[derive(Debug, Default, Deserialize)]
-pub struct SsvParameters {
-    #[serde(rename = "Parameter", default)]
-    pub parameters: Vec<SsvParameter>,
+xml_struct! {
+    read_only
+    pub struct SsvParameters {
+        defaulted "Parameter" parameters: Vec<SsvParameter>,
+    }
 }
 
-#[derive(Debug, Deserialize)]
-pub struct SsvValue {
-    #[serde(rename = "@value")]
-    pub value: String,
+xml_struct! {
+    read_only
+    pub struct SsvValue {
+        required "@value" value: String,
+    }
 }
 
-#[derive(Debug, Deserialize)]
-pub struct SsvParameter {
-    #[serde(rename = "@name")]
-    pub name: String,
-    #[serde(rename = "Real", default)]
-    pub real: Option<SsvValue>,
-    #[serde(rename = "Integer", default)]
-    pub integer: Option<SsvValue>,
-    #[serde(rename = "Boolean", default)]
-    pub boolean: Option<SsvValue>,
-    #[serde(rename = "String", default)]
-    pub string: Option<SsvValue>,
+xml_struct! {
+    read_only
+    pub struct SsvParameter {
+        required "@name" name: String,
+        optional "Real" real: SsvValue,
+        optional "Integer" integer: SsvValue,
+        optional "Boolean" boolean: SsvValue,
+        optional "String" string: SsvValue,
+    }
 }
 
-#[derive(Debug, Deserialize)]
-pub struct SsdDefaultExperiment {
-    #[serde(rename = "@startTime", default)]
-    pub start_time: Option<f64>,
-    #[serde(rename = "@stopTime", default)]
-    pub stop_time: Option<f64>,
-    #[serde(rename = "Annotations", default)]
-    pub annotations: Option<SsdAnnotations>,
+xml_struct! {
+    read_only
+    pub struct SsdDefaultExperiment {
+        optional "@startTime" start_time: f64,
+        optional "@stopTime" stop_time: f64,
+        optional "Annotations" annotations: SsdAnnotations,
+    }
 }
 
-#[derive(Debug, Default, Deserialize)]
-pub struct SsdAnnotations {
-    #[serde(rename = "Annotation", default)]
-    pub annotations: Vec<SsdAnnotation>,
+xml_struct! {
+    read_only
+    pub struct SsdAnnotations {
+        defaulted "Annotation" annotations: Vec<SsdAnnotation>,
+    }
 }
 
-#[derive(Debug, Deserialize)]
-pub struct SsdAnnotation {
-    #[serde(rename = "@type")]
-    pub kind: String,
-    #[serde(rename = "Master", default)]
-    pub master: Option<MasterAnnotation>,
-    #[serde(rename = "Algorithm", default)]
-    pub algorithm: Option<OspAlgorithm>,
+xml_struct! {
+    read_only
+    pub struct SsdAnnotation {
+        required "@type" kind: String,
+        optional "Master" master: MasterAnnotation,
+        optional "Algorithm" algorithm: OspAlgorithm,
+    }
 }
 
 /// The annotation type the master reads its settings from.
@@ -255,35 +239,34 @@ pub const MAX_INTERPOLATION: u32 = 2;
 /// The Open Simulation Platform's annotation type (libcosim reads its algorithm from it).
 pub const OSP_ANNOTATION: &str = "com.opensimulationplatform";
 
-/// `<osp:Algorithm>` of the OSP annotation; only the fixed-step algorithm means anything here.
-#[derive(Debug, Default, Deserialize)]
-pub struct OspAlgorithm {
-    #[serde(rename = "FixedStepAlgorithm", default)]
-    pub fixed_step: Option<OspFixedStepAlgorithm>,
+xml_struct! {
+    read_only
+    /// `<osp:Algorithm>` of the OSP annotation; only the fixed-step algorithm means anything here.
+    pub struct OspAlgorithm {
+        optional "FixedStepAlgorithm" fixed_step: OspFixedStepAlgorithm,
+    }
 }
 
-/// `<osp:FixedStepAlgorithm baseStepSize="..."/>`: the communication step in s.
-#[derive(Debug, Deserialize)]
-pub struct OspFixedStepAlgorithm {
-    #[serde(rename = "@baseStepSize")]
-    pub base_step_size: f64,
+xml_struct! {
+    read_only
+    /// `<osp:FixedStepAlgorithm baseStepSize="..."/>`: the communication step in s.
+    pub struct OspFixedStepAlgorithm {
+        required "@baseStepSize" base_step_size: f64,
+    }
 }
 
-/// `<mr:Master>` inside the `org.microrobot.master` annotation of the DefaultExperiment.
-#[derive(Debug, Default, Deserialize)]
-pub struct MasterAnnotation {
-    #[serde(rename = "@stepSize", default)]
-    pub step_size: Option<f64>,
-    #[serde(rename = "@outputInterval", default)]
-    pub output_interval: Option<f64>,
-    #[serde(rename = "@method", default)]
-    pub method: Option<String>,
-    /// Space-separated signal names (`Component.variable`) to plot.
-    #[serde(rename = "@plot", default)]
-    pub plot: Option<String>,
-    /// The derivative order passed from outputs to inputs (0 = zero-order hold, 1, 2).
-    #[serde(rename = "@interpolation", default)]
-    pub interpolation: Option<u32>,
+xml_struct! {
+    read_only
+    /// `<mr:Master>` inside the `org.microrobot.master` annotation of the DefaultExperiment.
+    pub struct MasterAnnotation {
+        optional "@stepSize" step_size: f64,
+        optional "@outputInterval" output_interval: f64,
+        optional "@method" method: String,
+        /// Space-separated signal names (`Component.variable`) to plot.
+        optional "@plot" plot: String,
+        /// The derivative order passed from outputs to inputs (0 = zero-order hold, 1, 2).
+        optional "@interpolation" interpolation: u32,
+    }
 }
 
 // ---------------------------------------------------------------- resolved description
