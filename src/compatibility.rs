@@ -127,7 +127,7 @@ pub fn write(fmu_dir: &Path, records_dir: &Path, out: &Path) -> Result<Vec<PathB
                      made by our master (cargo microrobot crosscheck). The .fmu carries the same files in\n\
                      extra/org.fmi-standard.fmi-ls-ref/ (FMI-LS-REF draft 1.0.0-alpha.1).\n\n\
                      Importers that ran this file (recorded by the tests, on the platform named):\n",
-                    description = package.description.description.clone().unwrap_or_default()
+                    description = package.description.authorship.description.clone().unwrap_or_default()
                 );
                 for (importer, test) in IMPORTERS {
                     let mine: Vec<&&Record> = ran.iter().filter(|r| r.importer == *importer).collect();

@@ -34,7 +34,7 @@ pub fn json() -> String {
                 "model_identifier": (e.model_identifier)(),
                 "package": e.package,
                 "crate_dir": e.crate_dir,
-                "description": (e.description)().description,
+                "description": (e.description)().authorship.description,
             })
         })
         .collect();
@@ -58,7 +58,7 @@ pub fn markdown_table() -> String {
             "| `{}` | `{}/` | {interfaces} | {} |\n",
             (e.model_identifier)(),
             e.crate_dir,
-            md.description.unwrap_or_default().replace('|', "\\|")
+            md.authorship.description.unwrap_or_default().replace('|', "\\|")
         ));
     }
     table

@@ -12,7 +12,7 @@ xml_struct! {
         required "@fmiVersion" fmi_version: String,
         required "@modelName" model_name: String,
         required "@guid" guid: String,
-        include model_authorship,
+        flattened authorship: crate::Authorship,
         optional "@numberOfEventIndicators" number_of_event_indicators: u32,
         include model_elements,
         required "ModelVariables" model_variables: ModelVariables,

@@ -3,7 +3,7 @@
 //! FMUs' descriptions with the same types, so both sides agree on one schema per version.
 //!
 //! - This file: what both versions share, spelled the same in both schemas: the causality,
-//!   variability and initial enums, `<UnitDefinitions>` (base and display units),
+//!   variability and initial enums, the root's authorship attributes, `<UnitDefinitions>` (base and display units),
 //!   `<LogCategories>`, `<DefaultExperiment>`, the writer, and telling the versions apart.
 //! - [`fmi2`]: the 2.0 document. It is also the version-neutral description the master works
 //!   with (re-exported here as [`ModelDescription`]); [`fmi3::ModelDescription::to_neutral`]
@@ -113,6 +113,19 @@ xml_names! {
 }
 
 xml_struct! {
+    /// The root's attributes after the version's identifier (2.0 `guid`, 3.0
+    /// `instantiationToken`) that both versions spell the same: who made the FMU and how.
+    pub struct Authorship {
+        optional "@description" description: String,
+        optional "@author" author: String,
+        optional "@version" version: String,
+        optional "@license" license: String,
+        optional "@generationTool" generation_tool: String,
+        optional "@variableNamingConvention" variable_naming_convention: String,
+    }
+}
+
+xml_struct! {
     pub struct UnitDefinitions {
         defaulted "Unit" units: Vec<Unit>,
     }
@@ -180,7 +193,10 @@ xml_struct! {
 /// A model description (either version) as an indented document with an XML declaration.
 pub(crate) fn write_xml(document: &impl Serialize) -> Result<String, String> {
     let mut body = String::new();
-    let mut ser = quick_xml::se::Serializer::new(&mut body);
+    // The root's name given here: a struct with a flattened field is written as a map, which
+    // quick-xml cannot name by itself.
+    let mut ser = quick_xml::se::Serializer::with_root(&mut body, Some("fmiModelDescription"))
+        .map_err(|e| format!("writing modelDescription.xml: {e}"))?;
     ser.indent(' ', 2);
     document.serialize(ser).map_err(|e| format!("writing modelDescription.xml: {e}"))?;
     Ok(format!("<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n{body}\n"))

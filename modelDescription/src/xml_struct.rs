@@ -7,12 +7,14 @@
 //! - `defaulted "Name" field: T,`: read as `T::default()` when absent, always written;
 //! - `nonzero "@name" field: T,`: read as 0 when absent, left out when 0 (SI exponents);
 //! - `list "Name" field: T,`: a `Vec<T>` of repeated elements, left out when empty;
+//! - `flattened field: T,`: a struct whose fields stand in this element: only for one of text
+//!   attributes (quick-xml reads flattened attributes as text, and refuses numbers and booleans);
 //! - `include group,` or `include group(T),`: a group of fields that several elements share,
 //!   written once below (the FMI 2.0 and 3.0 schemas share most of the root's and the
 //!   variables' attributes; the two interface kinds of one version share their capability flags).
 //!
-//! `#[serde(flatten)]` would share the groups as sub-structs, but quick-xml then reads the
-//! grouped attributes as text and refuses numbers and booleans; a group here is plain fields.
+//! A group is plain fields, not a flattened sub-struct, because most groups hold numbers or
+//! booleans (see `flattened`).
 
 #[macro_export]
 macro_rules! xml_struct {
@@ -43,22 +45,15 @@ macro_rules! xml_struct {
             $(#[$doc])* #[serde(rename = $xml, default, skip_serializing_if = "fmi_model_description::is_zero")] pub $field: $ty,
         ] $($rest)*);
     };
+    (@fields $head:tt [$($done:tt)*] $(#[$doc:meta])* flattened $field:ident: $ty:ty, $($rest:tt)*) => {
+        $crate::xml_struct!(@fields $head [$($done)* $(#[$doc])* #[serde(flatten)] pub $field: $ty,] $($rest)*);
+    };
     (@fields $head:tt [$($done:tt)*] $(#[$doc:meta])* list $xml:literal $field:ident: $ty:ty, $($rest:tt)*) => {
         $crate::xml_struct!(@fields $head [$($done)*
             $(#[$doc])* #[serde(rename = $xml, default, skip_serializing_if = "Vec::is_empty")] pub $field: Vec<$ty>,
         ] $($rest)*);
     };
-    // The groups. Root attributes after the version's identifier (2.0 guid, 3.0 instantiationToken).
-    (@fields $head:tt $done:tt include model_authorship, $($rest:tt)*) => {
-        $crate::xml_struct!(@fields $head $done
-            optional "@description" description: String,
-            optional "@author" author: String,
-            optional "@version" version: String,
-            optional "@license" license: String,
-            optional "@generationTool" generation_tool: String,
-            optional "@variableNamingConvention" variable_naming_convention: String,
-            $($rest)*);
-    };
+    // The groups.
     // The root's elements; `ModelExchange`, `CoSimulation`, `ModelVariables` and `ModelStructure`
     // are the version's own types of those names.
     (@fields $head:tt $done:tt include model_elements, $($rest:tt)*) => {

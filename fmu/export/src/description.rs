@@ -200,7 +200,7 @@ pub(crate) fn unit_definitions<M: FmuModel>(extra: &[&'static str]) -> md::UnitD
 /// The value references an output depends on: its feedthrough inputs as declared, and for the
 /// initial unknowns also every parameter (in Initialization Mode an output may depend on all of
 /// them: exact, conservative), sorted.
-pub(crate) fn output_dependencies<M: FmuModel>(d: &VariableDecl, initial: bool) -> Vec<u32> {
+fn output_dependencies<M: FmuModel>(d: &VariableDecl, initial: bool) -> Vec<u32> {
     let decls = M::Vars::declarations();
     let vr = |name: &str| decls.iter().find(|x| x.name == name).expect("declared").value_reference;
     let mut deps: Vec<u32> = d.depends_on.iter().map(|n| vr(n)).collect();
@@ -209,6 +209,43 @@ pub(crate) fn output_dependencies<M: FmuModel>(d: &VariableDecl, initial: bool) 
         deps.sort_unstable();
     }
     deps
+}
+
+/// ModelStructure's outputs, by value reference, each with the value references it depends on
+/// (see `output_dependencies`), in declaration order.
+pub(crate) fn output_unknowns<M: FmuModel>(initial: bool) -> Vec<(u32, Vec<u32>)> {
+    let decls = M::Vars::declarations();
+    let outputs = decls.iter().filter(|d| d.causality == Causality::Output);
+    outputs.map(|d| (d.value_reference, output_dependencies::<M>(d, initial))).collect()
+}
+
+/// ModelStructure's initial unknowns by value reference, in that order, each once: the outputs
+/// with their dependencies and (Model Exchange) the states and their derivatives, which are all
+/// calculated (`None`: depending on all).
+pub(crate) fn initial_unknowns<M: FmuModel>() -> Vec<(u32, Option<Vec<u32>>)> {
+    let mut unknowns: Vec<(u32, Option<Vec<u32>>)> =
+        output_unknowns::<M>(true).into_iter().map(|(vr, deps)| (vr, Some(deps))).collect();
+    for (x, dx) in state_references::<M>() {
+        for vr in [x, dx] {
+            if !unknowns.iter().any(|&(known, _)| known == vr) {
+                unknowns.push((vr, None));
+            }
+        }
+    }
+    unknowns.sort_by_key(|&(vr, _)| vr);
+    unknowns
+}
+
+/// Who made the FMU and how: the same in both versions' descriptions.
+pub(crate) fn authorship<M: FmuModel>() -> md::Authorship {
+    md::Authorship {
+        description: Some(M::info().description.into()),
+        author: Some("microrobot developers".into()),
+        version: Some(env!("CARGO_PKG_VERSION").into()),
+        license: Some("MIT OR Apache-2.0".into()),
+        generation_tool: Some(GENERATOR.into()),
+        variable_naming_convention: Some("flat".into()),
+    }
 }
 
 pub(crate) fn log_categories() -> md::LogCategories {
@@ -236,31 +273,16 @@ pub fn model_description<M: FmuModel>() -> md::ModelDescription {
     let decls = M::Vars::declarations();
     let starts = M::Vars::default().start_texts();
     // FMI 2.0's ModelStructure names variables by index: 1 + position = 1 + value reference.
-    let unknowns = |initial: bool| -> Vec<md::Unknown> {
-        decls
-            .iter()
-            .filter(|d| d.causality == Causality::Output)
-            .map(|d| md::Unknown {
-                index: d.value_reference + 1,
-                dependencies: Some(md::write_list(output_dependencies::<M>(d, initial).into_iter().map(|vr| vr + 1))),
-            })
-            .collect()
+    let unknown = |vr: u32, dependencies: Option<Vec<u32>>| md::Unknown {
+        index: vr + 1,
+        dependencies: dependencies.map(|deps| md::write_list(deps.into_iter().map(|vr| vr + 1))),
     };
-    let outputs = unknowns(false);
+    let outputs: Vec<md::Unknown> =
+        output_unknowns::<M>(false).into_iter().map(|(vr, deps)| unknown(vr, Some(deps))).collect();
     let states = state_references::<M>();
-    // InitialUnknowns: the outputs, and (Model Exchange) the states and their derivatives,
-    // which are all calculated; in index order, each once.
-    let mut initial_unknowns = unknowns(true);
-    for &(x, dx) in &states {
-        for vr in [x, dx] {
-            if !initial_unknowns.iter().any(|u| u.index == vr + 1) {
-                initial_unknowns.push(md::Unknown { index: vr + 1, dependencies: None });
-            }
-        }
-    }
-    initial_unknowns.sort_by_key(|u| u.index);
-    let derivatives: Vec<md::Unknown> =
-        states.iter().map(|&(_, dx)| md::Unknown { index: dx + 1, dependencies: None }).collect();
+    let initial_unknowns: Vec<md::Unknown> =
+        initial_unknowns::<M>().into_iter().map(|(vr, deps)| unknown(vr, deps)).collect();
+    let derivatives: Vec<md::Unknown> = states.iter().map(|&(_, dx)| unknown(dx, None)).collect();
     let mut variables: Vec<md::ScalarVariable> =
         decls.iter().zip(&starts).map(|(d, s)| scalar_variable(d, s)).collect();
     for &(x, dx) in &states {
@@ -276,12 +298,7 @@ pub fn model_description<M: FmuModel>() -> md::ModelDescription {
         fmi_version: "2.0".into(),
         model_name: info.model_identifier.into(),
         guid: guid::<M>(),
-        description: Some(info.description.into()),
-        author: Some("microrobot developers".into()),
-        version: Some(env!("CARGO_PKG_VERSION").into()),
-        license: Some("MIT OR Apache-2.0".into()),
-        generation_tool: Some(GENERATOR.into()),
-        variable_naming_convention: Some("flat".into()),
+        authorship: authorship::<M>(),
         number_of_event_indicators: Some(M::EVENT_INDICATORS.len() as u32),
         model_exchange: M::MODEL_EXCHANGE.then(|| md::ModelExchange {
             model_identifier: info.model_identifier.into(),

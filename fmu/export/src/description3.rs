@@ -4,7 +4,9 @@
 //! build, one token) and the display units. FMI 3.0 adds the independent variable `time`, at the value reference after
 //! the declared variables, and names ModelStructure's unknowns by value reference.
 
-use crate::description::{default_experiment, guid, log_categories, output_dependencies, unit_definitions, GENERATOR};
+use crate::description::{
+    authorship, default_experiment, guid, initial_unknowns, log_categories, output_unknowns, unit_definitions,
+};
 use crate::ffi::model_exchange::{indicator_references, state_references};
 use crate::{Causality, FmuModel, VarType, Variability, VariableDecl, Variables};
 use fmi_model_description::fmi3 as md;
@@ -57,21 +59,29 @@ fn time<M: FmuModel>() -> md::Variable {
     })
 }
 
+/// An interface element (`ModelExchange` or `CoSimulation`) with the flags of fmi3InterfaceType,
+/// which both kinds declare alike here, and the kind's own.
+macro_rules! interface_type {
+    ($kind:ident, $model_identifier:expr, { $($own:tt)* }) => {
+        md::$kind {
+            model_identifier: $model_identifier.into(),
+            needs_execution_tool: Some(false),
+            can_be_instantiated_only_once_per_process: Some(false),
+            can_get_and_set_fmu_state: Some(true),
+            can_serialize_fmu_state: Some(true),
+            provides_directional_derivatives: Some(true),
+            provides_adjoint_derivatives: Some(false),
+            provides_per_element_dependencies: Some(false),
+            $($own)*
+        }
+    };
+}
+
 /// The FMI 3.0 model description of `M`.
 pub fn model_description_3<M: FmuModel>() -> md::ModelDescription {
     let info = M::info();
     let decls = M::Vars::declarations();
     let starts = M::Vars::default().start_texts();
-    let unknowns = |initial: bool| -> Vec<md::Unknown> {
-        decls
-            .iter()
-            .filter(|d| d.causality == Causality::Output)
-            .map(|d| md::Unknown {
-                value_reference: d.value_reference,
-                dependencies: Some(fmi_model_description::write_list(output_dependencies::<M>(d, initial))),
-            })
-            .collect()
-    };
     let mut variables = vec![time::<M>()];
     variables.extend(decls.iter().zip(&starts).map(|(d, s)| variable(d, s)));
     // Model Exchange: each derivative names its state; the states may be reinitialised at events.
@@ -85,61 +95,38 @@ pub fn model_description_3<M: FmuModel>() -> md::ModelDescription {
             a.reinit = Some(true);
         }
     }
-    let all = |vr: u32| md::Unknown { value_reference: vr, dependencies: None };
-    let mut initial_unknowns = unknowns(true);
-    for &(x, dx) in &states {
-        for vr in [x, dx] {
-            if !initial_unknowns.iter().any(|u| u.value_reference == vr) {
-                initial_unknowns.push(all(vr));
-            }
-        }
-    }
-    initial_unknowns.sort_by_key(|u| u.value_reference);
+    // ModelStructure names its unknowns by value reference; None: depends on all.
+    let unknown = |vr, dependencies: Option<Vec<u32>>| md::Unknown {
+        value_reference: vr,
+        dependencies: dependencies.map(fmi_model_description::write_list),
+    };
+    let all = |vr| unknown(vr, None);
     md::ModelDescription {
         fmi_version: "3.0".into(),
         model_name: info.model_identifier.into(),
         instantiation_token: guid::<M>(),
-        description: Some(info.description.into()),
-        author: Some("microrobot developers".into()),
-        version: Some(env!("CARGO_PKG_VERSION").into()),
-        license: Some("MIT OR Apache-2.0".into()),
-        generation_tool: Some(GENERATOR.into()),
-        variable_naming_convention: Some("flat".into()),
-        model_exchange: M::MODEL_EXCHANGE.then(|| md::ModelExchange {
-            model_identifier: info.model_identifier.into(),
-            needs_execution_tool: Some(false),
-            can_be_instantiated_only_once_per_process: Some(false),
-            can_get_and_set_fmu_state: Some(true),
-            can_serialize_fmu_state: Some(true),
-            provides_directional_derivatives: Some(true),
-            provides_adjoint_derivatives: Some(false),
-            provides_per_element_dependencies: Some(false),
-            needs_completed_integrator_step: Some(false),
-            provides_evaluate_discrete_states: Some(false),
+        authorship: authorship::<M>(),
+        model_exchange: M::MODEL_EXCHANGE.then(|| {
+            interface_type!(ModelExchange, info.model_identifier, {
+                needs_completed_integrator_step: Some(false),
+                provides_evaluate_discrete_states: Some(false),
+            })
         }),
-        co_simulation: Some(md::CoSimulation {
-            model_identifier: info.model_identifier.into(),
-            needs_execution_tool: Some(false),
-            can_be_instantiated_only_once_per_process: Some(false),
-            can_get_and_set_fmu_state: Some(true),
-            can_serialize_fmu_state: Some(true),
-            provides_directional_derivatives: Some(true),
-            provides_adjoint_derivatives: Some(false),
-            provides_per_element_dependencies: Some(false),
+        co_simulation: Some(interface_type!(CoSimulation, info.model_identifier, {
             can_handle_variable_communication_step_size: Some(true),
             max_output_derivative_order: Some(M::MAX_OUTPUT_DERIVATIVE_ORDER),
             provides_intermediate_update: Some(false),
             might_return_early_from_do_step: Some(false),
             has_event_mode: Some(false),
-        }),
+        })),
         unit_definitions: Some(unit_definitions::<M>(&["s"])),
         log_categories: Some(log_categories()),
         default_experiment: Some(default_experiment::<M>()),
         model_variables: md::ModelVariables { variables },
         model_structure: md::ModelStructure {
-            outputs: unknowns(false),
+            outputs: output_unknowns::<M>(false).into_iter().map(|(vr, deps)| unknown(vr, Some(deps))).collect(),
             continuous_state_derivatives: states.iter().map(|&(_, dx)| all(dx)).collect(),
-            initial_unknowns,
+            initial_unknowns: initial_unknowns::<M>().into_iter().map(|(vr, deps)| unknown(vr, deps)).collect(),
             event_indicators: indicator_references::<M>().into_iter().map(all).collect(),
             ..Default::default()
         },
