@@ -6,6 +6,31 @@
 //! two. The FMI 2 logger callback is C (`logger.c`), since it is variadic; it expands the
 //! printf message and passes the text back here. FMI 3's is plain, in [`fmi3`].
 
+/// One version's `REQUIRED_FUNCTIONS` (the functions the master calls: a library must export
+/// each) and `load_binding`, which loads a library with all of them and the version expected,
+/// from one list.
+macro_rules! required_functions {
+    ($binding:ty, $get_version:ident() accepts $accepts:expr, expecting $expected:literal: $($function:ident),* $(,)?) => {
+        /// The functions the master calls; each must be exported.
+        pub const REQUIRED_FUNCTIONS: &[&str] = &[$(stringify!($function)),*];
+
+        /// Loads `path` (already checked to be a shared library of this machine) and checks
+        /// that it exports every required function and answers the version expected; `fmu`
+        /// names the archive in errors.
+        fn load_binding(path: &Path, fmu: &Path) -> Result<$binding, Error> {
+            let binding = unsafe { <$binding>::new(path) }
+                .map_err(|e| Error::Config(format!("FMU {}: cannot load {}: {e}", fmu.display(), path.display())))?;
+            super::check_exports(REQUIRED_FUNCTIONS, &[$(binding.$function.is_ok()),*], path, fmu)?;
+            let version = unsafe { CStr::from_ptr(binding.$get_version()) }.to_string_lossy().into_owned();
+            if !($accepts)(version.as_str()) {
+                let call = stringify!($get_version);
+                return config(format!("FMU {}: {call} returns {version:?}, expected \"{}\"", fmu.display(), $expected));
+            }
+            Ok(binding)
+        }
+    };
+}
+
 mod fmi2;
 mod fmi3;
 #[cfg(feature = "model-exchange")]

@@ -9,6 +9,7 @@ pub mod position_controller;
 pub mod speed_controller;
 pub mod trajectory;
 
+use fmi_export::{DefaultExperiment, ModelInfo};
 use microrobot_models::taylor::Jet;
 use serde::{Deserialize, Serialize};
 
@@ -47,6 +48,11 @@ impl Doc {
         let (description, _) = head.split_at(end);
         let (_, description) = description.split_at(OPEN.len());
         Self { description, body }
+    }
+
+    /// The FMU's `FmuModel::info`: its identifier and default experiment with this text.
+    pub const fn info(&self, model_identifier: &'static str, default_experiment: DefaultExperiment) -> ModelInfo {
+        ModelInfo { model_identifier, description: self.description, default_experiment, documentation_html: self.body }
     }
 }
 

@@ -36,6 +36,6 @@ pub use lifecycle::{
 pub use states::{call3, functions_markdown, Support, ALLOWED_STATES_FMI3, FUNCTIONS_FMI3, INSTANTIATE_FMI3};
 pub use types::*;
 pub use values::{
-    absent_values, get_binary, get_boolean, get_directional_derivative, get_float64, get_int32, get_output_derivatives,
-    get_string, set_binary, set_boolean, set_float64, set_int32, set_string,
+    absent_values, binary_values, get_boolean, get_directional_derivative, get_float64, get_int32,
+    get_output_derivatives, get_string, set_boolean, set_float64, set_int32, set_string,
 };

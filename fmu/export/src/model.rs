@@ -85,6 +85,20 @@ pub struct EventUpdate {
     pub next_event_time: Option<f64>,
 }
 
+/// `FmuModel::vars` and `vars_mut` of a model that keeps its declared variables in the field
+/// `$field`: `fmi_export::vars_in_field!(vars);` inside the `impl FmuModel`.
+#[macro_export]
+macro_rules! vars_in_field {
+    ($field:tt) => {
+        fn vars(&self) -> &Self::Vars {
+            &self.$field
+        }
+        fn vars_mut(&mut self) -> &mut Self::Vars {
+            &mut self.$field
+        }
+    };
+}
+
 /// A co-simulation model: plain data (its declared variables plus internal state) and its
 /// equations. The FFI layer owns the FMI state machine; these methods are only called in
 /// legal states, with values already checked for type and settability.
@@ -96,6 +110,8 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// A fresh instance holding the start values.
     fn new(context: &InstanceContext) -> Self;
 
+    /// The declared variables (`vars_in_field!` writes this and `vars_mut` for a model that
+    /// keeps them in one field).
     fn vars(&self) -> &Self::Vars;
     fn vars_mut(&mut self) -> &mut Self::Vars;
 

@@ -47,12 +47,7 @@ impl FmuModel for TestModel {
     fn new(_context: &InstanceContext) -> Self {
         TestModel { vars: TestVars::default(), history: Vec::new() }
     }
-    fn vars(&self) -> &TestVars {
-        &self.vars
-    }
-    fn vars_mut(&mut self) -> &mut TestVars {
-        &mut self.vars
-    }
+    fmi_export::vars_in_field!(vars);
     fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         if self.vars.count < 0 {
             return Err("count must be >= 0".into());

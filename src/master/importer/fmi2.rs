@@ -9,25 +9,13 @@ use std::ffi::{c_char, c_void, CStr, CString};
 use std::path::Path;
 use std::sync::Arc;
 
-/// The fmi2 functions the master calls; each must be exported.
-pub const REQUIRED_FUNCTIONS: &[&str] = &[
-    "fmi2GetVersion",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2DoStep",
-];
+required_functions! { f::Fmi2Binding, fmi2GetVersion() accepts |v| v == "2.0", expecting "2.0":
+    fmi2GetVersion, fmi2Instantiate, fmi2FreeInstance,
+    fmi2SetupExperiment, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2Terminate,
+    fmi2GetReal, fmi2GetInteger, fmi2GetBoolean, fmi2GetString,
+    fmi2SetReal, fmi2SetInteger, fmi2SetBoolean, fmi2SetString,
+    fmi2DoStep,
+}
 
 /// A loaded FMI 2.0 library.
 pub(super) struct Api2 {
@@ -38,35 +26,9 @@ pub(super) struct Api2 {
 }
 
 impl Api2 {
-    /// Loads `path` (already checked to be a shared library of this machine); `fmu` names the
-    /// archive in errors.
+    /// Loads `path` (see `load_binding`) and resolves the step's calls.
     pub(super) fn load(path: &Path, fmu: &Path) -> Result<Api2, Error> {
-        let binding = unsafe { f::Fmi2Binding::new(path) }
-            .map_err(|e| Error::Config(format!("FMU {}: cannot load {}: {e}", fmu.display(), path.display())))?;
-        let b = &binding;
-        let present = [
-            b.fmi2GetVersion.is_ok(),
-            b.fmi2Instantiate.is_ok(),
-            b.fmi2FreeInstance.is_ok(),
-            b.fmi2SetupExperiment.is_ok(),
-            b.fmi2EnterInitializationMode.is_ok(),
-            b.fmi2ExitInitializationMode.is_ok(),
-            b.fmi2Terminate.is_ok(),
-            b.fmi2GetReal.is_ok(),
-            b.fmi2GetInteger.is_ok(),
-            b.fmi2GetBoolean.is_ok(),
-            b.fmi2GetString.is_ok(),
-            b.fmi2SetReal.is_ok(),
-            b.fmi2SetInteger.is_ok(),
-            b.fmi2SetBoolean.is_ok(),
-            b.fmi2SetString.is_ok(),
-            b.fmi2DoStep.is_ok(),
-        ];
-        super::check_exports(REQUIRED_FUNCTIONS, &present, path, fmu)?;
-        let version = unsafe { CStr::from_ptr(binding.fmi2GetVersion()) }.to_string_lossy().into_owned();
-        if version != "2.0" {
-            return config(format!("FMU {}: fmi2GetVersion returns {version:?}, expected \"2.0\"", fmu.display()));
-        }
+        let binding = load_binding(path, fmu)?;
         let (Ok(&do_step), Ok(&get_real), Ok(&set_real)) =
             (binding.fmi2DoStep.as_ref(), binding.fmi2GetReal.as_ref(), binding.fmi2SetReal.as_ref())
         else {

@@ -14,24 +14,13 @@ use std::ffi::{c_char, c_void, CStr, CString};
 use std::path::Path;
 use std::sync::Arc;
 
-/// The fmi3 functions the master calls; each must be exported.
-pub const REQUIRED_FUNCTIONS: &[&str] = &[
-    "fmi3GetVersion",
-    "fmi3InstantiateCoSimulation",
-    "fmi3FreeInstance",
-    "fmi3EnterInitializationMode",
-    "fmi3ExitInitializationMode",
-    "fmi3Terminate",
-    "fmi3GetFloat64",
-    "fmi3GetInt32",
-    "fmi3GetBoolean",
-    "fmi3GetString",
-    "fmi3SetFloat64",
-    "fmi3SetInt32",
-    "fmi3SetBoolean",
-    "fmi3SetString",
-    "fmi3DoStep",
-];
+required_functions! { f::Fmi3Binding, fmi3GetVersion() accepts fmi_model_description::is_fmi3, expecting "3.0":
+    fmi3GetVersion, fmi3InstantiateCoSimulation, fmi3FreeInstance,
+    fmi3EnterInitializationMode, fmi3ExitInitializationMode, fmi3Terminate,
+    fmi3GetFloat64, fmi3GetInt32, fmi3GetBoolean, fmi3GetString,
+    fmi3SetFloat64, fmi3SetInt32, fmi3SetBoolean, fmi3SetString,
+    fmi3DoStep,
+}
 
 /// A loaded FMI 3.0 library.
 pub(super) struct Api3 {
@@ -102,34 +91,9 @@ float64_adapter!(get_real_adapter, get_float64, *mut f64);
 float64_adapter!(set_real_adapter, set_float64, *const f64);
 
 impl Api3 {
-    /// Loads `path` (already checked to be a shared library of this machine); `fmu` names the
-    /// archive in errors.
+    /// Loads `path` (see `load_binding`) and resolves the step's calls.
     pub(super) fn load(path: &Path, fmu: &Path) -> Result<Api3, Error> {
-        let binding = unsafe { f::Fmi3Binding::new(path) }
-            .map_err(|e| Error::Config(format!("FMU {}: cannot load {}: {e}", fmu.display(), path.display())))?;
-        let b = &binding;
-        let present = [
-            b.fmi3GetVersion.is_ok(),
-            b.fmi3InstantiateCoSimulation.is_ok(),
-            b.fmi3FreeInstance.is_ok(),
-            b.fmi3EnterInitializationMode.is_ok(),
-            b.fmi3ExitInitializationMode.is_ok(),
-            b.fmi3Terminate.is_ok(),
-            b.fmi3GetFloat64.is_ok(),
-            b.fmi3GetInt32.is_ok(),
-            b.fmi3GetBoolean.is_ok(),
-            b.fmi3GetString.is_ok(),
-            b.fmi3SetFloat64.is_ok(),
-            b.fmi3SetInt32.is_ok(),
-            b.fmi3SetBoolean.is_ok(),
-            b.fmi3SetString.is_ok(),
-            b.fmi3DoStep.is_ok(),
-        ];
-        super::check_exports(REQUIRED_FUNCTIONS, &present, path, fmu)?;
-        let version = unsafe { CStr::from_ptr(binding.fmi3GetVersion()) }.to_string_lossy().into_owned();
-        if !fmi_model_description::is_fmi3(&version) {
-            return config(format!("FMU {}: fmi3GetVersion returns {version:?}, expected \"3.0\"", fmu.display()));
-        }
+        let binding = load_binding(path, fmu)?;
         let (Ok(&do_step), Ok(&get_float64), Ok(&set_float64)) =
             (binding.fmi3DoStep.as_ref(), binding.fmi3GetFloat64.as_ref(), binding.fmi3SetFloat64.as_ref())
         else {

@@ -329,12 +329,7 @@ mod tests {
         fn new(_: &InstanceContext) -> Self {
             Ramp { vars: RampVars::default(), time: 0.0, du: [0.0; 2] }
         }
-        fn vars(&self) -> &RampVars {
-            &self.vars
-        }
-        fn vars_mut(&mut self) -> &mut RampVars {
-            &mut self.vars
-        }
+        crate::vars_in_field!(vars);
         fn initialize(&mut self, t: f64, _: &mut Messages) -> Result<(), String> {
             self.time = t;
             Ok(())
@@ -524,12 +519,7 @@ mod tests {
         fn new(_: &InstanceContext) -> Self {
             Bare(RampVars::default())
         }
-        fn vars(&self) -> &RampVars {
-            &self.0
-        }
-        fn vars_mut(&mut self) -> &mut RampVars {
-            &mut self.0
-        }
+        crate::vars_in_field!(0);
         fn initialize(&mut self, _: f64, _: &mut Messages) -> Result<(), String> {
             Ok(())
         }

@@ -414,10 +414,28 @@ pub(crate) fn set_string_in<M: FmuModel>(args: ValuesCall<*const fmi2String>) ->
     set_values::<M, fmi2String>(args, VarType::String, check, write)
 }
 
-/// The fmi2Get/Set functions: each one's row of the state table and the body it shares with
-/// FMI 3.0.
+/// The scalar Get and Set functions of both versions, a row each: the body both share, the FMI
+/// 2.0 function (its row of the state table, its C values) and the FMI 3.0 one. `$write!`
+/// writes one version's functions from the rows: `fmi2_values!` below, `fmi3_values!` in ffi3.
+macro_rules! scalar_values {
+    ($write:ident) => {
+        $write! {
+            get_real_in::<M>: get_real(fmi2GetReal, *mut fmi2Real), get_float64(fmi3GetFloat64, *mut fmi3Float64);
+            set_real_in::<M>: set_real(fmi2SetReal, *const fmi2Real), set_float64(fmi3SetFloat64, *const fmi3Float64);
+            get_integer_in::<M>: get_integer(fmi2GetInteger, *mut fmi2Integer), get_int32(fmi3GetInt32, *mut fmi3Int32);
+            set_integer_in::<M>: set_integer(fmi2SetInteger, *const fmi2Integer), set_int32(fmi3SetInt32, *const fmi3Int32);
+            get_boolean_in::<M, _>: get_boolean(fmi2GetBoolean, *mut fmi2Boolean), get_boolean(fmi3GetBoolean, *mut Bool);
+            set_boolean_in::<M, _>: set_boolean(fmi2SetBoolean, *const fmi2Boolean), set_boolean(fmi3SetBoolean, *const Bool);
+            get_string_in::<M>: get_string(fmi2GetString, *mut fmi2String), get_string(fmi3GetString, *mut fmi3String);
+            set_string_in::<M>: set_string(fmi2SetString, *const fmi2String), set_string(fmi3SetString, *const fmi3String);
+        }
+    };
+}
+pub(crate) use scalar_values;
+
+/// The fmi2 functions of `scalar_values!`.
 macro_rules! fmi2_values {
-    ($($function:ident($row:ident, $values:ty) => $body:path;)*) => {$(
+    ($($body:path: $function:ident($row:ident, $values:ty), $fmi3:ident($fmi3_row:ident, $fmi3_values:ty);)*) => {$(
         pub unsafe fn $function<M: FmuModel>(
             c: fmi2Component,
             vr: *const fmi2ValueReference,
@@ -429,13 +447,4 @@ macro_rules! fmi2_values {
     )*};
 }
 
-fmi2_values! {
-    get_real(fmi2GetReal, *mut fmi2Real) => get_real_in::<M>;
-    set_real(fmi2SetReal, *const fmi2Real) => set_real_in::<M>;
-    get_integer(fmi2GetInteger, *mut fmi2Integer) => get_integer_in::<M>;
-    set_integer(fmi2SetInteger, *const fmi2Integer) => set_integer_in::<M>;
-    get_boolean(fmi2GetBoolean, *mut fmi2Boolean) => get_boolean_in::<M, _>;
-    set_boolean(fmi2SetBoolean, *const fmi2Boolean) => set_boolean_in::<M, _>;
-    get_string(fmi2GetString, *mut fmi2String) => get_string_in::<M>;
-    set_string(fmi2SetString, *const fmi2String) => set_string_in::<M>;
-}
+scalar_values!(fmi2_values);

@@ -11,8 +11,8 @@ use crate::ffi::instance::{slice, with_allowed};
 use crate::ffi::states::{Api, Call};
 use crate::ffi::types::OK;
 use crate::ffi::values::{
-    get_boolean_in, get_integer_in, get_real_in, get_string_in, not_declared, set_boolean_in, set_integer_in,
-    set_real_in, set_string_in, ValuesCall,
+    get_boolean_in, get_integer_in, get_real_in, get_string_in, not_declared, scalar_values, set_boolean_in,
+    set_integer_in, set_real_in, set_string_in, ValuesCall,
 };
 use crate::ffi::{get_directional_derivative_in, get_output_derivatives_in};
 use crate::FmuModel;
@@ -42,10 +42,10 @@ macro_rules! checked {
     };
 }
 
-/// The fmi3Get/Set functions of the types these FMUs have: each one's row of the state table
-/// and FMI 2.0's body, after the check of nValues.
+/// The fmi3 functions of `scalar_values!` (the types these FMUs have): FMI 2.0's bodies after
+/// the check of nValues.
 macro_rules! fmi3_values {
-    ($($function:ident($row:ident, $values:ty) => $body:path;)*) => {$(
+    ($($body:path: $fmi2:ident($fmi2_row:ident, $fmi2_values:ty), $function:ident($row:ident, $values:ty);)*) => {$(
         pub unsafe fn $function<M: FmuModel>(
             c: fmi3Instance,
             vr: *const fmi3ValueReference,
@@ -59,16 +59,7 @@ macro_rules! fmi3_values {
     )*};
 }
 
-fmi3_values! {
-    get_float64(fmi3GetFloat64, *mut fmi3Float64) => get_real_in::<M>;
-    set_float64(fmi3SetFloat64, *const fmi3Float64) => set_real_in::<M>;
-    get_int32(fmi3GetInt32, *mut fmi3Int32) => get_integer_in::<M>;
-    set_int32(fmi3SetInt32, *const fmi3Int32) => set_integer_in::<M>;
-    get_boolean(fmi3GetBoolean, *mut Bool) => get_boolean_in::<M, Bool>;
-    set_boolean(fmi3SetBoolean, *const Bool) => set_boolean_in::<M, Bool>;
-    get_string(fmi3GetString, *mut fmi3String) => get_string_in::<M>;
-    set_string(fmi3SetString, *const fmi3String) => set_string_in::<M>;
-}
+scalar_values!(fmi3_values);
 
 /// A type this FMU has no variables of (`type_name` as the standard spells it): the state, the
 /// arrays and nValues are checked as for the others, then any value reference is refused.
@@ -117,19 +108,9 @@ pub unsafe fn absent_values<M: FmuModel, T>(
     unsafe { absent::<M>(call, type_of(&call), c, vr, n, !values.is_null(), n_values) }
 }
 
-pub unsafe fn get_binary<M: FmuModel>(
-    c: fmi3Instance,
-    vr: *const fmi3ValueReference,
-    n: usize,
-    sizes: *mut usize,
-    values: *mut fmi3Binary,
-    n_values: usize,
-) -> fmi3Status {
-    let present = !sizes.is_null() && !values.is_null();
-    unsafe { absent::<M>(call3::fmi3GetBinary, "Binary", c, vr, n, present, n_values) }
-}
-
-pub unsafe fn set_binary<M: FmuModel>(
+/// fmi3GetBinary and fmi3SetBinary (a Get's `*mut` arrays coerce to the `*const` here).
+pub unsafe fn binary_values<M: FmuModel>(
+    call: Call,
     c: fmi3Instance,
     vr: *const fmi3ValueReference,
     n: usize,
@@ -138,7 +119,7 @@ pub unsafe fn set_binary<M: FmuModel>(
     n_values: usize,
 ) -> fmi3Status {
     let present = !sizes.is_null() && !values.is_null();
-    unsafe { absent::<M>(call3::fmi3SetBinary, "Binary", c, vr, n, present, n_values) }
+    unsafe { absent::<M>(call, "Binary", c, vr, n, present, n_values) }
 }
 
 pub unsafe fn get_output_derivatives<M: FmuModel>(
