@@ -48,10 +48,7 @@ pub(crate) mod status;
 pub(crate) mod types;
 pub(crate) mod values;
 
-pub use derivatives::{
-    get_directional_derivative, get_directional_derivative_in, get_output_derivatives_in, get_real_output_derivatives,
-    set_real_input_derivatives,
-};
+pub use derivatives::{get_directional_derivative_in, get_output_derivatives_in, set_real_input_derivatives};
 pub use fmi_sys::fmi2::fmi2EventInfo;
 pub use fmu_state::{
     deserialize_fmu_state, deserialize_fmu_state_in, free_fmu_state, free_fmu_state_in, get_fmu_state,

@@ -94,16 +94,6 @@ impl<M: FmuModel> Instance<M> {
 /// Requests per derivative call handled without a heap allocation.
 const ON_STACK: usize = 32;
 
-pub unsafe fn get_real_output_derivatives<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    order: *const fmi2Integer,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    unsafe { get_output_derivatives_in::<M>(call::fmi2GetRealOutputDerivatives, c, vr, n, order, value) }
-}
-
 /// fmi2GetRealOutputDerivatives and fmi3GetOutputDerivatives.
 pub unsafe fn get_output_derivatives_in<M: FmuModel>(
     call: Call,
@@ -227,24 +217,10 @@ impl<M: FmuModel> Instance<M> {
     }
 }
 
-/// fmi2GetDirectionalDerivative (FMI 2.0 section 2.1.9) for co-simulation: the unknowns are Real
-/// outputs, the knowns Real inputs, and dz = J dv with J the model's `output_partial`s (zero
-/// where the ModelStructure declares no dependency).
-pub unsafe fn get_directional_derivative<M: FmuModel>(
-    c: fmi2Component,
-    unknown: *const fmi2ValueReference,
-    n_unknown: usize,
-    known: *const fmi2ValueReference,
-    n_known: usize,
-    dv_known: *const fmi2Real,
-    dv_unknown: *mut fmi2Real,
-) -> fmi2Status {
-    let call = call::fmi2GetDirectionalDerivative;
-    unsafe { get_directional_derivative_in::<M>(call, c, unknown, n_unknown, known, n_known, dv_known, dv_unknown) }
-}
-
-/// fmi2GetDirectionalDerivative and fmi3GetDirectionalDerivative (seed = dvKnown, sensitivity =
-/// dvUnknown).
+/// fmi2GetDirectionalDerivative (FMI 2.0 section 2.1.9) and fmi3GetDirectionalDerivative (seed =
+/// dvKnown, sensitivity = dvUnknown) for co-simulation: the unknowns are Real outputs, the
+/// knowns Real inputs, and dz = J dv with J the model's `output_partial`s (zero where the
+/// ModelStructure declares no dependency).
 #[allow(clippy::too_many_arguments)] // the standard's signature and the call
 pub unsafe fn get_directional_derivative_in<M: FmuModel>(
     call: Call,
@@ -404,8 +380,10 @@ mod tests {
     fn get(inst: &mut Instance<Ramp>, vrs: &[u32], orders: &[i32]) -> (fmi2Status, Vec<f64>) {
         let mut v = vec![f64::NAN; vrs.len()];
         let c = inst as *mut Instance<Ramp> as fmi2Component;
-        let s =
-            unsafe { get_real_output_derivatives::<Ramp>(c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), v.as_mut_ptr()) };
+        let row = call::fmi2GetRealOutputDerivatives;
+        let s = unsafe {
+            get_output_derivatives_in::<Ramp>(row, c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), v.as_mut_ptr())
+        };
         (s, v)
     }
 
@@ -431,8 +409,9 @@ mod tests {
             assert!(v.iter().all(|x| x.is_nan()), "a refused call wrote {v:?}");
         }
         let c = &mut *inst as *mut Instance<Ramp> as fmi2Component;
+        let row = call::fmi2GetRealOutputDerivatives;
         let s = unsafe {
-            get_real_output_derivatives::<Ramp>(c, std::ptr::null(), 1, std::ptr::null(), std::ptr::null_mut())
+            get_output_derivatives_in::<Ramp>(row, c, std::ptr::null(), 1, std::ptr::null(), std::ptr::null_mut())
         };
         assert_eq!(s, ERROR);
         // Not in Instantiated or Initialization Mode (the table's row).
@@ -465,8 +444,10 @@ mod tests {
     fn directional(inst: &mut Instance<Ramp>, z: &[u32], v: &[u32], dv: &[f64]) -> (fmi2Status, Vec<f64>) {
         let mut dz = vec![f64::NAN; z.len()];
         let c = inst as *mut Instance<Ramp> as fmi2Component;
+        let row = call::fmi2GetDirectionalDerivative;
         let s = unsafe {
-            get_directional_derivative::<Ramp>(
+            get_directional_derivative_in::<Ramp>(
+                row,
                 c,
                 z.as_ptr(),
                 z.len(),
@@ -501,8 +482,18 @@ mod tests {
             assert!(dz.iter().all(|x| x.is_nan()), "a refused call wrote {dz:?}");
         }
         let c = &mut *inst as *mut Instance<Ramp> as fmi2Component;
+        let row = call::fmi2GetDirectionalDerivative;
         let s = unsafe {
-            get_directional_derivative::<Ramp>(c, &y, 1, std::ptr::null(), 1, std::ptr::null(), std::ptr::null_mut())
+            get_directional_derivative_in::<Ramp>(
+                row,
+                c,
+                &y,
+                1,
+                std::ptr::null(),
+                1,
+                std::ptr::null(),
+                std::ptr::null_mut(),
+            )
         };
         assert_eq!(s, ERROR);
     }
