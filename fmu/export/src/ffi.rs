@@ -58,8 +58,8 @@ pub use fmu_state::{
 pub use instance::Instance;
 pub use lifecycle::{
     cancel_step, do_step, enter_initialization_mode, exit_initialization_mode, exit_initialization_mode_in,
-    free_instance, free_instance_in, get_types_platform, get_version, instantiate, reset, reset_in, set_debug_logging,
-    set_debug_logging_in, setup_experiment, terminate, terminate_in, unsupported,
+    free_instance, free_instance_in, get_types_platform, get_version, instantiate, reset_in, set_debug_logging,
+    set_debug_logging_in, setup_experiment, terminate_in, unsupported,
 };
 pub use model_exchange::{
     completed_integrator_step, completed_integrator_step_in, enter_mode_in, get_continuous_states_in, get_count_in,

@@ -4,7 +4,7 @@
 //! bodies that take a `Call` are FMI 3.0's too (`ffi3`).
 
 use super::fmu_state;
-use super::instance::{c_str, instance, slice, with_instance, wrong_api, Instance, Snapshot, COOKIE};
+use super::instance::{c_str, instance, slice, with_allowed, with_instance, wrong_api, Instance, Snapshot, COOKIE};
 use super::logging::{install_panic_hook, Cat, Logger, Sink};
 use super::model_exchange::state_references;
 use super::resource_uri::resource_dir;
@@ -176,10 +176,7 @@ pub unsafe fn set_debug_logging_in<M: FmuModel>(
     n: usize,
     categories: *const fmi2String,
 ) -> fmi2Status {
-    with_instance::<M>(c, call.name, |inst| {
-        if let Err(s) = inst.require(call.name, call.allowed) {
-            return s;
-        }
+    with_allowed::<M>(c, call, |inst| {
         let Some(names) = (unsafe { slice(categories, n) }) else {
             return inst.error(&format!("{}: categories is NULL but nCategories > 0", call.name));
         };
@@ -224,22 +221,14 @@ pub unsafe fn setup_experiment<M: FmuModel>(
     stop_time: fmi2Real,
 ) -> fmi2Status {
     let call = call::fmi2SetupExperiment;
-    with_instance::<M>(c, call.name, |inst| {
-        if let Err(s) = inst.require(call.name, call.allowed) {
-            return s;
-        }
+    with_allowed::<M>(c, call, |inst| {
         inst.set_experiment(call.name, start_time, (stop_time_defined != 0).then_some(stop_time))
     })
 }
 
 pub unsafe fn enter_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Status {
     let call = call::fmi2EnterInitializationMode;
-    with_instance::<M>(c, call.name, |inst| {
-        if let Err(s) = inst.require(call.name, call.allowed) {
-            return s;
-        }
-        inst.enter_initialization()
-    })
+    with_allowed::<M>(c, call, |inst| inst.enter_initialization())
 }
 
 pub unsafe fn exit_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Status {
@@ -277,29 +266,15 @@ pub unsafe fn exit_initialization_mode_in<M: FmuModel>(call: Call, c: fmi2Compon
     })
 }
 
-pub unsafe fn terminate<M: FmuModel>(c: fmi2Component) -> fmi2Status {
-    unsafe { terminate_in::<M>(call::fmi2Terminate, c) }
-}
-
 pub unsafe fn terminate_in<M: FmuModel>(call: Call, c: fmi2Component) -> fmi2Status {
-    with_instance::<M>(c, call.name, |inst| {
-        if let Err(s) = inst.require(call.name, call.allowed) {
-            return s;
-        }
+    with_allowed::<M>(c, call, |inst| {
         inst.live.machine = Machine::Terminated;
         OK
     })
 }
 
-pub unsafe fn reset<M: FmuModel>(c: fmi2Component) -> fmi2Status {
-    unsafe { reset_in::<M>(call::fmi2Reset, c) }
-}
-
 pub unsafe fn reset_in<M: FmuModel>(call: Call, c: fmi2Component) -> fmi2Status {
-    with_instance::<M>(c, call.name, |inst| {
-        if let Err(s) = inst.require(call.name, call.allowed) {
-            return s;
-        }
+    with_allowed::<M>(c, call, |inst| {
         inst.live = Snapshot::start(M::new(&inst.context));
         OK
     })
