@@ -42,7 +42,7 @@ use fmi2::{Api2, Instance2};
 use fmi3::{Api3, Instance3};
 use fmi_model_description::{ModelDescription, ScalarVariable};
 use fmi_sys::fmi2 as f;
-use std::ffi::{c_char, CString};
+use std::ffi::{c_char, c_void, CString};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -175,6 +175,21 @@ fn fmi2_platform_folder() -> &'static str {
         "win32"
     } else {
         "darwin64"
+    }
+}
+
+/// A function of the step, resolved once (the binding's methods look the symbol up on every
+/// call); `load_binding` has checked it is exported.
+fn resolved<F: Copy>(symbol: Result<&F, &libloading::Error>, fmu: &Path) -> Result<F, Error> {
+    symbol.copied().map_err(|e| Error::Config(format!("FMU {}: cannot resolve a step function: {e}", fmu.display())))
+}
+
+/// Frees an instance handle once: `free` gets it unless it is null already, and it is null
+/// afterwards (so a second free, or Drop after an explicit free, does nothing).
+fn free_once(handle: &mut *mut c_void, free: impl FnOnce(*mut c_void)) {
+    let taken = std::mem::replace(handle, std::ptr::null_mut());
+    if !taken.is_null() {
+        free(taken);
     }
 }
 

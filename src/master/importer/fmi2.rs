@@ -29,14 +29,13 @@ impl Api2 {
     /// Loads `path` (see `load_binding`) and resolves the step's calls.
     pub(super) fn load(path: &Path, fmu: &Path) -> Result<Api2, Error> {
         let binding = load_binding(path, fmu)?;
-        let (Ok(&do_step), Ok(&get_real), Ok(&set_real)) =
-            (binding.fmi2DoStep.as_ref(), binding.fmi2GetReal.as_ref(), binding.fmi2SetReal.as_ref())
-        else {
-            return config(format!("FMU {}: cannot resolve fmi2DoStep, fmi2GetReal and fmi2SetReal", fmu.display()));
+        let hot = StepFunctions {
+            do_step: super::resolved(binding.fmi2DoStep.as_ref(), fmu)?,
+            get_real: super::resolved(binding.fmi2GetReal.as_ref(), fmu)?,
+            set_real: super::resolved(binding.fmi2SetReal.as_ref(), fmu)?,
+            get_output_derivatives: binding.fmi2GetRealOutputDerivatives.as_ref().ok().copied(),
+            set_input_derivatives: binding.fmi2SetRealInputDerivatives.as_ref().ok().copied(),
         };
-        let get_output_derivatives = binding.fmi2GetRealOutputDerivatives.as_ref().ok().copied();
-        let set_input_derivatives = binding.fmi2SetRealInputDerivatives.as_ref().ok().copied();
-        let hot = StepFunctions { do_step, get_real, set_real, get_output_derivatives, set_input_derivatives };
         Ok(Api2 { binding, hot })
     }
 }
@@ -129,9 +128,6 @@ impl Instance2 {
 
     /// fmi2FreeInstance; the instance is not used again.
     pub(super) fn free(&mut self) {
-        if !self.component.is_null() {
-            unsafe { self.api.binding.fmi2FreeInstance(self.component) };
-            self.component = std::ptr::null_mut();
-        }
+        super::free_once(&mut self.component, |handle| unsafe { self.api.binding.fmi2FreeInstance(handle) });
     }
 }

@@ -94,15 +94,14 @@ impl Api3 {
     /// Loads `path` (see `load_binding`) and resolves the step's calls.
     pub(super) fn load(path: &Path, fmu: &Path) -> Result<Api3, Error> {
         let binding = load_binding(path, fmu)?;
-        let (Ok(&do_step), Ok(&get_float64), Ok(&set_float64)) =
-            (binding.fmi3DoStep.as_ref(), binding.fmi3GetFloat64.as_ref(), binding.fmi3SetFloat64.as_ref())
-        else {
-            return config(format!(
-                "FMU {}: cannot resolve fmi3DoStep, fmi3GetFloat64 and fmi3SetFloat64",
-                fmu.display()
-            ));
-        };
-        Ok(Api3 { binding, step: Step3 { do_step, get_float64, set_float64 } })
+        Ok(Api3 {
+            step: Step3 {
+                do_step: super::resolved(binding.fmi3DoStep.as_ref(), fmu)?,
+                get_float64: super::resolved(binding.fmi3GetFloat64.as_ref(), fmu)?,
+                set_float64: super::resolved(binding.fmi3SetFloat64.as_ref(), fmu)?,
+            },
+            binding,
+        })
     }
 }
 
@@ -272,9 +271,6 @@ impl Instance3 {
 
     /// fmi3FreeInstance; the instance is not used again.
     pub(super) fn free(&mut self) {
-        if !self.instance.is_null() {
-            unsafe { self.api.binding.fmi3FreeInstance(self.instance) };
-            self.instance = std::ptr::null_mut();
-        }
+        super::free_once(&mut self.instance, |handle| unsafe { self.api.binding.fmi3FreeInstance(handle) });
     }
 }
