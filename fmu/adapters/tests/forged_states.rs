@@ -41,20 +41,23 @@ fn motor_with_a_forged_internal_solver_step_refuses_the_step() {
     refused(m.check_step(1e-3));
 }
 
-#[test]
-fn one_dof_with_a_forged_internal_solver_step_refuses_the_step() {
-    let m: OneDofFmu = initialized();
+/// A model whose internal solver step is private: initialized, it accepts a step; forged
+/// (see `forge`) from the variable `solver_step` gives, it refuses the same step.
+fn forged_internal_solver_step_refuses_the_step<M: FmuModel>(solver_step: fn(&M) -> f64) {
+    let m: M = initialized();
     assert!(m.check_step(1e-3).is_ok());
-    let forged: OneDofFmu = forge(&m, m.vars.p.solver_step);
+    let forged: M = forge(&m, solver_step(&m));
     refused(forged.check_step(1e-3));
 }
 
 #[test]
+fn one_dof_with_a_forged_internal_solver_step_refuses_the_step() {
+    forged_internal_solver_step_refuses_the_step::<OneDofFmu>(|m| m.vars.p.solver_step);
+}
+
+#[test]
 fn platform_with_a_forged_internal_solver_step_refuses_the_step() {
-    let m: PlatformFmu = initialized();
-    assert!(m.check_step(1e-3).is_ok());
-    let forged: PlatformFmu = forge(&m, m.vars.p.solver_step);
-    refused(forged.check_step(1e-3));
+    forged_internal_solver_step_refuses_the_step::<PlatformFmu>(|m| m.vars.p.solver_step);
 }
 
 #[test]
