@@ -52,12 +52,7 @@ impl FmuModel for VibrationMotorFmu {
     type Vars = MotorVariables;
 
     fn info() -> ModelInfo {
-        ModelInfo {
-            model_identifier: "VibrationMotor",
-            description: DOC.description,
-            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 0.2, step_size: 1e-5 },
-            documentation_html: DOC.body,
-        }
+        DOC.info("VibrationMotor", DefaultExperiment { start_time: 0.0, stop_time: 0.2, step_size: 1e-5 })
     }
 
     fn new(_context: &InstanceContext) -> Self {
@@ -66,13 +61,7 @@ impl FmuModel for VibrationMotorFmu {
         Self { vars, motor, input_derivatives: InputDerivatives::default(), mode: RotorMode::Stuck }
     }
 
-    fn vars(&self) -> &MotorVariables {
-        &self.vars
-    }
-
-    fn vars_mut(&mut self) -> &mut MotorVariables {
-        &mut self.vars
-    }
+    fmi_export::vars_in_field!(vars);
 
     fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         let params = self.vars.p.clone();

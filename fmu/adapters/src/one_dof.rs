@@ -36,25 +36,14 @@ impl FmuModel for OneDofFmu {
     type Vars = OneDofVariables;
 
     fn info() -> ModelInfo {
-        ModelInfo {
-            model_identifier: "OneDof",
-            description: DOC.description,
-            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 0.1, step_size: 1e-5 },
-            documentation_html: DOC.body,
-        }
+        DOC.info("OneDof", DefaultExperiment { start_time: 0.0, stop_time: 0.1, step_size: 1e-5 })
     }
 
     fn new(_context: &InstanceContext) -> Self {
         Self { vars: OneDofVariables::default(), block: None }
     }
 
-    fn vars(&self) -> &OneDofVariables {
-        &self.vars
-    }
-
-    fn vars_mut(&mut self) -> &mut OneDofVariables {
-        &mut self.vars
-    }
+    fmi_export::vars_in_field!(vars);
 
     fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         let params = self.vars.p.clone();

@@ -93,12 +93,7 @@ impl FmuModel for PlatformFmu {
     type Vars = PlatformVariables;
 
     fn info() -> ModelInfo {
-        ModelInfo {
-            model_identifier: "Platform",
-            description: DOC.description,
-            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 0.5, step_size: 1e-5 },
-            documentation_html: DOC.body,
-        }
+        DOC.info("Platform", DefaultExperiment { start_time: 0.0, stop_time: 0.5, step_size: 1e-5 })
     }
 
     fn new(_context: &InstanceContext) -> Self {
@@ -111,13 +106,7 @@ impl FmuModel for PlatformFmu {
         }
     }
 
-    fn vars(&self) -> &PlatformVariables {
-        &self.vars
-    }
-
-    fn vars_mut(&mut self) -> &mut PlatformVariables {
-        &mut self.vars
-    }
+    fmi_export::vars_in_field!(vars);
 
     fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         self.platform = Some(Platform::new(self.vars.p.clone())?);

@@ -102,12 +102,7 @@ impl FmuModel for PositionControllerFmu {
     type Vars = PositionControllerVariables;
 
     fn info() -> ModelInfo {
-        ModelInfo {
-            model_identifier: "PositionController",
-            description: DOC.description,
-            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-5 },
-            documentation_html: DOC.body,
-        }
+        DOC.info("PositionController", DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-5 })
     }
 
     fn new(context: &InstanceContext) -> Self {
@@ -123,13 +118,7 @@ impl FmuModel for PositionControllerFmu {
         self.resource_dir = context.resource_dir.clone();
     }
 
-    fn vars(&self) -> &PositionControllerVariables {
-        &self.vars
-    }
-
-    fn vars_mut(&mut self) -> &mut PositionControllerVariables {
-        &mut self.vars
-    }
+    fmi_export::vars_in_field!(vars);
 
     fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         let path = self.table_path()?;

@@ -69,12 +69,7 @@ impl FmuModel for SpeedControllerFmu {
     type Vars = SpeedControllerVariables;
 
     fn info() -> ModelInfo {
-        ModelInfo {
-            model_identifier: "SpeedController",
-            description: DOC.description,
-            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 0.1, step_size: 1e-5 },
-            documentation_html: DOC.body,
-        }
+        DOC.info("SpeedController", DefaultExperiment { start_time: 0.0, stop_time: 0.1, step_size: 1e-5 })
     }
 
     fn new(_context: &InstanceContext) -> Self {
@@ -87,13 +82,7 @@ impl FmuModel for SpeedControllerFmu {
         }
     }
 
-    fn vars(&self) -> &SpeedControllerVariables {
-        &self.vars
-    }
-
-    fn vars_mut(&mut self) -> &mut SpeedControllerVariables {
-        &mut self.vars
-    }
+    fmi_export::vars_in_field!(vars);
 
     fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         self.controller = SpeedController::new(self.vars.p.clone())?;

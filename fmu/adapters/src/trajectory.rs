@@ -30,12 +30,7 @@ impl FmuModel for TrajectoryFmu {
     type Vars = TrajectoryVariables;
 
     fn info() -> ModelInfo {
-        ModelInfo {
-            model_identifier: "TrajectoryGenerator",
-            description: DOC.description,
-            default_experiment: DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-3 },
-            documentation_html: DOC.body,
-        }
+        DOC.info("TrajectoryGenerator", DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-3 })
     }
 
     fn new(_context: &InstanceContext) -> Self {
@@ -43,13 +38,7 @@ impl FmuModel for TrajectoryFmu {
         Self { vars: TrajectoryVariables::default(), trajectory, time: 0.0 }
     }
 
-    fn vars(&self) -> &TrajectoryVariables {
-        &self.vars
-    }
-
-    fn vars_mut(&mut self) -> &mut TrajectoryVariables {
-        &mut self.vars
-    }
+    fmi_export::vars_in_field!(vars);
 
     fn initialize(&mut self, start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         self.trajectory = Trajectory::new(self.vars.p.clone())?;
