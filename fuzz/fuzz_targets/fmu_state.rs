@@ -37,7 +37,7 @@ unsafe fn instantiate<M: FmuModel>() -> fmi2Component {
     let c = unsafe { ffi::instantiate::<M>(c"fuzz".as_ptr(), 1, guid.as_ptr(), res.as_ptr(), &CALLBACKS, 0, 0) };
     assert!(!c.is_null());
     unsafe {
-        assert_eq!(ffi::setup_experiment::<M>(c, 0, 0.0, 0.0, 0, 0.0), OK);
+        assert_eq!(ffi::setup_experiment::<M>(c, 0.0, None), OK);
         assert_eq!(ffi::enter_initialization_mode::<M>(c), OK);
         assert_eq!(ffi::exit_initialization_mode::<M>(c), OK);
     }

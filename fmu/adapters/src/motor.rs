@@ -49,8 +49,6 @@ impl VibrationMotorFmu {
 }
 
 impl FmuModel for VibrationMotorFmu {
-    type Vars = MotorVariables;
-
     fn info() -> ModelInfo {
         DOC.info("VibrationMotor", DefaultExperiment { start_time: 0.0, stop_time: 0.2, step_size: 1e-5 })
     }
@@ -61,7 +59,7 @@ impl FmuModel for VibrationMotorFmu {
         Self { vars, motor, input_derivatives: InputDerivatives::default(), mode: RotorMode::Stuck }
     }
 
-    fmi_export::vars_in_field!(vars);
+    fmi_export::vars_in_field!(vars: MotorVariables);
 
     fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         let params = self.vars.p.clone();

@@ -33,8 +33,6 @@ pub struct OneDofFmu {
 }
 
 impl FmuModel for OneDofFmu {
-    type Vars = OneDofVariables;
-
     fn info() -> ModelInfo {
         DOC.info("OneDof", DefaultExperiment { start_time: 0.0, stop_time: 0.1, step_size: 1e-5 })
     }
@@ -43,7 +41,7 @@ impl FmuModel for OneDofFmu {
         Self { vars: OneDofVariables::default(), block: None }
     }
 
-    fmi_export::vars_in_field!(vars);
+    fmi_export::vars_in_field!(vars: OneDofVariables);
 
     fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         let params = self.vars.p.clone();

@@ -90,8 +90,6 @@ impl PlatformFmu {
 }
 
 impl FmuModel for PlatformFmu {
-    type Vars = PlatformVariables;
-
     fn info() -> ModelInfo {
         DOC.info("Platform", DefaultExperiment { start_time: 0.0, stop_time: 0.5, step_size: 1e-5 })
     }
@@ -106,7 +104,7 @@ impl FmuModel for PlatformFmu {
         }
     }
 
-    fmi_export::vars_in_field!(vars);
+    fmi_export::vars_in_field!(vars: PlatformVariables);
 
     fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         self.platform = Some(Platform::new(self.vars.p.clone())?);

@@ -99,8 +99,6 @@ impl PositionControllerFmu {
 }
 
 impl FmuModel for PositionControllerFmu {
-    type Vars = PositionControllerVariables;
-
     fn info() -> ModelInfo {
         DOC.info("PositionController", DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-5 })
     }
@@ -118,7 +116,7 @@ impl FmuModel for PositionControllerFmu {
         self.resource_dir = context.resource_dir.clone();
     }
 
-    fmi_export::vars_in_field!(vars);
+    fmi_export::vars_in_field!(vars: PositionControllerVariables);
 
     fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         let path = self.table_path()?;

@@ -66,8 +66,6 @@ impl SpeedControllerFmu {
 }
 
 impl FmuModel for SpeedControllerFmu {
-    type Vars = SpeedControllerVariables;
-
     fn info() -> ModelInfo {
         DOC.info("SpeedController", DefaultExperiment { start_time: 0.0, stop_time: 0.1, step_size: 1e-5 })
     }
@@ -82,7 +80,7 @@ impl FmuModel for SpeedControllerFmu {
         }
     }
 
-    fmi_export::vars_in_field!(vars);
+    fmi_export::vars_in_field!(vars: SpeedControllerVariables);
 
     fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         self.controller = SpeedController::new(self.vars.p.clone())?;

@@ -27,8 +27,6 @@ pub struct TrajectoryFmu {
 }
 
 impl FmuModel for TrajectoryFmu {
-    type Vars = TrajectoryVariables;
-
     fn info() -> ModelInfo {
         DOC.info("TrajectoryGenerator", DefaultExperiment { start_time: 0.0, stop_time: 1.0, step_size: 1e-3 })
     }
@@ -38,7 +36,7 @@ impl FmuModel for TrajectoryFmu {
         Self { vars: TrajectoryVariables::default(), trajectory, time: 0.0 }
     }
 
-    fmi_export::vars_in_field!(vars);
+    fmi_export::vars_in_field!(vars: TrajectoryVariables);
 
     fn initialize(&mut self, start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         self.trajectory = Trajectory::new(self.vars.p.clone())?;

@@ -85,15 +85,17 @@ pub struct EventUpdate {
     pub next_event_time: Option<f64>,
 }
 
-/// `FmuModel::vars` and `vars_mut` of a model that keeps its declared variables in the field
-/// `$field`: `fmi_export::vars_in_field!(vars);` inside the `impl FmuModel`.
+/// `FmuModel::Vars`, `vars` and `vars_mut` of a model that keeps its declared variables, of
+/// type `$vars`, in the field `$field`: `fmi_export::vars_in_field!(vars: MyVariables);` inside
+/// the `impl FmuModel`.
 #[macro_export]
 macro_rules! vars_in_field {
-    ($field:tt) => {
-        fn vars(&self) -> &Self::Vars {
+    ($field:tt: $vars:ty) => {
+        type Vars = $vars;
+        fn vars(&self) -> &$vars {
             &self.$field
         }
-        fn vars_mut(&mut self) -> &mut Self::Vars {
+        fn vars_mut(&mut self) -> &mut $vars {
             &mut self.$field
         }
     };
@@ -110,8 +112,8 @@ pub trait FmuModel: Clone + Send + Serialize + DeserializeOwned + 'static {
     /// A fresh instance holding the start values.
     fn new(context: &InstanceContext) -> Self;
 
-    /// The declared variables (`vars_in_field!` writes this and `vars_mut` for a model that
-    /// keeps them in one field).
+    /// The declared variables (`vars_in_field!` writes this, `vars_mut` and `Vars` for a model
+    /// that keeps them in one field).
     fn vars(&self) -> &Self::Vars;
     fn vars_mut(&mut self) -> &mut Self::Vars;
 

@@ -35,7 +35,6 @@ pub struct TestModel {
 }
 
 impl FmuModel for TestModel {
-    type Vars = TestVars;
     fn info() -> ModelInfo {
         ModelInfo {
             model_identifier: "MiriTest",
@@ -47,7 +46,7 @@ impl FmuModel for TestModel {
     fn new(_context: &InstanceContext) -> Self {
         TestModel { vars: TestVars::default(), history: Vec::new() }
     }
-    fmi_export::vars_in_field!(vars);
+    fmi_export::vars_in_field!(vars: TestVars);
     fn initialize(&mut self, _start_time: f64, _messages: &mut Messages) -> Result<(), String> {
         if self.vars.count < 0 {
             return Err("count must be >= 0".into());

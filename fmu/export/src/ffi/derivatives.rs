@@ -293,7 +293,6 @@ mod tests {
     }
 
     impl FmuModel for Ramp {
-        type Vars = RampVars;
         fn info() -> ModelInfo {
             ModelInfo {
                 model_identifier: "Ramp",
@@ -305,7 +304,7 @@ mod tests {
         fn new(_: &InstanceContext) -> Self {
             Ramp { vars: RampVars::default(), time: 0.0, du: [0.0; 2] }
         }
-        crate::vars_in_field!(vars);
+        crate::vars_in_field!(vars: RampVars);
         fn initialize(&mut self, t: f64, _: &mut Messages) -> Result<(), String> {
             self.time = t;
             Ok(())
@@ -503,14 +502,13 @@ mod tests {
     struct Bare(RampVars);
 
     impl FmuModel for Bare {
-        type Vars = RampVars;
         fn info() -> ModelInfo {
             Ramp::info()
         }
         fn new(_: &InstanceContext) -> Self {
             Bare(RampVars::default())
         }
-        crate::vars_in_field!(0);
+        crate::vars_in_field!(0: RampVars);
         fn initialize(&mut self, _: f64, _: &mut Messages) -> Result<(), String> {
             Ok(())
         }

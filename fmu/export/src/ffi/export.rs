@@ -21,7 +21,7 @@ macro_rules! export_fmu {
             #[no_mangle] pub unsafe extern "C" fn fmi2SetDebugLogging(c: fmi2Component, on: fmi2Boolean, n: usize, cats: *const fmi2String) -> fmi2Status { unsafe { ffi::set_debug_logging::<M>(c, on, n, cats) } }
             #[no_mangle] pub unsafe extern "C" fn fmi2Instantiate(name: fmi2String, ty: fmi2Type, guid: fmi2String, res: fmi2String, functions: *const fmi2CallbackFunctions, visible: fmi2Boolean, logging: fmi2Boolean) -> fmi2Component { unsafe { ffi::instantiate::<M>(name, ty, guid, res, functions, visible, logging) } }
             #[no_mangle] pub unsafe extern "C" fn fmi2FreeInstance(c: fmi2Component) { unsafe { ffi::free_instance::<M>(c) } }
-            #[no_mangle] pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, tol_def: fmi2Boolean, tol: fmi2Real, start: fmi2Real, stop_def: fmi2Boolean, stop: fmi2Real) -> fmi2Status { unsafe { ffi::setup_experiment::<M>(c, tol_def, tol, start, stop_def, stop) } }
+            #[no_mangle] pub unsafe extern "C" fn fmi2SetupExperiment(c: fmi2Component, _tol_def: fmi2Boolean, _tol: fmi2Real, start: fmi2Real, stop_def: fmi2Boolean, stop: fmi2Real) -> fmi2Status { unsafe { ffi::setup_experiment::<M>(c, start, (stop_def != 0).then_some(stop)) } }
             #[no_mangle] pub unsafe extern "C" fn fmi2EnterInitializationMode(c: fmi2Component) -> fmi2Status { unsafe { ffi::enter_initialization_mode::<M>(c) } }
             #[no_mangle] pub unsafe extern "C" fn fmi2ExitInitializationMode(c: fmi2Component) -> fmi2Status { unsafe { ffi::exit_initialization_mode::<M>(c) } }
             #[no_mangle] pub unsafe extern "C" fn fmi2Terminate(c: fmi2Component) -> fmi2Status { unsafe { ffi::terminate_in::<M>(call::fmi2Terminate, c) } }

@@ -212,18 +212,11 @@ impl<M: FmuModel> Instance<M> {
     }
 }
 
-pub unsafe fn setup_experiment<M: FmuModel>(
-    c: fmi2Component,
-    _tolerance_defined: fmi2Boolean,
-    _tolerance: fmi2Real,
-    start_time: fmi2Real,
-    stop_time_defined: fmi2Boolean,
-    stop_time: fmi2Real,
-) -> fmi2Status {
+/// fmi2SetupExperiment, its stop time where defined (`export.rs` passes the C arguments on; the
+/// tolerance is not used: the models have no error control of their own).
+pub unsafe fn setup_experiment<M: FmuModel>(c: fmi2Component, start_time: f64, stop_time: Option<f64>) -> fmi2Status {
     let call = call::fmi2SetupExperiment;
-    with_allowed::<M>(c, call, |inst| {
-        inst.set_experiment(call.name, start_time, (stop_time_defined != 0).then_some(stop_time))
-    })
+    with_allowed::<M>(c, call, |inst| inst.set_experiment(call.name, start_time, stop_time))
 }
 
 pub unsafe fn enter_initialization_mode<M: FmuModel>(c: fmi2Component) -> fmi2Status {

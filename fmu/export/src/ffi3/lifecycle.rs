@@ -132,17 +132,16 @@ pub unsafe fn refuse<M: FmuModel>(c: fmi3Instance, call: &'static str) -> fmi3St
     unsafe { unsupported::<M>(c, call, why) }
 }
 
+/// fmi3EnterInitializationMode, its stop time where defined (`export.rs` passes the C arguments
+/// on; the tolerance is not used, as in FMI 2.0's fmi2SetupExperiment).
 pub unsafe fn enter_initialization_mode<M: FmuModel>(
     c: fmi3Instance,
-    _tolerance_defined: Bool,
-    _tolerance: fmi3Float64,
-    start_time: fmi3Float64,
-    stop_time_defined: Bool,
-    stop_time: fmi3Float64,
+    start_time: f64,
+    stop_time: Option<f64>,
 ) -> fmi3Status {
     let call = call3::fmi3EnterInitializationMode;
     with_allowed::<M>(c, call, |inst| {
-        let status = inst.set_experiment(call.name, start_time, (stop_time_defined != 0).then_some(stop_time));
+        let status = inst.set_experiment(call.name, start_time, stop_time);
         if status != OK {
             return status;
         }
