@@ -6,6 +6,31 @@
 //! two. The FMI 2 logger callback is C (`logger.c`), since it is variadic; it expands the
 //! printf message and passes the text back here. FMI 3's is plain, in [`fmi3`].
 
+/// One version's `REQUIRED_FUNCTIONS` (the functions the master calls: a library must export
+/// each) and `load_binding`, which loads a library with all of them and the version expected,
+/// from one list.
+macro_rules! required_functions {
+    ($binding:ty, $get_version:ident() accepts $accepts:expr, expecting $expected:literal: $($function:ident),* $(,)?) => {
+        /// The functions the master calls; each must be exported.
+        pub const REQUIRED_FUNCTIONS: &[&str] = &[$(stringify!($function)),*];
+
+        /// Loads `path` (already checked to be a shared library of this machine) and checks
+        /// that it exports every required function and answers the version expected; `fmu`
+        /// names the archive in errors.
+        fn load_binding(path: &Path, fmu: &Path) -> Result<$binding, Error> {
+            let binding = unsafe { <$binding>::new(path) }
+                .map_err(|e| Error::Config(format!("FMU {}: cannot load {}: {e}", fmu.display(), path.display())))?;
+            super::check_exports(REQUIRED_FUNCTIONS, &[$(binding.$function.is_ok()),*], path, fmu)?;
+            let version = unsafe { CStr::from_ptr(binding.$get_version()) }.to_string_lossy().into_owned();
+            if !($accepts)(version.as_str()) {
+                let call = stringify!($get_version);
+                return config(format!("FMU {}: {call} returns {version:?}, expected \"{}\"", fmu.display(), $expected));
+            }
+            Ok(binding)
+        }
+    };
+}
+
 mod fmi2;
 mod fmi3;
 #[cfg(feature = "model-exchange")]
@@ -17,7 +42,7 @@ use fmi2::{Api2, Instance2};
 use fmi3::{Api3, Instance3};
 use fmi_model_description::{ModelDescription, ScalarVariable};
 use fmi_sys::fmi2 as f;
-use std::ffi::{c_char, CString};
+use std::ffi::{c_char, c_void, CString};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -150,6 +175,21 @@ fn fmi2_platform_folder() -> &'static str {
         "win32"
     } else {
         "darwin64"
+    }
+}
+
+/// A function of the step, resolved once (the binding's methods look the symbol up on every
+/// call); `load_binding` has checked it is exported.
+fn resolved<F: Copy>(symbol: Result<&F, &libloading::Error>, fmu: &Path) -> Result<F, Error> {
+    symbol.copied().map_err(|e| Error::Config(format!("FMU {}: cannot resolve a step function: {e}", fmu.display())))
+}
+
+/// Frees an instance handle once: `free` gets it unless it is null already, and it is null
+/// afterwards (so a second free, or Drop after an explicit free, does nothing).
+fn free_once(handle: &mut *mut c_void, free: impl FnOnce(*mut c_void)) {
+    let taken = std::mem::replace(handle, std::ptr::null_mut());
+    if !taken.is_null() {
+        free(taken);
     }
 }
 

@@ -48,10 +48,7 @@ pub(crate) mod status;
 pub(crate) mod types;
 pub(crate) mod values;
 
-pub use derivatives::{
-    get_directional_derivative, get_directional_derivative_in, get_output_derivatives_in, get_real_output_derivatives,
-    set_real_input_derivatives,
-};
+pub use derivatives::{get_directional_derivative_in, get_output_derivatives_in, set_real_input_derivatives};
 pub use fmi_sys::fmi2::fmi2EventInfo;
 pub use fmu_state::{
     deserialize_fmu_state, deserialize_fmu_state_in, free_fmu_state, free_fmu_state_in, get_fmu_state,
@@ -61,8 +58,8 @@ pub use fmu_state::{
 pub use instance::Instance;
 pub use lifecycle::{
     cancel_step, do_step, enter_initialization_mode, exit_initialization_mode, exit_initialization_mode_in,
-    free_instance, free_instance_in, get_types_platform, get_version, instantiate, reset, reset_in, set_debug_logging,
-    set_debug_logging_in, setup_experiment, terminate, terminate_in, unsupported,
+    free_instance, free_instance_in, get_types_platform, get_version, instantiate, reset_in, set_debug_logging,
+    set_debug_logging_in, setup_experiment, terminate_in, unsupported,
 };
 pub use model_exchange::{
     completed_integrator_step, completed_integrator_step_in, enter_mode_in, get_continuous_states_in, get_count_in,

@@ -9,25 +9,13 @@ use std::ffi::{c_char, c_void, CStr, CString};
 use std::path::Path;
 use std::sync::Arc;
 
-/// The fmi2 functions the master calls; each must be exported.
-pub const REQUIRED_FUNCTIONS: &[&str] = &[
-    "fmi2GetVersion",
-    "fmi2Instantiate",
-    "fmi2FreeInstance",
-    "fmi2SetupExperiment",
-    "fmi2EnterInitializationMode",
-    "fmi2ExitInitializationMode",
-    "fmi2Terminate",
-    "fmi2GetReal",
-    "fmi2GetInteger",
-    "fmi2GetBoolean",
-    "fmi2GetString",
-    "fmi2SetReal",
-    "fmi2SetInteger",
-    "fmi2SetBoolean",
-    "fmi2SetString",
-    "fmi2DoStep",
-];
+required_functions! { f::Fmi2Binding, fmi2GetVersion() accepts |v| v == "2.0", expecting "2.0":
+    fmi2GetVersion, fmi2Instantiate, fmi2FreeInstance,
+    fmi2SetupExperiment, fmi2EnterInitializationMode, fmi2ExitInitializationMode, fmi2Terminate,
+    fmi2GetReal, fmi2GetInteger, fmi2GetBoolean, fmi2GetString,
+    fmi2SetReal, fmi2SetInteger, fmi2SetBoolean, fmi2SetString,
+    fmi2DoStep,
+}
 
 /// A loaded FMI 2.0 library.
 pub(super) struct Api2 {
@@ -38,43 +26,16 @@ pub(super) struct Api2 {
 }
 
 impl Api2 {
-    /// Loads `path` (already checked to be a shared library of this machine); `fmu` names the
-    /// archive in errors.
+    /// Loads `path` (see `load_binding`) and resolves the step's calls.
     pub(super) fn load(path: &Path, fmu: &Path) -> Result<Api2, Error> {
-        let binding = unsafe { f::Fmi2Binding::new(path) }
-            .map_err(|e| Error::Config(format!("FMU {}: cannot load {}: {e}", fmu.display(), path.display())))?;
-        let b = &binding;
-        let present = [
-            b.fmi2GetVersion.is_ok(),
-            b.fmi2Instantiate.is_ok(),
-            b.fmi2FreeInstance.is_ok(),
-            b.fmi2SetupExperiment.is_ok(),
-            b.fmi2EnterInitializationMode.is_ok(),
-            b.fmi2ExitInitializationMode.is_ok(),
-            b.fmi2Terminate.is_ok(),
-            b.fmi2GetReal.is_ok(),
-            b.fmi2GetInteger.is_ok(),
-            b.fmi2GetBoolean.is_ok(),
-            b.fmi2GetString.is_ok(),
-            b.fmi2SetReal.is_ok(),
-            b.fmi2SetInteger.is_ok(),
-            b.fmi2SetBoolean.is_ok(),
-            b.fmi2SetString.is_ok(),
-            b.fmi2DoStep.is_ok(),
-        ];
-        super::check_exports(REQUIRED_FUNCTIONS, &present, path, fmu)?;
-        let version = unsafe { CStr::from_ptr(binding.fmi2GetVersion()) }.to_string_lossy().into_owned();
-        if version != "2.0" {
-            return config(format!("FMU {}: fmi2GetVersion returns {version:?}, expected \"2.0\"", fmu.display()));
-        }
-        let (Ok(&do_step), Ok(&get_real), Ok(&set_real)) =
-            (binding.fmi2DoStep.as_ref(), binding.fmi2GetReal.as_ref(), binding.fmi2SetReal.as_ref())
-        else {
-            return config(format!("FMU {}: cannot resolve fmi2DoStep, fmi2GetReal and fmi2SetReal", fmu.display()));
+        let binding = load_binding(path, fmu)?;
+        let hot = StepFunctions {
+            do_step: super::resolved(binding.fmi2DoStep.as_ref(), fmu)?,
+            get_real: super::resolved(binding.fmi2GetReal.as_ref(), fmu)?,
+            set_real: super::resolved(binding.fmi2SetReal.as_ref(), fmu)?,
+            get_output_derivatives: binding.fmi2GetRealOutputDerivatives.as_ref().ok().copied(),
+            set_input_derivatives: binding.fmi2SetRealInputDerivatives.as_ref().ok().copied(),
         };
-        let get_output_derivatives = binding.fmi2GetRealOutputDerivatives.as_ref().ok().copied();
-        let set_input_derivatives = binding.fmi2SetRealInputDerivatives.as_ref().ok().copied();
-        let hot = StepFunctions { do_step, get_real, set_real, get_output_derivatives, set_input_derivatives };
         Ok(Api2 { binding, hot })
     }
 }
@@ -167,9 +128,6 @@ impl Instance2 {
 
     /// fmi2FreeInstance; the instance is not used again.
     pub(super) fn free(&mut self) {
-        if !self.component.is_null() {
-            unsafe { self.api.binding.fmi2FreeInstance(self.component) };
-            self.component = std::ptr::null_mut();
-        }
+        super::free_once(&mut self.component, |handle| unsafe { self.api.binding.fmi2FreeInstance(handle) });
     }
 }

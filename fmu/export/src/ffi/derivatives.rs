@@ -8,7 +8,7 @@
 //! A refused call (a value reference that is not a Real output or input, an order outside
 //! 1..=max, a NULL array, a derivative the model does not give) writes nothing and changes nothing.
 
-use super::instance::{slice, slice_mut, with_instance, Instance};
+use super::instance::{slice, slice_mut, with_allowed, with_instance, Instance};
 use super::lifecycle::unsupported;
 use super::states::{call, Api, Call};
 use super::types::{fmi2Component, fmi2Integer, fmi2Real, fmi2Status, fmi2ValueReference, OK};
@@ -94,16 +94,6 @@ impl<M: FmuModel> Instance<M> {
 /// Requests per derivative call handled without a heap allocation.
 const ON_STACK: usize = 32;
 
-pub unsafe fn get_real_output_derivatives<M: FmuModel>(
-    c: fmi2Component,
-    vr: *const fmi2ValueReference,
-    n: usize,
-    order: *const fmi2Integer,
-    value: *mut fmi2Real,
-) -> fmi2Status {
-    unsafe { get_output_derivatives_in::<M>(call::fmi2GetRealOutputDerivatives, c, vr, n, order, value) }
-}
-
 /// fmi2GetRealOutputDerivatives and fmi3GetOutputDerivatives.
 pub unsafe fn get_output_derivatives_in<M: FmuModel>(
     call: Call,
@@ -117,10 +107,7 @@ pub unsafe fn get_output_derivatives_in<M: FmuModel>(
     if M::MAX_OUTPUT_DERIVATIVE_ORDER == 0 {
         return unsafe { unsupported::<M>(c, name, "maxOutputDerivativeOrder=0") };
     }
-    with_instance::<M>(c, name, |inst| {
-        if let Err(s) = inst.require(name, call.allowed) {
-            return s;
-        }
+    with_allowed::<M>(c, call, |inst| {
         let (Some(vrs), Some(orders), Some(values)) =
             (unsafe { slice(vr, n) }, unsafe { slice(order, n) }, unsafe { slice_mut(value, n) })
         else {
@@ -230,24 +217,10 @@ impl<M: FmuModel> Instance<M> {
     }
 }
 
-/// fmi2GetDirectionalDerivative (FMI 2.0 section 2.1.9) for co-simulation: the unknowns are Real
-/// outputs, the knowns Real inputs, and dz = J dv with J the model's `output_partial`s (zero
-/// where the ModelStructure declares no dependency).
-pub unsafe fn get_directional_derivative<M: FmuModel>(
-    c: fmi2Component,
-    unknown: *const fmi2ValueReference,
-    n_unknown: usize,
-    known: *const fmi2ValueReference,
-    n_known: usize,
-    dv_known: *const fmi2Real,
-    dv_unknown: *mut fmi2Real,
-) -> fmi2Status {
-    let call = call::fmi2GetDirectionalDerivative;
-    unsafe { get_directional_derivative_in::<M>(call, c, unknown, n_unknown, known, n_known, dv_known, dv_unknown) }
-}
-
-/// fmi2GetDirectionalDerivative and fmi3GetDirectionalDerivative (seed = dvKnown, sensitivity =
-/// dvUnknown).
+/// fmi2GetDirectionalDerivative (FMI 2.0 section 2.1.9) and fmi3GetDirectionalDerivative (seed =
+/// dvKnown, sensitivity = dvUnknown) for co-simulation: the unknowns are Real outputs, the
+/// knowns Real inputs, and dz = J dv with J the model's `output_partial`s (zero where the
+/// ModelStructure declares no dependency).
 #[allow(clippy::too_many_arguments)] // the standard's signature and the call
 pub unsafe fn get_directional_derivative_in<M: FmuModel>(
     call: Call,
@@ -260,10 +233,7 @@ pub unsafe fn get_directional_derivative_in<M: FmuModel>(
     dv_unknown: *mut fmi2Real,
 ) -> fmi2Status {
     let name = call.name;
-    with_instance::<M>(c, name, |inst| {
-        if let Err(s) = inst.require(name, call.allowed) {
-            return s;
-        }
+    with_allowed::<M>(c, call, |inst| {
         let (Some(z), Some(v), Some(dv), Some(dz)) = (
             unsafe { slice(unknown, n_unknown) },
             unsafe { slice(known, n_known) },
@@ -322,7 +292,6 @@ mod tests {
     }
 
     impl FmuModel for Ramp {
-        type Vars = RampVars;
         fn info() -> ModelInfo {
             ModelInfo {
                 model_identifier: "Ramp",
@@ -334,12 +303,7 @@ mod tests {
         fn new(_: &InstanceContext) -> Self {
             Ramp { vars: RampVars::default(), time: 0.0, du: [0.0; 2] }
         }
-        fn vars(&self) -> &RampVars {
-            &self.vars
-        }
-        fn vars_mut(&mut self) -> &mut RampVars {
-            &mut self.vars
-        }
+        crate::vars_in_field!(vars: RampVars);
         fn initialize(&mut self, t: f64, _: &mut Messages) -> Result<(), String> {
             self.time = t;
             Ok(())
@@ -418,8 +382,10 @@ mod tests {
     fn get(inst: &mut Registered, vrs: &[u32], orders: &[i32]) -> (fmi2Status, Vec<f64>) {
         let mut v = vec![f64::NAN; vrs.len()];
         let c = inst.0;
-        let s =
-            unsafe { get_real_output_derivatives::<Ramp>(c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), v.as_mut_ptr()) };
+        let row = call::fmi2GetRealOutputDerivatives;
+        let s = unsafe {
+            get_output_derivatives_in::<Ramp>(row, c, vrs.as_ptr(), vrs.len(), orders.as_ptr(), v.as_mut_ptr())
+        };
         (s, v)
     }
 
@@ -445,8 +411,9 @@ mod tests {
             assert!(v.iter().all(|x| x.is_nan()), "a refused call wrote {v:?}");
         }
         let c = inst.0;
+        let row = call::fmi2GetRealOutputDerivatives;
         let s = unsafe {
-            get_real_output_derivatives::<Ramp>(c, std::ptr::null(), 1, std::ptr::null(), std::ptr::null_mut())
+            get_output_derivatives_in::<Ramp>(row, c, std::ptr::null(), 1, std::ptr::null(), std::ptr::null_mut())
         };
         assert_eq!(s, ERROR);
         // Not in Instantiated or Initialization Mode (the table's row).
@@ -479,8 +446,10 @@ mod tests {
     fn directional(inst: &mut Registered, z: &[u32], v: &[u32], dv: &[f64]) -> (fmi2Status, Vec<f64>) {
         let mut dz = vec![f64::NAN; z.len()];
         let c = inst.0;
+        let row = call::fmi2GetDirectionalDerivative;
         let s = unsafe {
-            get_directional_derivative::<Ramp>(
+            get_directional_derivative_in::<Ramp>(
+                row,
                 c,
                 z.as_ptr(),
                 z.len(),
@@ -515,8 +484,18 @@ mod tests {
             assert!(dz.iter().all(|x| x.is_nan()), "a refused call wrote {dz:?}");
         }
         let c = inst.0;
+        let row = call::fmi2GetDirectionalDerivative;
         let s = unsafe {
-            get_directional_derivative::<Ramp>(c, &y, 1, std::ptr::null(), 1, std::ptr::null(), std::ptr::null_mut())
+            get_directional_derivative_in::<Ramp>(
+                row,
+                c,
+                &y,
+                1,
+                std::ptr::null(),
+                1,
+                std::ptr::null(),
+                std::ptr::null_mut(),
+            )
         };
         assert_eq!(s, ERROR);
     }
@@ -526,19 +505,13 @@ mod tests {
     struct Bare(RampVars);
 
     impl FmuModel for Bare {
-        type Vars = RampVars;
         fn info() -> ModelInfo {
             Ramp::info()
         }
         fn new(_: &InstanceContext) -> Self {
             Bare(RampVars::default())
         }
-        fn vars(&self) -> &RampVars {
-            &self.0
-        }
-        fn vars_mut(&mut self) -> &mut RampVars {
-            &mut self.0
-        }
+        crate::vars_in_field!(0: RampVars);
         fn initialize(&mut self, _: f64, _: &mut Messages) -> Result<(), String> {
             Ok(())
         }
