@@ -153,10 +153,6 @@ impl FmuModel for PositionControllerFmu {
         let Some(controller) = &self.controller else { return };
         let (inputs, angles) = (self.inputs(), self.angles());
         let out = controller.output_in_modes(&inputs, &angles, self.modes.as_ref());
-        // Co-Simulation's modes at this point where Model Exchange holds none.
-        let modes = self.modes.unwrap_or_else(|| controller.modes_after_event(&inputs, &angles, None));
-        let rates = controller.state_rates(&inputs, &angles, &modes);
-        let indicators = controller.switching_functions(&inputs, &angles, &modes);
         let states = controller.continuous_states();
         let v = &mut self.vars;
         v.omega_ref_d = out.omega_ref_d;
@@ -165,6 +161,12 @@ impl FmuModel for PositionControllerFmu {
         v.e_theta = out.e_theta;
         v.omega_ff = out.omega_ff;
         [v.integral_e_x, v.integral_e_theta, v.e_x_filtered, v.e_theta_filtered] = states;
+        // The derivatives and event indicators only where an importer's solver reads them: in
+        // Co-Simulation they would cost three more evaluations of the law per call (5 % of
+        // scenario (c)'s run), so there they keep their start values, as the Platform's do.
+        let Some(modes) = self.modes else { return };
+        let rates = controller.state_rates(&inputs, &angles, &modes);
+        let indicators = controller.switching_functions(&inputs, &angles, &modes);
         [v.der_integral_e_x, v.der_integral_e_theta, v.der_e_x_filtered, v.der_e_theta_filtered] = rates;
         [
             v.theta_gain_indicator,
