@@ -11,15 +11,7 @@ use std::io::Read as _;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-/// An override applied during a run: at the first communication point >= `time`, set the Real
-/// variable `signal` (`Component.variable`, an unconnected input or a tunable parameter) to
-/// `value`. Meant for what-if experiments and for testing the master's failure handling.
-#[derive(Clone, Debug)]
-pub struct Perturbation {
-    pub time: f64,
-    pub signal: String,
-    pub value: f64,
-}
+pub use super::system::Perturbation;
 
 #[derive(Clone, Debug, Default)]
 pub struct RunOptions {

@@ -21,6 +21,16 @@ use interpolation::Interpolation;
 pub use interpolation::OrderUse;
 use plan::Plan;
 
+/// An override applied during a run: at the first communication point >= `time`, set the Real
+/// variable `signal` (`Component.variable`, an unconnected input or a tunable parameter) to
+/// `value`. Meant for what-if experiments and for testing the master's failure handling.
+#[derive(Clone, Debug)]
+pub struct Perturbation {
+    pub time: f64,
+    pub signal: String,
+    pub value: f64,
+}
+
 /// The type of a variable of one instance.
 pub use fmi_model_description::BaseType as VarType;
 

@@ -4,8 +4,8 @@
 //! plan's execution order (the algebraic-loop check of the plan holds here too), then the
 //! derivatives or indicators are read.
 
+use super::Perturbation;
 use super::System;
-use crate::master::api::Perturbation;
 use crate::master::importer::me::{check_model_exchange_exports, DiscreteUpdate};
 use crate::master::model_exchange::cvode::Rhs;
 use crate::master::model_exchange::{EventOutcome, HybridSystem, StepRequest};
