@@ -168,9 +168,9 @@ fn run<M: FmuModel>(v3: bool, program: &[u8]) {
                 0 => {
                     let t = tape.f64();
                     if v3 {
-                        ffi3::enter_initialization_mode::<M>(c, 0, 0.0, t, 0, 0.0);
+                        ffi3::enter_initialization_mode::<M>(c, t, None);
                     } else {
-                        ffi::setup_experiment::<M>(c, 0, 0.0, t, 0, 0.0);
+                        ffi::setup_experiment::<M>(c, t, None);
                         ffi::enter_initialization_mode::<M>(c);
                     }
                 }
