@@ -3,6 +3,64 @@
 use super::*;
 use crate::master::FmuError;
 
+/// A small system with a known answer: only what differs between the test systems; the
+/// solver's traits come from the blanket impls below.
+trait Toy {
+    const STATES: usize;
+    const INDICATORS: usize;
+    fn get(&self, x: &mut [f64]);
+    fn set(&mut self, t: f64, x: &[f64]);
+    fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Error>;
+    fn indicators(&mut self, _t: f64, _x: &[f64], _z: &mut [f64]) {}
+    fn handle_event(&mut self) -> EventOutcome {
+        EventOutcome::default()
+    }
+    fn next_time_event(&self) -> Option<f64> {
+        None
+    }
+    fn record(&mut self, _t: f64) {}
+}
+
+impl<T: Toy> Rhs for T {
+    fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
+        Toy::derivatives(self, t, x, dx)
+    }
+    fn indicators(&mut self, t: f64, x: &[f64], z: &mut [f64]) -> Result<(), Error> {
+        Toy::indicators(self, t, x, z);
+        Ok(())
+    }
+}
+
+impl<T: Toy> HybridSystem for T {
+    fn state_count(&self) -> usize {
+        T::STATES
+    }
+    fn indicator_count(&self) -> usize {
+        T::INDICATORS
+    }
+    fn states(&mut self, x: &mut [f64]) -> Result<(), Error> {
+        self.get(x);
+        Ok(())
+    }
+    fn set_continuous(&mut self, t: f64, x: &[f64]) -> Result<(), Error> {
+        self.set(t, x);
+        Ok(())
+    }
+    fn completed_step(&mut self) -> Result<StepRequest, Error> {
+        Ok(StepRequest::default())
+    }
+    fn handle_event(&mut self) -> Result<EventOutcome, Error> {
+        Ok(Toy::handle_event(self))
+    }
+    fn next_time_event(&self) -> Option<f64> {
+        Toy::next_time_event(self)
+    }
+    fn record(&mut self, t: f64) -> Result<(), Error> {
+        Toy::record(self, t);
+        Ok(())
+    }
+}
+
 /// x'' + 2 zeta w x' + w^2 x = 0 with the base's stiffness (w = 1.6e4 rad/s, zeta = 0.1).
 struct Oscillator {
     t: f64,
@@ -13,45 +71,23 @@ struct Oscillator {
 const W: f64 = 1.6e4;
 const ZETA: f64 = 0.1;
 
-impl Rhs for Oscillator {
+impl Toy for Oscillator {
+    const STATES: usize = 2;
+    const INDICATORS: usize = 0;
+    fn get(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.x);
+    }
+    fn set(&mut self, t: f64, x: &[f64]) {
+        self.t = t;
+        self.x.copy_from_slice(x);
+    }
     fn derivatives(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
         dx[0] = x[1];
         dx[1] = -2.0 * ZETA * W * x[1] - W * W * x[0];
         Ok(())
     }
-    fn indicators(&mut self, _t: f64, _x: &[f64], _z: &mut [f64]) -> Result<(), Error> {
-        Ok(())
-    }
-}
-
-impl HybridSystem for Oscillator {
-    fn state_count(&self) -> usize {
-        2
-    }
-    fn indicator_count(&self) -> usize {
-        0
-    }
-    fn states(&mut self, x: &mut [f64]) -> Result<(), Error> {
-        x.copy_from_slice(&self.x);
-        Ok(())
-    }
-    fn set_continuous(&mut self, t: f64, x: &[f64]) -> Result<(), Error> {
-        self.t = t;
-        self.x.copy_from_slice(x);
-        Ok(())
-    }
-    fn completed_step(&mut self) -> Result<StepRequest, Error> {
-        Ok(StepRequest::default())
-    }
-    fn handle_event(&mut self) -> Result<EventOutcome, Error> {
-        Ok(EventOutcome::default())
-    }
-    fn next_time_event(&self) -> Option<f64> {
-        None
-    }
-    fn record(&mut self, t: f64) -> Result<(), Error> {
+    fn record(&mut self, t: f64) {
         self.recorded.push((t, self.x[0]));
-        Ok(())
     }
 }
 
@@ -85,7 +121,16 @@ struct Ball {
     refuse_after: f64,
 }
 
-impl Rhs for Ball {
+impl Toy for Ball {
+    const STATES: usize = 2;
+    const INDICATORS: usize = 1;
+    fn get(&self, x: &mut [f64]) {
+        x.copy_from_slice(&self.x);
+    }
+    fn set(&mut self, t: f64, x: &[f64]) {
+        self.t = t;
+        self.x.copy_from_slice(x);
+    }
     fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
         if t > self.refuse_after {
             return Err(Error::Fmu(FmuError {
@@ -100,43 +145,15 @@ impl Rhs for Ball {
         dx[1] = -9.81;
         Ok(())
     }
-    fn indicators(&mut self, _t: f64, x: &[f64], z: &mut [f64]) -> Result<(), Error> {
+    fn indicators(&mut self, _t: f64, x: &[f64], z: &mut [f64]) {
         z[0] = x[0];
-        Ok(())
     }
-}
-
-impl HybridSystem for Ball {
-    fn state_count(&self) -> usize {
-        2
-    }
-    fn indicator_count(&self) -> usize {
-        1
-    }
-    fn states(&mut self, x: &mut [f64]) -> Result<(), Error> {
-        x.copy_from_slice(&self.x);
-        Ok(())
-    }
-    fn set_continuous(&mut self, t: f64, x: &[f64]) -> Result<(), Error> {
-        self.t = t;
-        self.x.copy_from_slice(x);
-        Ok(())
-    }
-    fn completed_step(&mut self) -> Result<StepRequest, Error> {
-        Ok(StepRequest::default())
-    }
-    fn handle_event(&mut self) -> Result<EventOutcome, Error> {
+    fn handle_event(&mut self) -> EventOutcome {
         if self.x[1] < 0.0 {
             self.x = [0.0, -self.e * self.x[1]];
             self.bounces.push(self.t);
         }
-        Ok(EventOutcome { passes: 1, ..EventOutcome::default() })
-    }
-    fn next_time_event(&self) -> Option<f64> {
-        None
-    }
-    fn record(&mut self, _t: f64) -> Result<(), Error> {
-        Ok(())
+        EventOutcome { passes: 1, ..EventOutcome::default() }
     }
 }
 
@@ -181,44 +198,26 @@ struct Clock {
     events: Vec<f64>,
 }
 
-impl Rhs for Clock {
+impl Toy for Clock {
+    const STATES: usize = 1;
+    const INDICATORS: usize = 0;
+    fn get(&self, x: &mut [f64]) {
+        x[0] = self.t;
+    }
+    fn set(&mut self, t: f64, _x: &[f64]) {
+        self.t = t;
+    }
     fn derivatives(&mut self, _t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
         dx[0] = 1.0;
         Ok(())
     }
-    fn indicators(&mut self, _t: f64, _x: &[f64], _z: &mut [f64]) -> Result<(), Error> {
-        Ok(())
-    }
-}
-
-impl HybridSystem for Clock {
-    fn state_count(&self) -> usize {
-        1
-    }
-    fn indicator_count(&self) -> usize {
-        0
-    }
-    fn states(&mut self, x: &mut [f64]) -> Result<(), Error> {
-        x[0] = self.t;
-        Ok(())
-    }
-    fn set_continuous(&mut self, t: f64, _x: &[f64]) -> Result<(), Error> {
-        self.t = t;
-        Ok(())
-    }
-    fn completed_step(&mut self) -> Result<StepRequest, Error> {
-        Ok(StepRequest::default())
-    }
-    fn handle_event(&mut self) -> Result<EventOutcome, Error> {
+    fn handle_event(&mut self) -> EventOutcome {
         self.events.push(self.t);
         self.next = self.t + self.gap;
-        Ok(EventOutcome { next_time_event: Some(self.next), passes: 1, terminate: false })
+        EventOutcome { next_time_event: Some(self.next), passes: 1, terminate: false }
     }
     fn next_time_event(&self) -> Option<f64> {
         Some(self.next)
-    }
-    fn record(&mut self, _t: f64) -> Result<(), Error> {
-        Ok(())
     }
 }
 
@@ -250,44 +249,25 @@ struct TurningMotor {
 
 const MOTOR_SPEED: f64 = 1200.0;
 
-impl Rhs for TurningMotor {
+impl Toy for TurningMotor {
+    const STATES: usize = 1;
+    const INDICATORS: usize = 1;
+    fn get(&self, x: &mut [f64]) {
+        x[0] = self.angle;
+    }
+    fn set(&mut self, _t: f64, x: &[f64]) {
+        self.angle = x[0];
+    }
     fn derivatives(&mut self, _t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
         dx[0] = MOTOR_SPEED;
         Ok(())
     }
-    fn indicators(&mut self, _t: f64, x: &[f64], z: &mut [f64]) -> Result<(), Error> {
+    fn indicators(&mut self, _t: f64, x: &[f64], z: &mut [f64]) {
         z[0] = 0.9 - x[0].cos();
-        Ok(())
     }
-}
-
-impl HybridSystem for TurningMotor {
-    fn state_count(&self) -> usize {
-        1
-    }
-    fn indicator_count(&self) -> usize {
-        1
-    }
-    fn states(&mut self, x: &mut [f64]) -> Result<(), Error> {
-        x[0] = self.angle;
-        Ok(())
-    }
-    fn set_continuous(&mut self, _t: f64, x: &[f64]) -> Result<(), Error> {
-        self.angle = x[0];
-        Ok(())
-    }
-    fn completed_step(&mut self) -> Result<StepRequest, Error> {
-        Ok(StepRequest::default())
-    }
-    fn handle_event(&mut self) -> Result<EventOutcome, Error> {
+    fn handle_event(&mut self) -> EventOutcome {
         self.events.push(self.angle);
-        Ok(EventOutcome::default())
-    }
-    fn next_time_event(&self) -> Option<f64> {
-        None
-    }
-    fn record(&mut self, _t: f64) -> Result<(), Error> {
-        Ok(())
+        EventOutcome::default()
     }
 }
 
