@@ -99,19 +99,8 @@ fn two_motors_integrated_together_agree_with_a_fine_co_simulation() {
 
 #[test]
 fn a_refusal_during_the_integration_names_instance_call_and_time_and_keeps_the_rows() {
-    let fmus = fmu_dir(&["VibrationMotor"]);
-    let dir = scenario(&two_motors("1.2", "1.2", 0.05));
-    let out = tempfile::tempdir().unwrap();
-    let opts = RunOptions {
-        fmu_dir: Some(fmus),
-        out_dir: out.path().join("res"),
-        method: Some(Method::ModelExchange),
-        output_interval: Some(1e-3),
-        // A --set-at value is a time event of the solver: the NaN reaches MotorE at t = 0.01 s.
-        perturbations: vec![Perturbation { time: 0.01, signal: "MotorE.V_s".into(), value: f64::NAN }],
-        ..Default::default()
-    };
-    let report = master::run_scenario(dir.path(), &opts).unwrap();
+    // A --set-at value is a time event of the solver: the NaN reaches MotorE at t = 0.01 s.
+    let (report, _out) = run_with_nan_into_motor_e(Some(Method::ModelExchange));
     let f = report.run.failure.clone().expect("the NaN input must fail the run");
     assert_eq!((f.instance.as_str(), f.status), ("MotorE", Some(3)), "{f}");
     assert!(f.call.starts_with("fmi2"), "{f}");

@@ -4,7 +4,7 @@
 #[path = "common/master.rs"]
 mod common;
 use common::*;
-use microrobot::master::{self, Error, Method, Perturbation, RunOptions, Scenario, System};
+use microrobot::master::{self, Error, Method, RunOptions, Scenario, System};
 
 #[test]
 fn vibration_motor_twice_side_by_side() {
@@ -34,17 +34,7 @@ fn vibration_motor_twice_side_by_side() {
 
 #[test]
 fn fmu_error_mid_run_stops_with_the_fmus_message_and_keeps_the_rows() {
-    let fmus = fmu_dir(&["VibrationMotor"]);
-    let dir = scenario(&two_motors("1.2", "1.2", 0.05));
-    let out = tempfile::tempdir().unwrap();
-    let opts = RunOptions {
-        fmu_dir: Some(fmus),
-        out_dir: out.path().join("res"),
-        output_interval: Some(1e-3),
-        perturbations: vec![Perturbation { time: 0.01, signal: "MotorE.V_s".into(), value: f64::NAN }],
-        ..Default::default()
-    };
-    let report = master::run_scenario(dir.path(), &opts).unwrap();
+    let (report, _out) = run_with_nan_into_motor_e(None);
     let f = report.run.failure.clone().expect("the NaN input must fail the run");
     assert_eq!(f.instance, "MotorE");
     assert_eq!(f.call, "fmi2DoStep");

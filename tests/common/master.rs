@@ -126,3 +126,26 @@ pub fn read_csv(path: &Path) -> (Vec<String>, Vec<Vec<f64>>) {
         .collect();
     (header, rows)
 }
+
+/// Two motors at 1.2 V for 0.05 s, run by `method` (the default where `None`), where
+/// `--set-at` puts NaN on MotorE.V_s at t = 0.01 s: the report and the folder holding its CSV.
+pub fn run_with_nan_into_motor_e(
+    method: Option<microrobot::master::Method>,
+) -> (microrobot::master::RunReport, tempfile::TempDir) {
+    let fmus = fmu_dir(&["VibrationMotor"]);
+    let dir = scenario(&two_motors("1.2", "1.2", 0.05));
+    let out = tempfile::tempdir().unwrap();
+    let opts = microrobot::master::RunOptions {
+        fmu_dir: Some(fmus),
+        out_dir: out.path().join("res"),
+        method,
+        output_interval: Some(1e-3),
+        perturbations: vec![microrobot::master::Perturbation {
+            time: 0.01,
+            signal: "MotorE.V_s".into(),
+            value: f64::NAN,
+        }],
+        ..Default::default()
+    };
+    (microrobot::master::run_scenario(dir.path(), &opts).unwrap(), out)
+}
