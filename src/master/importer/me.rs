@@ -87,71 +87,56 @@ pub struct DiscreteUpdate {
     pub next_event_time: Option<f64>,
 }
 
-/// Runs `$call2` on an FMI 2 instance's (binding, component) or `$call3` on an FMI 3
-/// instance's (binding, instance), as an i32 status.
+/// Calls `$fmi2` with an FMI 2 instance's component or `$fmi3` with an FMI 3 instance, the
+/// rest of the arguments as given, and checks the status under the name of the function
+/// called, with the log messages since `$since`.
 macro_rules! me_call {
-    ($self:expr, ($b2:ident, $c2:ident) => $call2:expr, ($b3:ident, $c3:ident) => $call3:expr) => {
-        match &$self.handle {
-            Handle::Fmi2(h) => {
-                let ($b2, $c2) = (&h.api.binding, h.component);
-                // SAFETY: a live instance of a library checked by `check_model_exchange_exports`;
-                // the slices passed have the lengths given.
-                (unsafe { $call2 }) as i32
-            }
-            Handle::Fmi3(h) => {
-                let ($b3, $c3) = (&h.api.binding, h.instance);
-                // SAFETY: as above.
-                (unsafe { $call3 }) as i32
-            }
-        }
-    };
+    ($self:expr, $since:expr, $fmi2:ident($($arg2:expr),*), $fmi3:ident($($arg3:expr),*)) => {{
+        let status = match &$self.handle {
+            // SAFETY: a live instance of a library checked by `check_model_exchange_exports`;
+            // the slices passed have the lengths given.
+            Handle::Fmi2(h) => (unsafe { h.api.binding.$fmi2(h.component, $($arg2),*) }) as i32,
+            // SAFETY: as above.
+            Handle::Fmi3(h) => (unsafe { h.api.binding.$fmi3(h.instance, $($arg3),*) }) as i32,
+        };
+        $self.check(status, $self.call_name(stringify!($fmi2), stringify!($fmi3)), $since)
+    }};
 }
 
 impl Instance {
     pub fn set_time(&mut self, t: f64) -> Result<(), FmuError> {
         self.time = t;
-        let s = me_call!(self, (b, c) => b.fmi2SetTime(c, t), (b, i) => b.fmi3SetTime(i, t));
-        self.check(s, self.call_name("fmi2SetTime", "fmi3SetTime"), usize::MAX)
+        me_call!(self, usize::MAX, fmi2SetTime(t), fmi3SetTime(t))
     }
 
     pub fn set_continuous_states(&mut self, x: &[f64]) -> Result<(), FmuError> {
-        let s = me_call!(self,
-            (b, c) => b.fmi2SetContinuousStates(c, x.as_ptr(), x.len()),
-            (b, i) => b.fmi3SetContinuousStates(i, x.as_ptr(), x.len()));
-        self.check(s, self.call_name("fmi2SetContinuousStates", "fmi3SetContinuousStates"), usize::MAX)
+        let (p, n) = (x.as_ptr(), x.len());
+        me_call!(self, usize::MAX, fmi2SetContinuousStates(p, n), fmi3SetContinuousStates(p, n))
     }
 
     pub fn get_continuous_states(&mut self, x: &mut [f64]) -> Result<(), FmuError> {
-        let s = me_call!(self,
-            (b, c) => b.fmi2GetContinuousStates(c, x.as_mut_ptr(), x.len()),
-            (b, i) => b.fmi3GetContinuousStates(i, x.as_mut_ptr(), x.len()));
-        self.check(s, self.call_name("fmi2GetContinuousStates", "fmi3GetContinuousStates"), usize::MAX)
+        let (p, n) = (x.as_mut_ptr(), x.len());
+        me_call!(self, usize::MAX, fmi2GetContinuousStates(p, n), fmi3GetContinuousStates(p, n))
     }
 
     pub fn get_derivatives(&mut self, dx: &mut [f64]) -> Result<(), FmuError> {
-        let s = me_call!(self,
-            (b, c) => b.fmi2GetDerivatives(c, dx.as_mut_ptr(), dx.len()),
-            (b, i) => b.fmi3GetContinuousStateDerivatives(i, dx.as_mut_ptr(), dx.len()));
-        self.check(s, self.call_name("fmi2GetDerivatives", "fmi3GetContinuousStateDerivatives"), usize::MAX)
+        let (p, n) = (dx.as_mut_ptr(), dx.len());
+        me_call!(self, usize::MAX, fmi2GetDerivatives(p, n), fmi3GetContinuousStateDerivatives(p, n))
     }
 
     pub fn get_event_indicators(&mut self, z: &mut [f64]) -> Result<(), FmuError> {
-        let s = me_call!(self,
-            (b, c) => b.fmi2GetEventIndicators(c, z.as_mut_ptr(), z.len()),
-            (b, i) => b.fmi3GetEventIndicators(i, z.as_mut_ptr(), z.len()));
-        self.check(s, self.call_name("fmi2GetEventIndicators", "fmi3GetEventIndicators"), usize::MAX)
+        let (p, n) = (z.as_mut_ptr(), z.len());
+        me_call!(self, usize::MAX, fmi2GetEventIndicators(p, n), fmi3GetEventIndicators(p, n))
     }
 
     pub fn enter_event_mode(&mut self) -> Result<(), FmuError> {
         let m = self.mark();
-        let s = me_call!(self, (b, c) => b.fmi2EnterEventMode(c), (b, i) => b.fmi3EnterEventMode(i));
-        self.check(s, self.call_name("fmi2EnterEventMode", "fmi3EnterEventMode"), m)
+        me_call!(self, m, fmi2EnterEventMode(), fmi3EnterEventMode())
     }
 
     pub fn enter_continuous_time_mode(&mut self) -> Result<(), FmuError> {
         let m = self.mark();
-        let s = me_call!(self, (b, c) => b.fmi2EnterContinuousTimeMode(c), (b, i) => b.fmi3EnterContinuousTimeMode(i));
-        self.check(s, self.call_name("fmi2EnterContinuousTimeMode", "fmi3EnterContinuousTimeMode"), m)
+        me_call!(self, m, fmi2EnterContinuousTimeMode(), fmi3EnterContinuousTimeMode())
     }
 
     /// One pass of the event iteration on this instance.
@@ -165,15 +150,14 @@ impl Instance {
             nextEventTimeDefined: 0,
             nextEventTime: 0.0,
         };
-        let mut flags3 = [false; 5];
+        let [mut again, mut terminate, mut nominals, mut values, mut defined] = [false; 5];
         let mut next3 = 0.0;
-        let s = me_call!(self,
-        (b, c) => b.fmi2NewDiscreteStates(c, &mut info2),
-        (b, i) => {
-            let [again, terminate, nominals, values, defined] = &mut flags3;
-            b.fmi3UpdateDiscreteStates(i, again, terminate, nominals, values, defined, &mut next3)
-        });
-        self.check(s, self.call_name("fmi2NewDiscreteStates", "fmi3UpdateDiscreteStates"), m)?;
+        me_call!(
+            self,
+            m,
+            fmi2NewDiscreteStates(&mut info2),
+            fmi3UpdateDiscreteStates(&mut again, &mut terminate, &mut nominals, &mut values, &mut defined, &mut next3)
+        )?;
         Ok(match self.handle {
             Handle::Fmi2(_) => DiscreteUpdate {
                 again: info2.newDiscreteStatesNeeded != 0,
@@ -181,12 +165,9 @@ impl Instance {
                 states_changed: info2.valuesOfContinuousStatesChanged != 0,
                 next_event_time: (info2.nextEventTimeDefined != 0).then_some(info2.nextEventTime),
             },
-            Handle::Fmi3(_) => DiscreteUpdate {
-                again: flags3[0],
-                terminate: flags3[1],
-                states_changed: flags3[3],
-                next_event_time: flags3[4].then_some(next3),
-            },
+            Handle::Fmi3(_) => {
+                DiscreteUpdate { again, terminate, states_changed: values, next_event_time: defined.then_some(next3) }
+            }
         })
     }
 
@@ -195,10 +176,12 @@ impl Instance {
     pub fn completed_integrator_step(&mut self) -> Result<(bool, bool), FmuError> {
         let (mut event2, mut terminate2) = (0, 0);
         let (mut event3, mut terminate3) = (false, false);
-        let s = me_call!(self,
-            (b, c) => b.fmi2CompletedIntegratorStep(c, 1, &mut event2, &mut terminate2),
-            (b, i) => b.fmi3CompletedIntegratorStep(i, true, &mut event3, &mut terminate3));
-        self.check(s, self.call_name("fmi2CompletedIntegratorStep", "fmi3CompletedIntegratorStep"), usize::MAX)?;
+        me_call!(
+            self,
+            usize::MAX,
+            fmi2CompletedIntegratorStep(1, &mut event2, &mut terminate2),
+            fmi3CompletedIntegratorStep(true, &mut event3, &mut terminate3)
+        )?;
         Ok((event2 != 0 || event3, terminate2 != 0 || terminate3))
     }
 }
