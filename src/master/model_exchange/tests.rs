@@ -3,91 +3,93 @@
 use super::*;
 use crate::master::FmuError;
 
-/// A small system with a known answer: only what differs between the test systems; the
-/// solver's traits come from the blanket impls below.
-trait Toy {
-    const STATES: usize;
+/// What differs between the small test systems; [`Toy`] holds their time and states and
+/// gives the solver's traits.
+trait Model {
     const INDICATORS: usize;
-    fn get(&self, x: &mut [f64]);
-    fn set(&mut self, t: f64, x: &[f64]);
     fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Error>;
-    fn indicators(&mut self, _t: f64, _x: &[f64], _z: &mut [f64]) {}
-    fn handle_event(&mut self) -> EventOutcome {
+    fn indicators(&mut self, _x: &[f64], _z: &mut [f64]) {}
+    /// The event at time `t`, which may reset the states `x`.
+    fn handle_event(&mut self, _t: f64, _x: &mut [f64]) -> EventOutcome {
         EventOutcome::default()
     }
     fn next_time_event(&self) -> Option<f64> {
         None
     }
-    fn record(&mut self, _t: f64) {}
+    fn record(&mut self, _t: f64, _x: &[f64]) {}
 }
 
-impl<T: Toy> Rhs for T {
-    fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
-        Toy::derivatives(self, t, x, dx)
+/// A model with the time and states the solver last set.
+struct Toy<M> {
+    t: f64,
+    x: Vec<f64>,
+    model: M,
+}
+
+impl<M: Model> Toy<M> {
+    fn new(x0: &[f64], model: M) -> Self {
+        Toy { t: 0.0, x: x0.to_vec(), model }
     }
-    fn indicators(&mut self, t: f64, x: &[f64], z: &mut [f64]) -> Result<(), Error> {
-        Toy::indicators(self, t, x, z);
+}
+
+impl<M: Model> Rhs for Toy<M> {
+    fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
+        self.model.derivatives(t, x, dx)
+    }
+    fn indicators(&mut self, _t: f64, x: &[f64], z: &mut [f64]) -> Result<(), Error> {
+        self.model.indicators(x, z);
         Ok(())
     }
 }
 
-impl<T: Toy> HybridSystem for T {
+impl<M: Model> HybridSystem for Toy<M> {
     fn state_count(&self) -> usize {
-        T::STATES
+        self.x.len()
     }
     fn indicator_count(&self) -> usize {
-        T::INDICATORS
+        M::INDICATORS
     }
     fn states(&mut self, x: &mut [f64]) -> Result<(), Error> {
-        self.get(x);
+        x.copy_from_slice(&self.x);
         Ok(())
     }
     fn set_continuous(&mut self, t: f64, x: &[f64]) -> Result<(), Error> {
-        self.set(t, x);
+        self.t = t;
+        self.x.copy_from_slice(x);
         Ok(())
     }
     fn completed_step(&mut self) -> Result<StepRequest, Error> {
         Ok(StepRequest::default())
     }
     fn handle_event(&mut self) -> Result<EventOutcome, Error> {
-        Ok(Toy::handle_event(self))
+        Ok(self.model.handle_event(self.t, &mut self.x))
     }
     fn next_time_event(&self) -> Option<f64> {
-        Toy::next_time_event(self)
+        self.model.next_time_event()
     }
     fn record(&mut self, t: f64) -> Result<(), Error> {
-        Toy::record(self, t);
+        self.model.record(t, &self.x);
         Ok(())
     }
 }
 
 /// x'' + 2 zeta w x' + w^2 x = 0 with the base's stiffness (w = 1.6e4 rad/s, zeta = 0.1).
 struct Oscillator {
-    t: f64,
-    x: [f64; 2],
     recorded: Vec<(f64, f64)>,
 }
 
 const W: f64 = 1.6e4;
 const ZETA: f64 = 0.1;
 
-impl Toy for Oscillator {
-    const STATES: usize = 2;
+impl Model for Oscillator {
     const INDICATORS: usize = 0;
-    fn get(&self, x: &mut [f64]) {
-        x.copy_from_slice(&self.x);
-    }
-    fn set(&mut self, t: f64, x: &[f64]) {
-        self.t = t;
-        self.x.copy_from_slice(x);
-    }
     fn derivatives(&mut self, _t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
         dx[0] = x[1];
         dx[1] = -2.0 * ZETA * W * x[1] - W * W * x[0];
         Ok(())
     }
-    fn record(&mut self, t: f64) {
-        self.recorded.push((t, self.x[0]));
+    fn record(&mut self, t: f64, x: &[f64]) {
+        self.recorded.push((t, x[0]));
     }
 }
 
@@ -99,11 +101,11 @@ fn oscillator_exact(t: f64) -> f64 {
 
 #[test]
 fn the_stiff_base_oscillator_matches_its_closed_form_on_the_output_grid() {
-    let mut system = Oscillator { t: 0.0, x: [1.0, 0.0], recorded: vec![] };
+    let mut system = Toy::new(&[1.0, 0.0], Oscillator { recorded: vec![] });
     let options = SolverOptions { rtol: 1e-8, atol: 1e-12, ..SolverOptions::default() };
     let stats = solve(&mut system, 0.0, 2e-3, 1e-4, &options).unwrap();
-    assert_eq!(system.recorded.len(), 21, "start, 20 output points");
-    for (k, &(t, x)) in system.recorded.iter().enumerate() {
+    assert_eq!(system.model.recorded.len(), 21, "start, 20 output points");
+    for (k, &(t, x)) in system.model.recorded.iter().enumerate() {
         assert!((t - k as f64 * 1e-4).abs() < 1e-15, "output time {t} on the grid");
         assert!((x - oscillator_exact(t)).abs() < 1e-6, "x({t}) = {x}, exact {}", oscillator_exact(t));
     }
@@ -114,23 +116,13 @@ fn the_stiff_base_oscillator_matches_its_closed_form_on_the_output_grid() {
 /// A ball dropped from 1 m bouncing with restitution `e`: one state event per bounce; an
 /// optional refusal of the derivatives after `refuse_after` seconds.
 struct Ball {
-    t: f64,
-    x: [f64; 2],
     e: f64,
     bounces: Vec<f64>,
     refuse_after: f64,
 }
 
-impl Toy for Ball {
-    const STATES: usize = 2;
+impl Model for Ball {
     const INDICATORS: usize = 1;
-    fn get(&self, x: &mut [f64]) {
-        x.copy_from_slice(&self.x);
-    }
-    fn set(&mut self, t: f64, x: &[f64]) {
-        self.t = t;
-        self.x.copy_from_slice(x);
-    }
     fn derivatives(&mut self, t: f64, x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
         if t > self.refuse_after {
             return Err(Error::Fmu(FmuError {
@@ -145,13 +137,13 @@ impl Toy for Ball {
         dx[1] = -9.81;
         Ok(())
     }
-    fn indicators(&mut self, _t: f64, x: &[f64], z: &mut [f64]) {
+    fn indicators(&mut self, x: &[f64], z: &mut [f64]) {
         z[0] = x[0];
     }
-    fn handle_event(&mut self) -> EventOutcome {
-        if self.x[1] < 0.0 {
-            self.x = [0.0, -self.e * self.x[1]];
-            self.bounces.push(self.t);
+    fn handle_event(&mut self, t: f64, x: &mut [f64]) -> EventOutcome {
+        if x[1] < 0.0 {
+            x.copy_from_slice(&[0.0, -self.e * x[1]]);
+            self.bounces.push(t);
         }
         EventOutcome { passes: 1, ..EventOutcome::default() }
     }
@@ -159,7 +151,7 @@ impl Toy for Ball {
 
 #[test]
 fn state_events_are_located_where_the_ball_meets_the_floor() {
-    let mut ball = Ball { t: 0.0, x: [1.0, 0.0], e: 0.8, bounces: vec![], refuse_after: f64::INFINITY };
+    let mut ball = Toy::new(&[1.0, 0.0], Ball { e: 0.8, bounces: vec![], refuse_after: f64::INFINITY });
     let options = SolverOptions { rtol: 1e-10, atol: 1e-12, ..SolverOptions::default() };
     let stats = solve(&mut ball, 0.0, 3.0, 0.01, &options).unwrap();
     // First impact at sqrt(2 h / g); each flight after it lasts 2 v / g with v shrinking by e.
@@ -171,16 +163,16 @@ fn state_events_are_located_where_the_ball_meets_the_floor() {
         v *= 0.8;
         expected.push(expected.last().unwrap() + 2.0 * v / 9.81);
     }
-    assert!(ball.bounces.len() >= 4, "{:?}", ball.bounces);
-    for (found, exact) in ball.bounces.iter().zip(&expected) {
+    assert!(ball.model.bounces.len() >= 4, "{:?}", ball.model.bounces);
+    for (found, exact) in ball.model.bounces.iter().zip(&expected) {
         assert!((found - exact).abs() < 1e-7, "bounce at {found}, exact {exact}");
     }
-    assert_eq!(stats.state_events as usize, ball.bounces.len());
+    assert_eq!(stats.state_events as usize, ball.model.bounces.len());
 }
 
 #[test]
 fn a_refused_call_during_the_integration_ends_the_run_naming_instance_call_and_time() {
-    let mut ball = Ball { t: 0.0, x: [1.0, 0.0], e: 0.8, bounces: vec![], refuse_after: 0.3 };
+    let mut ball = Toy::new(&[1.0, 0.0], Ball { e: 0.8, bounces: vec![], refuse_after: 0.3 });
     let err = solve(&mut ball, 0.0, 1.0, 0.01, &SolverOptions::default()).unwrap_err();
     let text = err.to_string();
     let prefix = "FMU instance Ball failed: fmi2GetDerivatives returned fmi2Error at t = ";
@@ -192,28 +184,20 @@ fn a_refused_call_during_the_integration_ends_the_run_naming_instance_call_and_t
 
 /// A switch whose time events come ever closer: the chattering bound must stop it.
 struct Clock {
-    t: f64,
     next: f64,
     gap: f64,
     events: Vec<f64>,
 }
 
-impl Toy for Clock {
-    const STATES: usize = 1;
+impl Model for Clock {
     const INDICATORS: usize = 0;
-    fn get(&self, x: &mut [f64]) {
-        x[0] = self.t;
-    }
-    fn set(&mut self, t: f64, _x: &[f64]) {
-        self.t = t;
-    }
     fn derivatives(&mut self, _t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
         dx[0] = 1.0;
         Ok(())
     }
-    fn handle_event(&mut self) -> EventOutcome {
-        self.events.push(self.t);
-        self.next = self.t + self.gap;
+    fn handle_event(&mut self, t: f64, _x: &mut [f64]) -> EventOutcome {
+        self.events.push(t);
+        self.next = t + self.gap;
         EventOutcome { next_time_event: Some(self.next), passes: 1, terminate: false }
     }
     fn next_time_event(&self) -> Option<f64> {
@@ -223,50 +207,42 @@ impl Toy for Clock {
 
 #[test]
 fn time_events_stop_the_solver_exactly() {
-    let mut clock = Clock { t: 0.0, next: 0.25, gap: 0.25, events: vec![] };
+    let mut clock = Toy::new(&[0.0], Clock { next: 0.25, gap: 0.25, events: vec![] });
     let stats = solve(&mut clock, 0.0, 1.0, 0.1, &SolverOptions::default()).unwrap();
-    assert_eq!(clock.events, vec![0.25, 0.5, 0.75], "each time event hit exactly");
+    assert_eq!(clock.model.events, vec![0.25, 0.5, 0.75], "each time event hit exactly");
     assert_eq!((stats.time_events, stats.state_events), (3, 0));
     assert_eq!(stats.end_time, 1.0);
 }
 
 #[test]
 fn chattering_events_stop_the_run_with_a_message_instead_of_hanging() {
-    let mut clock = Clock { t: 0.0, next: 0.1, gap: 1e-9, events: vec![] };
+    let mut clock = Toy::new(&[0.0], Clock { next: 0.1, gap: 1e-9, events: vec![] });
     let options = SolverOptions { chatter_events: 100, chatter_window: 1e-6, ..SolverOptions::default() };
     let err = solve(&mut clock, 0.0, 1.0, 0.1, &options).unwrap_err();
     assert!(err.to_string().contains("chattering: 101 events within 0.000001 s"), "{err}");
-    assert_eq!(clock.events.len(), 100, "stopped at the bound, not later");
+    assert_eq!(clock.model.events.len(), 100, "stopped at the bound, not later");
 }
 
 /// A stuck leg's friction indicator under a steadily turning motor: the one state (the motor's
 /// angle) grows linearly, so the error control allows any step, while the indicator
 /// 0.9 - cos(angle) dips below zero for 0.75 ms of every 5.2 ms period.
 struct TurningMotor {
-    angle: f64,
     events: Vec<f64>,
 }
 
 const MOTOR_SPEED: f64 = 1200.0;
 
-impl Toy for TurningMotor {
-    const STATES: usize = 1;
+impl Model for TurningMotor {
     const INDICATORS: usize = 1;
-    fn get(&self, x: &mut [f64]) {
-        x[0] = self.angle;
-    }
-    fn set(&mut self, _t: f64, x: &[f64]) {
-        self.angle = x[0];
-    }
     fn derivatives(&mut self, _t: f64, _x: &[f64], dx: &mut [f64]) -> Result<(), Error> {
         dx[0] = MOTOR_SPEED;
         Ok(())
     }
-    fn indicators(&mut self, _t: f64, x: &[f64], z: &mut [f64]) {
+    fn indicators(&mut self, x: &[f64], z: &mut [f64]) {
         z[0] = 0.9 - x[0].cos();
     }
-    fn handle_event(&mut self) -> EventOutcome {
-        self.events.push(self.angle);
+    fn handle_event(&mut self, _t: f64, x: &mut [f64]) -> EventOutcome {
+        self.events.push(x[0]);
         EventOutcome::default()
     }
 }
@@ -277,10 +253,10 @@ fn a_largest_step_lets_the_root_finder_see_an_indicator_the_error_control_does_n
     // 19 falling at 2 pi k - acos(0.9).
     let crossings = 39;
     let run = |max_step| {
-        let mut motor = TurningMotor { angle: 0.0, events: vec![] };
+        let mut motor = Toy::new(&[0.0], TurningMotor { events: vec![] });
         let options = SolverOptions { max_step, ..SolverOptions::default() };
         solve(&mut motor, 0.0, 0.1, 0.1, &options).unwrap();
-        motor.events
+        motor.model.events
     };
     let bounded = run(Some(1e-4));
     assert_eq!(bounded.len(), crossings, "{bounded:?}");
