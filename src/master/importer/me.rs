@@ -8,69 +8,42 @@
 use super::{Api, FmuError, Handle, Instance, Library};
 use crate::master::Error;
 
-/// The Model Exchange functions of each version that the master calls.
-const FMI2_FUNCTIONS: &[&str] = &[
-    "fmi2SetTime",
-    "fmi2SetContinuousStates",
-    "fmi2GetContinuousStates",
-    "fmi2GetDerivatives",
-    "fmi2GetEventIndicators",
-    "fmi2EnterEventMode",
-    "fmi2NewDiscreteStates",
-    "fmi2EnterContinuousTimeMode",
-    "fmi2CompletedIntegratorStep",
-];
-const FMI3_FUNCTIONS: &[&str] = &[
-    "fmi3InstantiateModelExchange",
-    "fmi3SetTime",
-    "fmi3SetContinuousStates",
-    "fmi3GetContinuousStates",
-    "fmi3GetContinuousStateDerivatives",
-    "fmi3GetEventIndicators",
-    "fmi3EnterEventMode",
-    "fmi3UpdateDiscreteStates",
-    "fmi3EnterContinuousTimeMode",
-    "fmi3CompletedIntegratorStep",
-];
+/// The names of the Model Exchange functions the master calls and whether `$binding`
+/// exports each.
+macro_rules! exports_of {
+    ($binding:expr, $($function:ident),* $(,)?) => {
+        (&[$(stringify!($function)),*] as &[&str], vec![$($binding.$function.is_ok()),*])
+    };
+}
 
 /// Refuses a library that lacks any Model Exchange function the master calls.
 pub fn check_model_exchange_exports(library: &Library) -> Result<(), Error> {
-    let (required, present): (&[&str], Vec<bool>) = match &library.api {
-        Api::Fmi2(api) => {
-            let b = &api.binding;
-            (
-                FMI2_FUNCTIONS,
-                vec![
-                    b.fmi2SetTime.is_ok(),
-                    b.fmi2SetContinuousStates.is_ok(),
-                    b.fmi2GetContinuousStates.is_ok(),
-                    b.fmi2GetDerivatives.is_ok(),
-                    b.fmi2GetEventIndicators.is_ok(),
-                    b.fmi2EnterEventMode.is_ok(),
-                    b.fmi2NewDiscreteStates.is_ok(),
-                    b.fmi2EnterContinuousTimeMode.is_ok(),
-                    b.fmi2CompletedIntegratorStep.is_ok(),
-                ],
-            )
-        }
-        Api::Fmi3(api) => {
-            let b = &api.binding;
-            (
-                FMI3_FUNCTIONS,
-                vec![
-                    b.fmi3InstantiateModelExchange.is_ok(),
-                    b.fmi3SetTime.is_ok(),
-                    b.fmi3SetContinuousStates.is_ok(),
-                    b.fmi3GetContinuousStates.is_ok(),
-                    b.fmi3GetContinuousStateDerivatives.is_ok(),
-                    b.fmi3GetEventIndicators.is_ok(),
-                    b.fmi3EnterEventMode.is_ok(),
-                    b.fmi3UpdateDiscreteStates.is_ok(),
-                    b.fmi3EnterContinuousTimeMode.is_ok(),
-                    b.fmi3CompletedIntegratorStep.is_ok(),
-                ],
-            )
-        }
+    let (required, present) = match &library.api {
+        Api::Fmi2(api) => exports_of!(
+            api.binding,
+            fmi2SetTime,
+            fmi2SetContinuousStates,
+            fmi2GetContinuousStates,
+            fmi2GetDerivatives,
+            fmi2GetEventIndicators,
+            fmi2EnterEventMode,
+            fmi2NewDiscreteStates,
+            fmi2EnterContinuousTimeMode,
+            fmi2CompletedIntegratorStep,
+        ),
+        Api::Fmi3(api) => exports_of!(
+            api.binding,
+            fmi3InstantiateModelExchange,
+            fmi3SetTime,
+            fmi3SetContinuousStates,
+            fmi3GetContinuousStates,
+            fmi3GetContinuousStateDerivatives,
+            fmi3GetEventIndicators,
+            fmi3EnterEventMode,
+            fmi3UpdateDiscreteStates,
+            fmi3EnterContinuousTimeMode,
+            fmi3CompletedIntegratorStep,
+        ),
     };
     let package = &library.package;
     super::check_exports(required, &present, &package.library_path(), &package.path)
