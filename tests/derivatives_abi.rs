@@ -99,18 +99,7 @@ fn speed_controller_directional_derivatives_are_the_differences_of_its_outputs()
         assert_eq!(inst.set_real(&knowns, &point), OK);
         let mut seed = [0.0; 3];
         seed[k] = 1.0;
-        let mut dz = [f64::NAN; 2];
-        let s = unsafe {
-            fmu.lib.fmi2GetDirectionalDerivative(
-                inst.c,
-                unknowns.as_ptr(),
-                2,
-                knowns.as_ptr(),
-                3,
-                seed.as_ptr(),
-                dz.as_mut_ptr(),
-            )
-        };
+        let (s, dz) = inst.directional(&unknowns, &knowns, &seed);
         assert_eq!(s, OK, "{}", inst.messages());
         let delta = 1e-6 * point[k].abs();
         let at = |x: f64| {

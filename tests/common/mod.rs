@@ -493,6 +493,17 @@ impl<'a> Instance<'a> {
         Instance { fmu, c, sink, callbacks, t: 0.0 }
     }
 
+    /// fmi2GetDirectionalDerivative of `unknowns` by `knowns` with `seed`: the status and
+    /// the sensitivities (NaN where the FMU wrote nothing).
+    pub fn directional(&self, unknowns: &[u32], knowns: &[u32], seed: &[f64]) -> (fmi2Status, Vec<f64>) {
+        let (z, v, l, c) = (unknowns, knowns, &self.fmu.lib, self.c);
+        let mut dz = vec![f64::NAN; z.len()];
+        let s = unsafe {
+            l.fmi2GetDirectionalDerivative(c, z.as_ptr(), z.len(), v.as_ptr(), v.len(), seed.as_ptr(), dz.as_mut_ptr())
+        };
+        (s, dz)
+    }
+
     pub fn setup(&mut self, start: f64, stop: Option<f64>) -> fmi2Status {
         let s = unsafe {
             self.fmu.lib.fmi2SetupExperiment(self.c, 0, 0.0, start, stop.is_some() as i32, stop.unwrap_or(0.0))

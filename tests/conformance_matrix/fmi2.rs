@@ -242,20 +242,8 @@ fn fmi2_cases() -> Vec<Case<Fmu>> {
             .deserialize(&ctx.step_mode_bytes, &mut garbage_state())),
         // Derivatives: where a capability flag is false, refused as not supported in every state.
         case!(GetDirectionalDerivative, "every output by every input", FINITE_INPUTS, |i, _| {
-            let (z, v) = (i.fmu.output_vrs(), input_vrs(i.fmu));
-            let mut dz = vec![f64::NAN; z.len()];
-            let seed = vec![1.0; v.len()];
-            let s = unsafe {
-                i.fmu.lib.fmi2GetDirectionalDerivative(
-                    i.c,
-                    z.as_ptr(),
-                    z.len(),
-                    v.as_ptr(),
-                    v.len(),
-                    seed.as_ptr(),
-                    dz.as_mut_ptr(),
-                )
-            };
+            let inputs = input_vrs(i.fmu);
+            let (s, dz) = i.directional(&i.fmu.output_vrs(), &inputs, &vec![1.0; inputs.len()]);
             if s == OK {
                 assert!(dz.iter().all(|x| x.is_finite()), "{}: {dz:?}", i.fmu.id);
             }
@@ -291,17 +279,9 @@ fn fmi2_cases() -> Vec<Case<Fmu>> {
                 [0.0].as_mut_ptr(),
             )
         }),
-        case!(GetDirectionalDerivative, "an output as the known", REFUSED, |i, _| unsafe {
+        case!(GetDirectionalDerivative, "an output as the known", REFUSED, |i, _| {
             let vr = [i.fmu.output_vrs()[0]];
-            i.fmu.lib.fmi2GetDirectionalDerivative(
-                i.c,
-                vr.as_ptr(),
-                1,
-                vr.as_ptr(),
-                1,
-                [1.0].as_ptr(),
-                [0.0].as_mut_ptr(),
-            )
+            i.directional(&vr, &vr, &[1.0]).0
         }),
         case!(
             SetRealInputDerivatives,
