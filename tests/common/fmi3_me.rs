@@ -3,7 +3,9 @@
 //! machine) where they are the version's own.
 
 use super::fmi3::{Fmu3, CLOCKS, VALUE_TYPES};
-use super::model_exchange::{answered, common_rule, MeCall, MeInstance, MeState, Rule, Update};
+use super::model_exchange::{
+    answered, common_rule, continuous_by_name, fmu_state_by_name, MeCall, MeInstance, MeState, Rule, Update,
+};
 use super::OK;
 use std::ffi::c_void;
 use std::ptr::{null, null_mut};
@@ -120,8 +122,6 @@ pub fn call_by_name(inst: &mut MeInstance<'_, Fmu3>, func: &str) -> u32 {
     let vr = [0u32; 1];
     let (v, mut f, mut u, mut n) = (vr.as_ptr(), [0.0f64; 1], [0u64; 1], 0usize);
     let mut q = [0 as fmi_sys::fmi3::fmi3IntervalQualifier; 1];
-    let mut x = vec![0.0; inst.nx.max(1)];
-    let mut z = vec![0.0; inst.nz.max(1)];
     let (mut b1, mut b2, mut b3, mut t) = (false, false, false, 0.0);
     unsafe {
         match func {
@@ -174,23 +174,14 @@ pub fn call_by_name(inst: &mut MeInstance<'_, Fmu3>, func: &str) -> u32 {
             "fmi3SetIntervalFraction" => l.fmi3SetIntervalFraction(c, v, 0, u.as_ptr(), u.as_ptr()),
             "fmi3SetShiftDecimal" => l.fmi3SetShiftDecimal(c, v, 0, f.as_ptr()),
             "fmi3SetShiftFraction" => l.fmi3SetShiftFraction(c, v, 0, u.as_ptr(), u.as_ptr()),
-            "fmi3EnterContinuousTimeMode" => l.fmi3EnterContinuousTimeMode(c),
-            "fmi3CompletedIntegratorStep" => inst.completed(),
-            "fmi3SetTime" => l.fmi3SetTime(c, 0.0),
-            "fmi3SetContinuousStates" => {
-                let (_, x0) = inst.x();
-                let x0: Vec<f64> = x0.iter().map(|v| if v.is_finite() { *v } else { 0.0 }).collect();
-                l.fmi3SetContinuousStates(c, x0.as_ptr(), inst.nx)
-            }
-            "fmi3GetContinuousStateDerivatives" => l.fmi3GetContinuousStateDerivatives(c, x.as_mut_ptr(), inst.nx),
-            "fmi3GetEventIndicators" => l.fmi3GetEventIndicators(c, z.as_mut_ptr(), inst.nz),
-            "fmi3GetContinuousStates" => l.fmi3GetContinuousStates(c, x.as_mut_ptr(), inst.nx),
-            "fmi3GetNominalsOfContinuousStates" => l.fmi3GetNominalsOfContinuousStates(c, x.as_mut_ptr(), inst.nx),
             "fmi3GetNumberOfEventIndicators" => l.fmi3GetNumberOfEventIndicators(c, &mut n),
             "fmi3GetNumberOfContinuousStates" => l.fmi3GetNumberOfContinuousStates(c, &mut n),
             "fmi3ActivateModelPartition" => l.fmi3ActivateModelPartition(c, 0, 0.0),
-            name => super::model_exchange::fmu_state_by_name(inst, name.strip_prefix("fmi3").unwrap_or(name))
-                .unwrap_or_else(|| panic!("no ME case for {name}")),
+            name => {
+                let name = name.strip_prefix("fmi3").unwrap_or(name);
+                let call = continuous_by_name(inst, name).or_else(|| fmu_state_by_name(inst, name));
+                call.unwrap_or_else(|| panic!("no ME case for {func}"))
+            }
         }
     }
 }

@@ -397,8 +397,6 @@ impl ModelExchange for Fmu {
     fn call_by_name(&self, inst: &mut MeInstance<'_, Self>, func: &str) -> u32 {
         let (l, c) = (&self.lib, inst.c);
         let (vr, mut real, mut int, mut s) = ([0u32; 1], [0.0f64; 1], [0i32; 1], [null::<i8>(); 1]);
-        let mut x = vec![0.0; inst.nx.max(1)];
-        let mut z = vec![0.0; inst.nz.max(1)];
         unsafe {
             match func {
                 "fmi2GetTypesPlatform" => answered(l.fmi2GetTypesPlatform()),
@@ -440,20 +438,11 @@ impl ModelExchange for Fmu {
                 "fmi2GetStringStatus" => l.fmi2GetStringStatus(c, f::fmi2StatusKind_fmi2PendingStatus, &mut null()),
                 "fmi2EnterEventMode" => l.fmi2EnterEventMode(c),
                 "fmi2NewDiscreteStates" => inst.update().0,
-                "fmi2EnterContinuousTimeMode" => l.fmi2EnterContinuousTimeMode(c),
-                "fmi2CompletedIntegratorStep" => inst.completed(),
-                "fmi2SetTime" => l.fmi2SetTime(c, 0.0),
-                "fmi2SetContinuousStates" => {
-                    let (_, x0) = inst.x();
-                    let x0: Vec<f64> = x0.iter().map(|v| if v.is_finite() { *v } else { 0.0 }).collect();
-                    l.fmi2SetContinuousStates(c, x0.as_ptr(), inst.nx)
+                name => {
+                    let name = name.strip_prefix("fmi2").unwrap_or(name);
+                    let call = continuous_by_name(inst, name).or_else(|| fmu_state_by_name(inst, name));
+                    call.unwrap_or_else(|| panic!("no ME case for {func}"))
                 }
-                "fmi2GetEventIndicators" => l.fmi2GetEventIndicators(c, z.as_mut_ptr(), inst.nz),
-                "fmi2GetContinuousStates" => l.fmi2GetContinuousStates(c, x.as_mut_ptr(), inst.nx),
-                "fmi2GetDerivatives" => l.fmi2GetDerivatives(c, x.as_mut_ptr(), inst.nx),
-                "fmi2GetNominalsOfContinuousStates" => l.fmi2GetNominalsOfContinuousStates(c, x.as_mut_ptr(), inst.nx),
-                name => fmu_state_by_name(inst, name.strip_prefix("fmi2").unwrap_or(name))
-                    .unwrap_or_else(|| panic!("no ME case for {name}")),
             }
         }
     }
@@ -477,6 +466,29 @@ impl ModelExchange for Fmu {
         state
     }
     const ME_AFTER_FAILURE: MeState = MeState::Error;
+}
+
+/// The continuous-time functions by their name without prefix (FMI 3.0 names the
+/// derivatives GetContinuousStateDerivatives), with arrays of the declared sizes; states
+/// set are the instance's own, NaN read back as 0.
+pub fn continuous_by_name<V: ModelExchange>(inst: &MeInstance<'_, V>, name: &str) -> Option<u32> {
+    let (nx, nz) = (inst.nx, inst.nz);
+    let mut buffer = vec![0.0; nx.max(nz).max(1)];
+    let p = buffer.as_mut_ptr();
+    Some(match name {
+        "EnterContinuousTimeMode" => inst.call(MeCall::EnterCont),
+        "CompletedIntegratorStep" => inst.completed(),
+        "SetTime" => inst.call(MeCall::SetTime(0.0)),
+        "SetContinuousStates" => {
+            let x0: Vec<f64> = inst.x().1.iter().map(|v| if v.is_finite() { *v } else { 0.0 }).collect();
+            inst.call(MeCall::SetX(x0.as_ptr(), nx))
+        }
+        "GetContinuousStates" => inst.call(MeCall::GetX(p, nx)),
+        "GetDerivatives" | "GetContinuousStateDerivatives" => inst.call(MeCall::GetDx(p, nx)),
+        "GetEventIndicators" => inst.call(MeCall::GetZ(p, nz)),
+        "GetNominalsOfContinuousStates" => inst.call(MeCall::GetNominals(p, nx)),
+        _ => return None,
+    })
 }
 
 /// The six FMU-state functions by their name without prefix (both versions spell them alike
