@@ -242,6 +242,20 @@ fn pushing(params: &PlatformParams, f: f64) -> ActuatorLoads {
     loads
 }
 
+/// A platform started in Model Exchange under 1 N per motor along body x: it, its loads,
+/// the first leg that broke away, that leg's slide direction and the continuous states.
+fn sliding_in_model_exchange() -> (Platform, ActuatorLoads, usize, [f64; 2], [f64; 12]) {
+    let params = hybrid(1e-5);
+    let loads = pushing(&params, 1.0);
+    let mut p = Platform::new(params).unwrap();
+    p.start_model_exchange(&loads);
+    let i = (0..3).find(|&i| p.modes()[i] == LegMode::Sliding).expect("a leg broke away");
+    let u = p.slide_dir[i];
+    let mut x = [0.0; 12];
+    p.continuous_states(&mut x);
+    (p, loads, i, u, x)
+}
+
 #[test]
 fn model_exchange_break_away_starts_strictly_inside_the_sliding_mode() {
     let params = hybrid(1e-5);
@@ -268,14 +282,7 @@ fn model_exchange_break_away_starts_strictly_inside_the_sliding_mode() {
 
 #[test]
 fn model_exchange_reversal_beyond_the_band_stops_the_leg_and_zeroes_its_velocity() {
-    let params = hybrid(1e-5);
-    let loads = pushing(&params, 1.0);
-    let mut p = Platform::new(params.clone()).unwrap();
-    p.start_model_exchange(&loads);
-    let i = (0..3).find(|&i| p.modes()[i] == LegMode::Sliding).expect("a leg broke away");
-    let u = p.slide_dir[i];
-    let mut x = [0.0; 12];
-    p.continuous_states(&mut x);
+    let (mut p, loads, i, u, mut x) = sliding_in_model_exchange();
     let indicator = |p: &Platform| {
         let mut z = [0.0; 6];
         p.event_indicators(&loads, &mut z);
@@ -300,16 +307,9 @@ fn model_exchange_reversal_beyond_the_band_stops_the_leg_and_zeroes_its_velocity
 
 #[test]
 fn model_exchange_slow_band_holds_the_friction_direction_until_2_um_per_s() {
-    let params = hybrid(1e-5);
-    let loads = pushing(&params, 1.0);
-    let mut p = Platform::new(params.clone()).unwrap();
-    p.start_model_exchange(&loads);
-    let i = (0..3).find(|&i| p.modes()[i] == LegMode::Sliding).expect("a leg broke away");
+    let (mut p, loads, i, u, mut x) = sliding_in_model_exchange();
     assert!(p.slow[i]);
     // At 45 degrees to u, 1.4 um/s: in the band the friction stays along -u, whatever v's direction.
-    let u = p.slide_dir[i];
-    let mut x = [0.0; 12];
-    p.continuous_states(&mut x);
     (x[4 * i + 2], x[4 * i + 3]) = (1e-6 * (u[0] - u[1]), 1e-6 * (u[1] + u[0]));
     p.set_continuous_states(&x);
     let friction = p.outputs_from_state(&loads).friction[i];
