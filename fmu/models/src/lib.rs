@@ -22,3 +22,12 @@ pub mod trajectory;
 
 /// Standard gravity used throughout, m/s^2 (docs/paper-reading.md section 1).
 pub const GRAVITY: f64 = 9.81;
+
+/// Refuses kinetic friction above static friction (the stick-slip law of
+/// docs/paper-reading.md section 3 needs mu_k <= mu_s): the block's and the platform's check.
+pub(crate) fn kinetic_not_above_static(mu_k: f64, mu_s: f64) -> Result<(), String> {
+    if mu_k > mu_s {
+        return Err(format!("parameter mu_k = {mu_k} must not exceed mu_s = {mu_s}"));
+    }
+    Ok(())
+}

@@ -33,10 +33,7 @@ impl OneDofParams {
     /// is the model's check.
     pub fn validate(&self) -> Result<(), String> {
         self.check_ranges()?;
-        if self.mu_k > self.mu_s {
-            return Err(format!("parameter mu_k = {} must not exceed mu_s = {}", self.mu_k, self.mu_s));
-        }
-        Ok(())
+        crate::kinetic_not_above_static(self.mu_k, self.mu_s)
     }
 }
 

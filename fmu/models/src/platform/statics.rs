@@ -45,9 +45,7 @@ impl PlatformParams {
     /// model's: mu_k <= mu_s, the CM inside the support triangle, no leg unloaded (tipping).
     pub fn validate(&self) -> Result<(), String> {
         self.check_ranges()?;
-        if self.mu_k > self.mu_s {
-            return Err(format!("parameter mu_k = {} must not exceed mu_s = {}", self.mu_k, self.mu_s));
-        }
+        crate::kinetic_not_above_static(self.mu_k, self.mu_s)?;
         let lambda = barycentric(self.side, self.cm_x, self.cm_y);
         if lambda.iter().any(|&w| w <= 0.0) {
             return Err(format!(
