@@ -40,7 +40,7 @@
 //! e_theta would push it.
 
 use crate::position_controller::{
-    MotorAngles, PositionController, PositionControllerInputs, PositionControllerJets, PositionControllerModes,
+    Law, MotorAngles, PositionController, PositionControllerInputs, PositionControllerJets, PositionControllerModes,
     PositionControllerOutputs,
 };
 use crate::taylor::Jet;
@@ -61,11 +61,8 @@ pub fn wrap(x: f64) -> f64 {
 
 /// Unclamped quantities shared by `output`, `advance` and Model Exchange.
 pub(crate) struct Phase {
-    pub(crate) e_x: f64,
-    pub(crate) e_theta: f64,
-    pub(crate) omega_ff: f64,
-    pub(crate) mag_d: f64,
-    pub(crate) mag_e: f64,
+    /// The errors, the feedforward and the magnitudes, as eq (11)'s law gives them.
+    pub(crate) law: Law,
     /// The unclamped phase offset k_theta_psi e_theta + k_itheta_psi int(e_theta).
     pub(crate) offset: f64,
     /// w_c is capped at omega_hold (the phase has not locked).
@@ -110,11 +107,13 @@ pub(crate) fn law(
     let delta = (g.k_psi * error).clamp(-g.delta_max, g.delta_max);
     // w_ref_i = s_i w_c + Delta/2, so |w_i| = w_c + s_i Delta/2.
     Phase {
-        e_x,
-        e_theta,
-        omega_ff,
-        mag_d: w_c + 0.5 * p.spin_sign_d * delta,
-        mag_e: w_c + 0.5 * p.spin_sign_e * delta,
+        law: Law {
+            e_x,
+            e_theta,
+            omega_ff,
+            mag_d: w_c + 0.5 * p.spin_sign_d * delta,
+            mag_e: w_c + 0.5 * p.spin_sign_e * delta,
+        },
         offset,
         holding,
         w_c: uncapped,
@@ -131,7 +130,7 @@ pub fn output(
     modes: Option<&PositionControllerModes>,
 ) -> PositionControllerOutputs {
     let p = &c.params;
-    let l = law(c, i, a, modes);
+    let l = law(c, i, a, modes).law;
     PositionControllerOutputs {
         omega_ref_d: p.spin_sign_d * l.mag_d.clamp(p.omega_min, p.omega_max),
         omega_ref_e: p.spin_sign_e * l.mag_e.clamp(p.omega_min, p.omega_max),
@@ -144,11 +143,11 @@ pub fn output(
 /// Which integrals run over the step (conditional integration, module doc): (e_x, e_theta).
 pub(crate) fn integrating(c: &PositionController, l: &Phase) -> (bool, bool) {
     let p = &c.params;
-    let above = l.mag_d > p.omega_max || l.mag_e > p.omega_max;
-    let below = l.mag_d < p.omega_min || l.mag_e < p.omega_min;
-    let e_x = p.phase_k_ix != 0.0 && !l.holding && !((l.e_x > 0.0 && above) || (l.e_x < 0.0 && below));
+    let above = l.law.mag_d > p.omega_max || l.law.mag_e > p.omega_max;
+    let below = l.law.mag_d < p.omega_min || l.law.mag_e < p.omega_min;
+    let e_x = p.phase_k_ix != 0.0 && !l.holding && !((l.law.e_x > 0.0 && above) || (l.law.e_x < 0.0 && below));
     // The offset moves by k_itheta_psi e_theta h: frozen if that pushes it further past the limit.
-    let push = p.k_itheta_psi * l.e_theta;
+    let push = p.k_itheta_psi * l.law.e_theta;
     let winding_up = (l.offset >= p.psi_max && push > 0.0) || (l.offset <= -p.psi_max && push < 0.0);
     (e_x, p.k_itheta_psi != 0.0 && !winding_up)
 }
@@ -159,18 +158,18 @@ pub fn advance(c: &mut PositionController, i: &PositionControllerInputs, a: &Mot
     let l = law(c, i, a, None);
     let (run_x, run_theta) = integrating(c, &l);
     if run_x {
-        c.state.integral_e_x += l.e_x * h;
+        c.state.integral_e_x += l.law.e_x * h;
     }
     if run_theta {
-        c.state.phase.integral_e_theta += l.e_theta * h;
+        c.state.phase.integral_e_theta += l.law.e_theta * h;
     }
     let tau = c.params.filter_tau;
     if tau > 0.0 {
         // Exact for inputs held over the step.
         let a = -(-h / tau).exp_m1();
         let st = &mut c.state.phase;
-        st.e_x_filtered += a * (l.e_x - st.e_x_filtered);
-        st.e_theta_filtered += a * (l.e_theta - st.e_theta_filtered);
+        st.e_x_filtered += a * (l.law.e_x - st.e_x_filtered);
+        st.e_theta_filtered += a * (l.law.e_theta - st.e_theta_filtered);
     }
 }
 

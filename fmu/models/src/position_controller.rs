@@ -408,7 +408,8 @@ pub struct PositionController {
     pub state: PositionControllerState,
 }
 
-/// Unclamped magnitudes and errors, shared by `output`, `advance` and Model Exchange.
+/// Unclamped magnitudes and errors, shared by `output`, `advance` and Model Exchange (and
+/// held in the phase law's `Phase`).
 pub(crate) struct Law {
     pub(crate) e_x: f64,
     pub(crate) e_theta: f64,

@@ -97,10 +97,10 @@ impl PositionController {
         if self.phase_law() {
             let l = phase_control::law(self, i, a, modes);
             Terms {
-                e_x: l.e_x,
-                e_theta: l.e_theta,
-                mag_d: l.mag_d,
-                mag_e: l.mag_e,
+                e_x: l.law.e_x,
+                e_theta: l.law.e_theta,
+                mag_d: l.law.mag_d,
+                mag_e: l.law.mag_e,
                 w_c: l.w_c,
                 gap: l.gap,
                 error: l.error,
