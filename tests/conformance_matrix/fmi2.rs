@@ -60,6 +60,22 @@ fn fmi2_cases() -> Vec<Case<Fmu>> {
             Case { func: concat!("fmi2", stringify!($f)), what: $what, expect: $e, call: $call, applies: $applies }
         };
     }
+    // fmi2SetReal on the first Real variable `$which` accepts, to `$value(fmu, vr)`; only
+    // where the FMU has one.
+    macro_rules! set_first {
+        ($which:path, $what:expr, $e:expr, $value:expr) => {
+            case!(
+                SetReal,
+                $what,
+                $e,
+                |i, _| {
+                    let vr = first(i.fmu, $which).unwrap();
+                    i.set_real(&[vr], &[($value)(i.fmu, vr)])
+                },
+                |f| first(f, $which).is_some()
+            )
+        };
+    }
     vec![
         // fmi2SetDebugLogging
         case!(SetDebugLogging, "all categories on", VALID, |i, _| set_debug(i, true, &[])),
@@ -124,56 +140,16 @@ fn fmi2_cases() -> Vec<Case<Fmu>> {
             i.fmu.lib.fmi2GetString(i.c, [0].as_ptr(), 1, null_mut())
         }),
         // fmi2SetReal, per causality (table footnotes)
-        case!(
-            SetReal,
-            "input = start",
-            VALID,
-            |i, _| {
-                let vr = first(i.fmu, Var::is_input).unwrap();
-                i.set_real(&[vr], &[start_of(i.fmu, vr)])
-            },
-            |f| first(f, Var::is_input).is_some()
-        ),
-        case!(
-            SetReal,
-            "input = NaN (refused at the next doStep)",
-            VALID,
-            |i, _| {
-                let vr = first(i.fmu, Var::is_input).unwrap();
-                i.set_real(&[vr], &[f64::NAN])
-            },
-            |f| first(f, Var::is_input).is_some()
-        ),
-        case!(
-            SetReal,
-            "input = +Inf",
-            VALID,
-            |i, _| {
-                let vr = first(i.fmu, Var::is_input).unwrap();
-                i.set_real(&[vr], &[f64::INFINITY])
-            },
-            |f| first(f, Var::is_input).is_some()
-        ),
-        case!(
-            SetReal,
+        set_first!(Var::is_input, "input = start", VALID, start_of),
+        set_first!(Var::is_input, "input = NaN (refused at the next doStep)", VALID, |_, _| f64::NAN),
+        set_first!(Var::is_input, "input = +Inf", VALID, |_, _| f64::INFINITY),
+        set_first!(
+            Var::is_fixed_parameter,
             "fixed parameter = start",
             valid_in(&[Instantiated, InitializationMode]),
-            |i, _| {
-                let vr = first(i.fmu, Var::is_fixed_parameter).unwrap();
-                i.set_real(&[vr], &[start_of(i.fmu, vr)])
-            },
-            |f| first(f, Var::is_fixed_parameter).is_some()
+            start_of
         ),
-        case!(
-            SetReal,
-            "tunable parameter = start",
-            VALID,
-            |i, _| {
-                let vr = first(i.fmu, Var::is_tunable_parameter).unwrap();
-                i.set_real(&[vr], &[start_of(i.fmu, vr)])
-            },
-            |f| first(f, Var::is_tunable_parameter).is_some()
-        ),
+        set_first!(Var::is_tunable_parameter, "tunable parameter = start", VALID, start_of),
         case!(SetReal, "output", REFUSED, |i, _| i.set_real(&[i.fmu.output_vrs()[0]], &[0.0])),
         case!(SetReal, "n = 0, dangling arrays", VALID, |i, _| unsafe {
             i.fmu.lib.fmi2SetReal(i.c, dangling(), 0, dangling())
